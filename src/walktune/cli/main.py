@@ -1,0 +1,70 @@
+"""`walktune` entry point: one typer app; each subcommand lives in its own module.
+
+Every WalktuneError (bad input, unusable model, unreadable study) becomes one line on stderr and
+exit code 2; `--debug` (or WALKTUNE_DEBUG=1) shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable
+from functools import wraps
+from typing import Any, TypeVar
+
+import typer
+
+from walktune.errors import WalktuneError
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Tune every gain of a humanoid walking controller with gradient-free optimisers in MuJoCo.",
+)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def fail(message: str) -> None:
+    """Print one line and exit 2 (bad input)."""
+    typer.echo(f"walktune: error: {message}", err=True)
+    raise typer.Exit(code=2)
+
+
+def handles_errors(func: F) -> F:
+    """Turn WalktuneError into a one-line message and exit 2, unless debugging."""
+
+    @wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return func(*args, **kwargs)
+        except WalktuneError as exc:
+            if os.environ.get("WALKTUNE_DEBUG"):
+                raise
+            fail(str(exc))
+
+    return wrapper  # type: ignore[return-value]
+
+
+def _register() -> None:
+    # Imported here so each command module can import `app` from this module.
+    from walktune.cli import evaluate  # noqa: F401
+
+    for optional in ("tune", "campaign", "report", "validate", "render"):
+        try:
+            __import__(f"walktune.cli.{optional}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"walktune.cli.{optional}":
+                raise
+
+
+_register()
+
+
+def main() -> None:  # pragma: no cover - console entry
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(app())

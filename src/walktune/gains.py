@@ -1,0 +1,204 @@
+"""The 14 tunable gains of the walking controller, in the paper's order, with Table I bounds.
+
+xi = [7 centroidal-MPC weights, 2 ZMP-CoM gains, 5 whole-body-QP gains]. The MPC weights are
+dimensionless: each MPC cost term is normalised by a nominal force, momentum or distance (see
+``walktune.control.centroidal_mpc``), so that the Table I ranges mean the same thing on any robot.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from walktune.errors import InvalidGainsError
+
+
+@dataclass(frozen=True)
+class GainSpec:
+    """Name, group, bounds and meaning of one gain."""
+
+    name: str
+    group: str
+    lower: float
+    upper: float
+    unit: str
+    meaning: str
+
+
+GAIN_SPECS: tuple[GainSpec, ...] = (
+    GainSpec("w_force", "mpc", 10.0, 150.0, "-", "contact-force regularisation (symmetry) weight W_f"),
+    GainSpec("w_force_rate_xy", "mpc", 10.0, 150.0, "-", "tangential force-rate weight W_fdot,xy"),
+    GainSpec("w_force_rate_z", "mpc", 10.0, 150.0, "-", "normal force-rate weight W_fdot,z"),
+    GainSpec("w_linear_momentum_xy", "mpc", 2.0, 50.0, "-", "horizontal CoM/linear-momentum tracking weight W_hp,xy"),
+    GainSpec("w_linear_momentum_z", "mpc", 80.0, 140.0, "-", "vertical CoM/linear-momentum tracking weight W_hp,z"),
+    GainSpec("w_angular_momentum", "mpc", 10.0, 150.0, "-", "angular-momentum tracking weight W_homega"),
+    GainSpec("w_contact_position", "mpc", 10.0, 150.0, "-", "foothold regularisation weight W_p"),
+    GainSpec("k_zmp", "zmp_com", 0.5, 1.0, "1/s", "ZMP feedback gain K_zmp (x = y)"),
+    GainSpec("k_com", "zmp_com", 3.5, 5.0, "1/s", "CoM feedback gain K_com (x = y)"),
+    GainSpec("k_foot_linear", "qp", 2.5, 5.0, "1/s", "feet position gain k_F"),
+    GainSpec("k_foot_angular", "qp", 1.0, 10.0, "1/s", "feet orientation gain k_omegaF"),
+    GainSpec("k_com_qp", "qp", 1.0, 5.0, "1/s", "CoM integral-tracking gain K^p_CoM"),
+    GainSpec("k_torso_height", "qp", 1.0, 5.0, "1/s", "torso height gain k_zT"),
+    GainSpec("k_torso_angular", "qp", 1.0, 10.0, "1/s", "torso orientation gain k_omegaT"),
+)
+
+GAIN_NAMES: tuple[str, ...] = tuple(s.name for s in GAIN_SPECS)
+N_GAINS = len(GAIN_SPECS)
+LOWER_BOUNDS = np.array([s.lower for s in GAIN_SPECS])
+UPPER_BOUNDS = np.array([s.upper for s in GAIN_SPECS])
+
+
+def _check_value(spec: GainSpec, value: float) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InvalidGainsError(f"gain {spec.name!r} must be a number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise InvalidGainsError(f"gain {spec.name!r} is {value}; it must be finite, in [{spec.lower}, {spec.upper}]")
+    if not spec.lower <= value <= spec.upper:
+        raise InvalidGainsError(
+            f"gain {spec.name!r} = {value:g} is out of its bounds [{spec.lower:g}, {spec.upper:g}]"
+        )
+    return value
+
+
+@dataclass(frozen=True)
+class Gains:
+    """One point xi of the search space. Construction validates every gain against Table I."""
+
+    w_force: float
+    w_force_rate_xy: float
+    w_force_rate_z: float
+    w_linear_momentum_xy: float
+    w_linear_momentum_z: float
+    w_angular_momentum: float
+    w_contact_position: float
+    k_zmp: float
+    k_com: float
+    k_foot_linear: float
+    k_foot_angular: float
+    k_com_qp: float
+    k_torso_height: float
+    k_torso_angular: float
+
+    def __post_init__(self) -> None:
+        for spec in GAIN_SPECS:
+            object.__setattr__(self, spec.name, _check_value(spec, getattr(self, spec.name)))
+
+    # --- conversions -------------------------------------------------------------------------
+    @classmethod
+    def from_vector(cls, vector: Any) -> Gains:
+        """Build from a length-14 sequence in the paper's order."""
+        try:
+            values = [float(v) for v in np.asarray(vector, dtype=float).ravel()]
+        except (TypeError, ValueError):
+            raise InvalidGainsError(f"a gain vector must be {N_GAINS} numbers, got {vector!r}") from None
+        if len(values) != N_GAINS:
+            raise InvalidGainsError(
+                f"a gain vector must have {N_GAINS} entries ({', '.join(GAIN_NAMES)}), got {len(values)}"
+            )
+        return cls(*values)
+
+    def to_vector(self) -> np.ndarray:
+        return np.array([getattr(self, n) for n in GAIN_NAMES])
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Gains:
+        if not isinstance(data, dict):
+            raise InvalidGainsError(f"gains must be a mapping of the {N_GAINS} gain names to numbers")
+        data = data.get("gains", data) if isinstance(data.get("gains"), dict) else data
+        unknown = sorted(set(data) - set(GAIN_NAMES))
+        missing = [n for n in GAIN_NAMES if n not in data]
+        if unknown:
+            raise InvalidGainsError(f"unknown gain name(s) {unknown}; valid names: {', '.join(GAIN_NAMES)}")
+        if missing:
+            raise InvalidGainsError(f"missing gain(s) {missing}")
+        return cls(**{n: data[n] for n in GAIN_NAMES})
+
+    @classmethod
+    def from_normalised(cls, unit_vector: Any) -> Gains:
+        """Map a point of [0, 1]^14 onto the bounds (optimisers search the unit cube)."""
+        u = np.asarray(unit_vector, dtype=float).ravel()
+        if u.shape != (N_GAINS,):
+            raise InvalidGainsError(f"a normalised gain vector must have {N_GAINS} entries, got {u.size}")
+        return cls.from_vector(LOWER_BOUNDS + u * (UPPER_BOUNDS - LOWER_BOUNDS))
+
+    def to_normalised(self) -> np.ndarray:
+        return (self.to_vector() - LOWER_BOUNDS) / (UPPER_BOUNDS - LOWER_BOUNDS)
+
+    # --- files -------------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write a YAML (``.yaml``/``.yml``) or JSON file, chosen by the suffix."""
+        path = Path(path)
+        if path.suffix.lower() in (".yaml", ".yml"):
+            import yaml
+
+            path.write_text(yaml.safe_dump({"gains": self.to_dict()}, sort_keys=False))
+        else:
+            path.write_text(json.dumps({"gains": self.to_dict()}, indent=2) + "\n")
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> Gains:
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise InvalidGainsError(f"cannot read gains file {str(path)!r}: {exc.strerror or exc}") from None
+        try:
+            if path.suffix.lower() in (".yaml", ".yml"):
+                import yaml
+
+                data = yaml.safe_load(text)
+            else:
+                data = json.loads(text)
+        except Exception as exc:  # noqa: BLE001 - any parse error is a user error
+            raise InvalidGainsError(f"gains file {str(path)!r} is not valid {path.suffix[1:] or 'JSON'}: {exc}") from None
+        return cls.from_dict(data)
+
+    # --- factories ---------------------------------------------------------------------------
+    @classmethod
+    def default(cls) -> Gains:
+        """A hand-picked set that walks the default trajectory on the default robot."""
+        return cls(**DEFAULT_GAINS)
+
+    @classmethod
+    def random(cls, seed: int) -> Gains:
+        """Uniform in the Table I box."""
+        rng = np.random.default_rng(seed)
+        return cls.from_normalised(rng.uniform(0.0, 1.0, N_GAINS))
+
+    @classmethod
+    def centre(cls) -> Gains:
+        return cls.from_vector(0.5 * (LOWER_BOUNDS + UPPER_BOUNDS))
+
+
+def gain_names() -> tuple[str, ...]:
+    return GAIN_NAMES
+
+
+DEFAULT_GAINS: dict[str, float] = {
+    "w_force": 40.0,
+    "w_force_rate_xy": 40.0,
+    "w_force_rate_z": 40.0,
+    "w_linear_momentum_xy": 30.0,
+    "w_linear_momentum_z": 100.0,
+    "w_angular_momentum": 50.0,
+    "w_contact_position": 100.0,
+    "k_zmp": 0.7,
+    "k_com": 4.0,
+    "k_foot_linear": 4.0,
+    "k_foot_angular": 5.0,
+    "k_com_qp": 3.0,
+    "k_torso_height": 3.0,
+    "k_torso_angular": 5.0,
+}
+

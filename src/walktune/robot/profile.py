@@ -1,0 +1,134 @@
+"""A humanoid described as data: which model to build, which joints to control, feet, gains, stance.
+
+Another humanoid is a new YAML profile, not new code (see ``profiles/icub.yaml``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from walktune.errors import RobotModelError
+
+
+@dataclass(frozen=True)
+class FootSpec:
+    sole_frame: str
+    ft_frame: str
+    box_center_m: tuple[float, float, float]
+    box_size_m: tuple[float, float, float]
+
+    @property
+    def contact_center_m(self) -> tuple[float, float, float]:
+        """Bottom centre of the contact box in the sole frame: the foot point the planner places."""
+        cx, cy, cz = self.box_center_m
+        return (cx, cy, cz - 0.5 * self.box_size_m[2])
+
+
+@dataclass(frozen=True)
+class ActuatorGroup:
+    joints: tuple[str, ...]
+    kp: float
+    kv: float
+    effort_limit_nm: float | None  # None: take the URDF's effort limit
+
+
+@dataclass(frozen=True)
+class RobotProfile:
+    name: str
+    description: str
+    source: dict[str, Any]
+    base_link: str
+    base_yaw_rad: float
+    controlled_joints: tuple[str, ...]
+    left_foot: FootSpec
+    right_foot: FootSpec
+    torso_frame: str
+    pelvis_frame: str
+    actuator_groups: tuple[ActuatorGroup, ...]
+    default_velocity_limit_radps: float
+    nominal_posture_rad: dict[str, float]
+    stance_base_height_m: float
+    stance_feet_lateral_distance_m: float
+    leg_seed_rad: dict[str, float]
+    timestep_s: float = 0.002
+    floor_friction: float = 1.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def feet(self) -> tuple[FootSpec, FootSpec]:
+        return (self.left_foot, self.right_foot)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], origin: str = "<dict>") -> RobotProfile:
+        try:
+            feet = data["feet"]
+            stance = data["stance"]
+            sim = data.get("simulation", {})
+            groups = tuple(
+                ActuatorGroup(
+                    joints=tuple(g["joints"]),
+                    kp=float(g["kp"]),
+                    kv=float(g["kv"]),
+                    effort_limit_nm=None if g["effort_limit_nm"] == "urdf" else float(g["effort_limit_nm"]),
+                )
+                for g in data["actuator_groups"]
+            )
+
+            def foot(d: dict[str, Any]) -> FootSpec:
+                return FootSpec(d["sole_frame"], d["ft_frame"], tuple(d["box_center_m"]), tuple(d["box_size_m"]))
+
+            profile = cls(
+                name=str(data["name"]),
+                description=str(data.get("description", "")),
+                source=dict(data["source"]),
+                base_link=str(data["base_link"]),
+                base_yaw_rad=float(data.get("base_yaw_rad", 0.0)),
+                controlled_joints=tuple(data["controlled_joints"]),
+                left_foot=foot(feet["left"]),
+                right_foot=foot(feet["right"]),
+                torso_frame=str(data["torso_frame"]),
+                pelvis_frame=str(data.get("pelvis_frame", data["base_link"])),
+                actuator_groups=groups,
+                default_velocity_limit_radps=float(data.get("default_velocity_limit_radps", 3.0)),
+                nominal_posture_rad={k: float(v) for k, v in data.get("nominal_posture_rad", {}).items()},
+                stance_base_height_m=float(stance["base_height_m"]),
+                stance_feet_lateral_distance_m=float(stance["feet_lateral_distance_m"]),
+                leg_seed_rad={k: float(v) for k, v in stance.get("leg_seed_rad", {}).items()},
+                timestep_s=float(sim.get("timestep_s", 0.002)),
+                floor_friction=float(sim.get("floor_friction", 1.0)),
+                extra=dict(data.get("extra", {})),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise RobotModelError(f"robot profile {origin} is incomplete or malformed: {exc!r}") from None
+        grouped = [j for g in groups for j in g.joints]
+        missing = sorted(set(profile.controlled_joints) - set(grouped))
+        if missing:
+            raise RobotModelError(f"robot profile {origin}: joints {missing} have no actuator group")
+        return profile
+
+    @classmethod
+    def load(cls, path: str | Path) -> RobotProfile:
+        path = Path(path)
+        try:
+            data = yaml.safe_load(path.read_text())
+        except OSError as exc:
+            raise RobotModelError(f"cannot read robot profile {str(path)!r}: {exc.strerror}") from None
+        return cls.from_dict(data, origin=str(path))
+
+
+def builtin_profile_names() -> list[str]:
+    folder = resources.files("walktune.robot") / "profiles"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def load_builtin_profile(name: str) -> RobotProfile:
+    names = builtin_profile_names()
+    if name not in names:
+        raise RobotModelError(f"unknown robot {name!r}; available: {', '.join(names)} (or a profile YAML path)")
+    text = (resources.files("walktune.robot") / "profiles" / f"{name}.yaml").read_text()
+    return RobotProfile.from_dict(yaml.safe_load(text), origin=f"builtin:{name}")

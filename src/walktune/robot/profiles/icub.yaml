@@ -1,0 +1,88 @@
+# iCub v2.7 simulation model from the PyPI package icub-models (CC BY-SA 4.0), built at load time.
+name: icub
+description: iCub v2.7 (iCubGazeboV2_7 from icub-models 3.2.0), 33 kg, 23 controlled joints
+source:
+  kind: icub-models
+  variant: iCubGazeboV2_7
+base_link: root_link
+# iCub's root_link has x backward: yaw pi makes the robot face world +x.
+base_yaw_rad: 3.141592653589793
+controlled_joints:
+  - l_hip_pitch
+  - l_hip_roll
+  - l_hip_yaw
+  - l_knee
+  - l_ankle_pitch
+  - l_ankle_roll
+  - r_hip_pitch
+  - r_hip_roll
+  - r_hip_yaw
+  - r_knee
+  - r_ankle_pitch
+  - r_ankle_roll
+  - torso_pitch
+  - torso_roll
+  - torso_yaw
+  - l_shoulder_pitch
+  - l_shoulder_roll
+  - l_shoulder_yaw
+  - l_elbow
+  - r_shoulder_pitch
+  - r_shoulder_roll
+  - r_shoulder_yaw
+  - r_elbow
+feet:
+  left:
+    sole_frame: l_sole
+    ft_frame: l_foot
+    # contact box in the sole frame: centre and full size, metres (the URDF's own foot collision box)
+    box_center_m: [0.0265, 0.005, -0.0055]
+    box_size_m: [0.16, 0.072, 0.01]
+  right:
+    sole_frame: r_sole
+    ft_frame: r_foot
+    box_center_m: [0.0265, -0.005, -0.0055]
+    box_size_m: [0.16, 0.072, 0.01]
+torso_frame: chest
+pelvis_frame: root_link
+# Actuator groups: position servos (kp N m/rad, kv N m s/rad) with torque limits (N m).
+# Leg efforts are the URDF's (hip pitch 55.5, others 37). The URDF's torso and arm efforts are the
+# 50000 placeholder: we use 50 N m for the torso (iCub's torso motors are rated about that) and
+# 20 N m for the arms (shoulder/elbow rated continuous torque is below that).
+actuator_groups:
+  - joints: [l_hip_pitch, l_hip_roll, l_hip_yaw, l_knee, l_ankle_pitch, l_ankle_roll,
+             r_hip_pitch, r_hip_roll, r_hip_yaw, r_knee, r_ankle_pitch, r_ankle_roll]
+    kp: 3000.0
+    kv: 100.0
+    effort_limit_nm: urdf
+  - joints: [torso_pitch, torso_roll, torso_yaw]
+    kp: 1500.0
+    kv: 50.0
+    effort_limit_nm: 50.0
+  - joints: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow,
+             r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow]
+    kp: 100.0
+    kv: 2.0
+    effort_limit_nm: 20.0
+# Velocity limits for the joints whose URDF value is a placeholder (rad/s).
+default_velocity_limit_radps: 3.0
+# Nominal posture: arms and torso given; legs solved at load time for the stance below.
+nominal_posture_rad:
+  torso_pitch: 0.0
+  torso_roll: 0.0
+  torso_yaw: 0.0
+  l_shoulder_pitch: -0.15
+  l_shoulder_roll: 0.45
+  l_shoulder_yaw: 0.0
+  l_elbow: 0.6
+  r_shoulder_pitch: -0.15
+  r_shoulder_roll: 0.45
+  r_shoulder_yaw: 0.0
+  r_elbow: 0.6
+stance:
+  base_height_m: 0.60
+  feet_lateral_distance_m: 0.136   # between the contact-box centres
+  leg_seed_rad: {hip_pitch: 0.3, knee: -0.6, ankle_pitch: -0.3}
+simulation:
+  timestep_s: 0.002
+  floor_friction: 1.0

@@ -1,0 +1,157 @@
+"""Locate and pre-process a robot's URDF so MuJoCo's importer can read it offline."""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from walktune.errors import RobotModelError
+from walktune.robot.profile import RobotProfile
+
+# Frames that must survive even though they carry no mass.
+_KEEP_FRAMES_EXTRA = ("root_link",)
+
+
+def resolve_urdf_path(profile: RobotProfile, model_path: str | Path | None) -> tuple[Path, dict[str, Path]]:
+    """Return the URDF file and the package:// roots its meshes resolve against."""
+    kind = profile.source.get("kind")
+    if model_path is None and kind == "icub-models":
+        try:
+            import icub_models
+        except ImportError:  # pragma: no cover - a declared dependency
+            raise RobotModelError("the default robot needs the PyPI package 'icub-models'") from None
+        variant = profile.source.get("variant", "iCubGazeboV2_7")
+        if variant not in icub_models.get_robot_names():
+            raise RobotModelError(f"icub-models has no variant {variant!r}")
+        urdf = Path(icub_models.get_model_file(variant))
+        return urdf, {"iCub": Path(icub_models.get_models_path()).parent}
+    if model_path is None:
+        env = profile.source.get("env_var")
+        value = os.environ.get(env) if env else None
+        if not value:
+            hint = f" or set {env}" if env else ""
+            raise RobotModelError(
+                f"robot {profile.name!r} is not shipped with walktune: give its model with --robot-model PATH{hint}"
+            )
+        model_path = value
+    path = Path(model_path).expanduser()
+    if path.is_dir():
+        candidates = sorted(path.rglob(profile.source.get("urdf_name", "model.urdf")))
+        wanted = profile.source.get("urdf_glob")
+        if wanted:
+            candidates = [c for c in candidates if c.match(wanted)] or candidates
+        if not candidates:
+            raise RobotModelError(f"no URDF found under {str(path)!r}")
+        path = candidates[0]
+    if not path.is_file():
+        raise RobotModelError(f"robot model path {str(path)!r} does not exist")
+    if path.suffix.lower() != ".urdf":
+        raise RobotModelError(f"robot model {str(path)!r} is not a .urdf file")
+    package = profile.source.get("package", "")
+    roots: dict[str, Path] = {}
+    if package:
+        # <root>/<package>/robots/<variant>/model.urdf -> package root is the folder named <package>.
+        for parent in path.parents:
+            if parent.name == package:
+                roots[package] = parent
+                break
+        else:
+            roots[package] = path.parent.parent.parent
+    return path, roots
+
+
+def _fix_inertia(inertia: ET.Element) -> None:
+    """Clip non-positive eigenvalues (some published URDFs have singular link inertias)."""
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    try:
+        ixx, ixy, ixz, iyy, iyz, izz = (float(inertia.get(k, 0.0)) for k in keys)
+    except ValueError:
+        return
+    matrix = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    values, vectors = np.linalg.eigh(matrix)
+    if values.min() > 1e-8:
+        return
+    fixed = vectors @ np.diag(np.maximum(values, 1e-5)) @ vectors.T
+    for k, v in zip(keys, (fixed[0, 0], fixed[0, 1], fixed[0, 2], fixed[1, 1], fixed[1, 2], fixed[2, 2])):
+        inertia.set(k, repr(float(v)))
+
+
+def preprocess_urdf(profile: RobotProfile, urdf: Path, package_roots: dict[str, Path], visual: bool) -> str:
+    """URDF text for MjSpec: absolute mesh paths, uncontrolled joints fixed, massless leaves dropped."""
+    try:
+        root = ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise RobotModelError(f"cannot parse URDF {str(urdf)!r}: {exc}") from None
+    if root.tag != "robot":
+        raise RobotModelError(f"{str(urdf)!r} is not a URDF (root element <{root.tag}>)")
+
+    for tag in ("gazebo", "sensor", "transmission"):
+        for element in root.findall(tag):
+            root.remove(element)
+
+    controlled = set(profile.controlled_joints)
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    missing = sorted(controlled - set(joints))
+    if missing:
+        raise RobotModelError(f"URDF {str(urdf)!r} lacks controlled joints {missing}")
+    for name, joint in joints.items():
+        if joint.get("type") in ("revolute", "continuous", "prismatic") and name not in controlled:
+            joint.set("type", "fixed")
+
+    keep = {profile.base_link, profile.torso_frame, profile.pelvis_frame, *_KEEP_FRAMES_EXTRA}
+    for foot in profile.feet:
+        keep |= {foot.sole_frame, foot.ft_frame}
+    # Drop massless leaf links (skin patches, gyros, DH frames) repeatedly: fewer bodies, faster steps.
+    while True:
+        children = {j.find("child").get("link") for j in root.findall("joint")}
+        parents = {j.find("parent").get("link") for j in root.findall("joint")}
+        removed = False
+        for link in list(root.findall("link")):
+            name = link.get("name")
+            if name in keep or name in parents or name not in children:
+                continue
+            if link.find("inertial") is None:
+                root.remove(link)
+                for j in root.findall("joint"):
+                    if j.find("child").get("link") == name:
+                        root.remove(j)
+                removed = True
+        if not removed:
+            break
+
+    for inertia in root.iter("inertia"):
+        _fix_inertia(inertia)
+    for link in root.findall("link"):
+        if not visual:
+            for element in link.findall("visual"):
+                link.remove(element)
+    for mesh in root.iter("mesh"):
+        filename = mesh.get("filename", "")
+        if filename.startswith("package://"):
+            package, _, rest = filename[len("package://") :].partition("/")
+            base = package_roots.get(package)
+            if base is None:
+                raise RobotModelError(f"URDF mesh {filename!r}: unknown package {package!r}")
+            filename = str(base / rest)
+        elif filename.startswith("file://"):
+            filename = filename[len("file://") :]
+        elif not os.path.isabs(filename):
+            filename = str(urdf.parent / filename)
+        if not os.path.exists(filename):
+            raise RobotModelError(f"URDF mesh file {filename!r} not found")
+        mesh.set("filename", filename)
+
+    extension = ET.SubElement(root, "mujoco")
+    ET.SubElement(
+        extension,
+        "compiler",
+        strippath="false",
+        fusestatic="false",
+        discardvisual="false",
+        balanceinertia="true",
+        autolimits="true",
+    )
+    return ET.tostring(root, encoding="unicode")

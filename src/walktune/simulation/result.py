@@ -1,0 +1,49 @@
+"""Typed record of one simulated walk: what the objectives, storage and reports consume."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+
+class Failure(str, Enum):
+    """Why an episode ended before its duration. NONE means it completed."""
+
+    NONE = "none"
+    BASE_TOO_LOW = "base_too_low"
+    TORSO_TILTED = "torso_tilted"
+    SELF_FLOOR_CONTACT = "body_touched_floor"
+    MPC_FAILED = "mpc_failed"
+    IK_FAILED = "ik_failed"
+    NAN = "nan"
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """Outcome of ``simulate``. Times in seconds of simulated time unless named ``wall``."""
+
+    success: bool
+    walked_time_s: float
+    duration_s: float
+    failure: Failure
+    distance_m: float
+    mean_torque_norm_nm: float
+    wall_time_s: float
+    failure_detail: str = ""
+    signals: dict[str, np.ndarray] | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (signals left out)."""
+        return {
+            "success": self.success,
+            "walked_time_s": self.walked_time_s,
+            "duration_s": self.duration_s,
+            "failure": self.failure.value,
+            "failure_detail": self.failure_detail,
+            "distance_m": self.distance_m,
+            "mean_torque_norm_Nm": self.mean_torque_norm_nm,
+            "wall_time_s": self.wall_time_s,
+        }
