@@ -1,0 +1,101 @@
+"""The three-layer walking controller: centroidal MPC -> ZMP-CoM -> whole-body QP.
+
+Rates follow the paper's code: MPC every 100 ms over a 1.2 s horizon, ZMP-CoM and QP every 10 ms.
+Between MPC solves, the CoM reference is the centroidal dynamics integrated under the MPC's
+first-knot forces; the desired ZMP is the ZMP of those forces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from walktune.control.measurement import Measurement
+from walktune.control.whole_body_qp import FootTarget, QpGains, WholeBodyQP, yaw_rotation
+from walktune.control.zmp import zmp_from_point_forces
+from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
+from walktune.gains import Gains
+from walktune.planning.plan import WalkingPlan
+from walktune.robot.model import Robot
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    control_period_s: float = 0.01
+    mpc_period_s: float = 0.1
+    use_mpc: bool = True
+    # The MPC starts each solve from the measured CoM state (True) or from its own integrated state.
+    mpc_measured_state: bool = True
+    # Footholds the MPC moves stop moving once the swing is this far along.
+    foothold_freeze_fraction: float = 0.6
+
+
+@dataclass
+class ControllerReferences:
+    """The references of the last tick, for logging."""
+
+    com_m: np.ndarray
+    com_velocity_mps: np.ndarray
+    zmp_m: np.ndarray
+    com_velocity_command_xy_mps: np.ndarray
+    angular_momentum: np.ndarray
+
+
+class WalkingController:
+    def __init__(self, robot: Robot, gains: Gains, plan: WalkingPlan, qpos: np.ndarray,
+                 settings: ControllerSettings | None = None) -> None:
+        self.robot = robot
+        self.gains = gains
+        self.plan = plan
+        self.settings = settings or ControllerSettings()
+        self.zmp_com_gains = ZmpComGains(gains.k_zmp, gains.k_com)
+        self.qp = WholeBodyQP(
+            robot,
+            QpGains(gains.k_foot_linear, gains.k_foot_angular, gains.k_com_qp, gains.k_torso_height, gains.k_torso_angular),
+            qpos,
+        )
+        self.mass_kg = robot.mass_kg
+        self._ticks_per_mpc = int(round(self.settings.mpc_period_s / self.settings.control_period_s))
+        self._tick = 0
+        self._posture = self.qp.posture_rad.copy()
+        self._arm_pitch = [robot.joint_names.index(n) for n in ("l_shoulder_pitch", "r_shoulder_pitch")
+                           if n in robot.joint_names]
+        self.mpc = None
+        if self.settings.use_mpc:
+            from walktune.control.mpc_adapter import MpcLayer
+
+            self.mpc = MpcLayer(robot, gains, plan, self.settings)
+        self.references: ControllerReferences | None = None
+
+    def update(self, measurement: Measurement) -> np.ndarray:
+        """One control tick: joint position references (n_joints,) in rad."""
+        t = measurement.time_s
+        dt = self.settings.control_period_s
+        if self.mpc is not None:
+            if self._tick % self._ticks_per_mpc == 0:
+                self.mpc.solve(t, measurement)
+            com_ref, com_vel_ref, zmp_ref, ang_mom = self.mpc.reference(t)
+        else:
+            com_ref, com_vel_ref = self.plan.com(t)
+            zmp_ref = self.plan.zmp(t)
+            ang_mom = np.zeros(3)
+        zmp = measurement.zmp_m if measurement.zmp_m is not None else zmp_ref
+        command = zmp_com_velocity(self.zmp_com_gains, com_ref[:2], com_vel_ref[:2], zmp_ref, measurement.com_m[:2], zmp)
+        feet = []
+        for foot in (0, 1):
+            ref = self.plan.foot(foot, t + dt)
+            feet.append(FootTarget(ref.position_m, yaw_rotation(ref.yaw_rad), ref.velocity_mps,
+                                   np.array([0.0, 0.0, ref.yaw_rate_radps])))
+        posture = self._posture
+        if self._arm_pitch:
+            swing = self.plan.arm_swing(t)
+            posture = posture.copy()
+            for index, offset in zip(self._arm_pitch, swing):
+                posture[index] += offset
+        joints = self.qp.step(dt, command, (feet[0], feet[1]), self.plan.heading(t), posture)
+        self.references = ControllerReferences(com_ref, com_vel_ref, zmp_ref, command, ang_mom)
+        self._tick += 1
+        return joints

@@ -1,0 +1,175 @@
+"""Whole-body QP kinematic controller (the paper's third layer).
+
+    min_nu  1/2 ||v*_T - J_T nu||^2_{W_T} + ||sdot - sdot*||^2_Lambda + eps ||nu||^2
+    s.t.    J_CoM,xy nu = v*_CoM,     J_F nu = v*_F (both feet, 6D),     sdot- <= sdot <= sdot+
+
+nu is MuJoCo's qvel of the controller's own model state (base linear velocity in world, angular
+in the base frame, then joints). The state is integrated open loop (mj_integratePos) and its
+joint positions are sent to the servos: re-seeding it from the measured state loses the
+position offsets that hold the robot against gravity (design/walking-experiment.md).
+Feedback reaches this layer through v*_CoM, which the ZMP-CoM law computes from the measured
+CoM and ZMP. Solved by daqp (dense active set; 37 us for this size, see design/cost-floors.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import daqp
+import mujoco
+import numpy as np
+
+from walktune.errors import WalktuneError
+from walktune.robot.model import Robot
+from walktune.robot.stance import rotation_error
+
+_DAQP_OK = (1, 2)  # optimal, soft-optimal
+_BASE_VELOCITY_BOUND = 1e3
+POSTURE_GAIN_PER_S = 2.0  # K_s, fixed: the paper leaves the joint regularisation out of xi
+TORSO_WEIGHT = 10.0
+POSTURE_WEIGHT = 1.0
+REGULARISATION = 1e-4
+
+
+class IkFailure(WalktuneError, RuntimeError):
+    """The whole-body QP has no solution (infeasible constraints or a numerical failure)."""
+
+    def __init__(self, message: str, exitflag: int | None = None) -> None:
+        super().__init__(message)
+        self.exitflag = exitflag
+
+
+@dataclass(frozen=True)
+class QpGains:
+    k_foot_linear_per_s: float
+    k_foot_angular_per_s: float
+    k_com_per_s: float
+    k_torso_height_per_s: float
+    k_torso_angular_per_s: float
+
+
+def yaw_rotation(yaw_rad: float) -> np.ndarray:
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class FootTarget:
+    position_m: np.ndarray
+    rotation: np.ndarray
+    velocity_mps: np.ndarray
+    angular_velocity_radps: np.ndarray
+
+
+class WholeBodyQP:
+    """Holds the controller's kinematic state and one QP per control tick."""
+
+    def __init__(self, robot: Robot, gains: QpGains, qpos: np.ndarray) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = mujoco.MjData(robot.model)
+        self.gains = gains
+        nv = self.model.nv
+        self.nv = nv
+        self._jacp = np.zeros((3, nv))
+        self._jacr = np.zeros((3, nv))
+        self._jac_com = np.zeros((3, nv))
+        self._joint_dofs = np.asarray(robot.dof_indices)
+        upper = np.full(nv, _BASE_VELOCITY_BOUND)
+        upper[self._joint_dofs] = robot.velocity_limit_radps
+        self._upper = np.concatenate([upper, np.zeros(14)])
+        self._lower = -self._upper.copy()
+        self._sense = np.zeros(nv + 14, dtype=np.int32)
+        self._sense[nv:] = 5  # equalities
+        self._a_eq = np.zeros((14, nv))
+        self._posture_weight = np.zeros(nv)
+        self._posture_weight[self._joint_dofs] = POSTURE_WEIGHT
+        self.reset(qpos)
+
+    def reset(self, qpos: np.ndarray) -> None:
+        self.data.qpos[:] = qpos
+        self.data.qvel[:] = 0.0
+        self._update_kinematics()
+        self.com_integral_xy_m = self.com_m[:2].copy()
+        robot = self.robot
+        self.torso_height_m = float(self.data.xpos[robot.torso_body_id][2])
+        # Torso and pelvis orientation references are their stance orientations, turned by the heading.
+        self._torso_rest = self.data.xmat[robot.torso_body_id].reshape(3, 3).copy()
+        self._pelvis_rest = self.data.xmat[robot.pelvis_body_id].reshape(3, 3).copy()
+        self.posture_rad = self.data.qpos[robot.qpos_indices].copy()
+
+    def _update_kinematics(self) -> None:
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_comPos(self.model, self.data)
+
+    @property
+    def com_m(self) -> np.ndarray:
+        return self.data.subtree_com[0]
+
+    @property
+    def joint_positions_rad(self) -> np.ndarray:
+        return self.data.qpos[self.robot.qpos_indices]
+
+    def foot_pose(self, foot: int) -> tuple[np.ndarray, np.ndarray]:
+        site = self.robot.foot_site_ids[foot]
+        return self.data.site_xpos[site].copy(), self.data.site_xmat[site].reshape(3, 3).copy()
+
+    def step(
+        self,
+        dt_s: float,
+        com_velocity_xy_mps: np.ndarray,
+        feet: tuple[FootTarget, FootTarget],
+        heading_rad: float,
+        posture_rad: np.ndarray,
+    ) -> np.ndarray:
+        """Solve one QP, integrate the state over dt_s, return the joint position references."""
+        g = self.gains
+        m, d, robot = self.model, self.data, self.robot
+        # --- equality constraints: CoM xy and both feet ------------------------------------
+        mujoco.mj_jacSubtreeCom(m, d, self._jac_com, 0)
+        a_eq = self._a_eq
+        b_eq = np.empty(14)
+        a_eq[0:2] = self._jac_com[0:2]
+        b_eq[0:2] = com_velocity_xy_mps - g.k_com_per_s * (self.com_m[:2] - self.com_integral_xy_m)
+        for i, target in enumerate(feet):
+            site = robot.foot_site_ids[i]
+            mujoco.mj_jacSite(m, d, self._jacp, self._jacr, site)
+            row = 2 + 6 * i
+            a_eq[row : row + 3] = self._jacp
+            a_eq[row + 3 : row + 6] = self._jacr
+            b_eq[row : row + 3] = target.velocity_mps - g.k_foot_linear_per_s * (d.site_xpos[site] - target.position_m)
+            b_eq[row + 3 : row + 6] = target.angular_velocity_radps + g.k_foot_angular_per_s * rotation_error(
+                d.site_xmat[site].reshape(3, 3), target.rotation
+            )
+        # --- weighted tasks: torso height and orientation, pelvis orientation, posture -----
+        heading = yaw_rotation(heading_rad)
+        rows, targets = [], []
+        mujoco.mj_jacBody(m, d, self._jacp, self._jacr, robot.torso_body_id)
+        rows.append(self._jacp[2:3].copy())
+        targets.append([-g.k_torso_height_per_s * (d.xpos[robot.torso_body_id][2] - self.torso_height_m)])
+        rows.append(self._jacr.copy())
+        targets.append(g.k_torso_angular_per_s * rotation_error(d.xmat[robot.torso_body_id].reshape(3, 3), heading @ self._torso_rest))
+        mujoco.mj_jacBody(m, d, self._jacp, self._jacr, robot.pelvis_body_id)
+        rows.append(self._jacr.copy())
+        targets.append(g.k_torso_angular_per_s * rotation_error(d.xmat[robot.pelvis_body_id].reshape(3, 3), heading @ self._pelvis_rest))
+        a_task = np.vstack(rows)
+        b_task = np.concatenate(targets)
+        hessian = TORSO_WEIGHT * (a_task.T @ a_task)
+        gradient = -TORSO_WEIGHT * (a_task.T @ b_task)
+        posture_velocity = np.zeros(self.nv)
+        posture_velocity[self._joint_dofs] = -POSTURE_GAIN_PER_S * (self.joint_positions_rad - posture_rad)
+        hessian[np.diag_indices(self.nv)] += self._posture_weight + REGULARISATION
+        gradient -= self._posture_weight * posture_velocity
+        upper = self._upper
+        upper[self.nv :] = b_eq
+        lower = self._lower
+        lower[self.nv :] = b_eq
+        nu, _, exitflag, _ = daqp.solve(hessian, gradient, a_eq, upper, lower, self._sense)
+        if exitflag not in _DAQP_OK or not np.all(np.isfinite(nu)):
+            raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)
+        # --- integrate ------------------------------------------------------------------------
+        self.com_integral_xy_m = self.com_integral_xy_m + dt_s * com_velocity_xy_mps
+        mujoco.mj_integratePos(m, d.qpos, nu, dt_s)
+        d.qvel[:] = nu
+        self._update_kinematics()
+        return self.joint_positions_rad

@@ -1,0 +1,157 @@
+"""The walking plan the controller follows: contacts, footholds, ZMP and CoM references, swing feet."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from walktune.planning.com_reference import lipm_com_reference
+from walktune.planning.footsteps import LEFT, Footstep, plan_footsteps
+from walktune.planning.swing import swing_pose
+from walktune.planning.trajectory import TrajectorySpec
+
+PLAN_DT_S = 0.01
+PLAN_MARGIN_S = 3.0  # references beyond the duration, for the MPC horizon
+
+
+@dataclass(frozen=True)
+class FootReference:
+    position_m: np.ndarray  # (3,) contact-centre position, world
+    yaw_rad: float
+    velocity_mps: np.ndarray  # (3,)
+    yaw_rate_radps: float
+    in_contact: bool
+
+
+class WalkingPlan:
+    """Built once per episode. Foothold offsets (from the MPC) may move footsteps not yet landed."""
+
+    def __init__(
+        self,
+        spec: TrajectorySpec,
+        initial_feet_xy_m: np.ndarray,
+        com_height_m: float,
+        gravity_mps2: float,
+    ) -> None:
+        self.spec = spec
+        self.com_height_m = float(com_height_m)
+        width = float(np.linalg.norm(initial_feet_xy_m[0] - initial_feet_xy_m[1]))
+        origin = 0.5 * (initial_feet_xy_m[0] + initial_feet_xy_m[1])
+        self.feet_width_m = width
+        self.footsteps: list[Footstep] = plan_footsteps(spec, width, origin)
+        self.initial_feet_xy_m = np.array(initial_feet_xy_m, dtype=float)
+        self.initial_yaw_rad = np.zeros(2)
+        self.offsets_m = np.zeros((len(self.footsteps), 2))
+        self.horizon_end_s = spec.duration_s + PLAN_MARGIN_S
+        self.times_s = np.arange(0.0, self.horizon_end_s + 1e-9, PLAN_DT_S)
+        self.zmp_ref_m = np.array([self._nominal_zmp(t) for t in self.times_s])
+        self.com_ref_m = lipm_com_reference(self.zmp_ref_m, PLAN_DT_S, com_height_m, gravity_mps2)
+        self.com_vel_ref_mps = np.gradient(self.com_ref_m, PLAN_DT_S, axis=0)
+
+    # --- footholds ------------------------------------------------------------------------------
+    def _stance_before(self, foot: int, t: float) -> tuple[np.ndarray, float, Footstep | None]:
+        """Where ``foot`` stands (or last stood) at time t, and its current swing if any."""
+        xy, yaw = self.initial_feet_xy_m[foot], 0.0
+        for step in self.footsteps:
+            if step.foot != foot or step.lift_s > t:
+                continue
+            if t < step.land_s:
+                return xy, yaw, step
+            xy, yaw = self.target_xy(step), step.target_yaw_rad
+        return xy, yaw, None
+
+    def target_xy(self, step: Footstep) -> np.ndarray:
+        return step.target_xy_m + self.offsets_m[step.index]
+
+    def next_step(self, foot: int, t: float) -> Footstep | None:
+        """The first swing of ``foot`` that has not landed by time t."""
+        for step in self.footsteps:
+            if step.foot == foot and step.land_s > t:
+                return step
+        return None
+
+    # --- references ------------------------------------------------------------------------------
+    def foot(self, foot: int, t: float) -> FootReference:
+        xy, yaw, swing = self._stance_before(foot, t)
+        if swing is None:
+            return FootReference(np.array([xy[0], xy[1], 0.0]), yaw, np.zeros(3), 0.0, True)
+        tau = (t - swing.lift_s) / (swing.land_s - swing.lift_s)
+        pos, yaw, vel, yaw_rate = swing_pose(
+            tau, swing.land_s - swing.lift_s, xy, self.target_xy(swing), yaw, swing.target_yaw_rad, self.spec.swing_height_m
+        )
+        return FootReference(pos, yaw, vel, yaw_rate, False)
+
+    def in_contact(self, foot: int, t: float) -> bool:
+        return self._stance_before(foot, t)[2] is None
+
+    def contact_xy_yaw(self, foot: int, t: float) -> tuple[np.ndarray, float]:
+        """Nominal contact location of ``foot`` at t: where it stands, or where it will land."""
+        xy, yaw, swing = self._stance_before(foot, t)
+        if swing is None:
+            return xy, yaw
+        return self.target_xy(swing), swing.target_yaw_rad
+
+    def _nominal_zmp(self, t: float) -> np.ndarray:
+        """Piecewise linear: foot to foot in double support, stance-foot centre in single support."""
+        feet = self.initial_feet_xy_m
+        centre = 0.5 * (feet[0] + feet[1])
+        if not self.footsteps:
+            return centre
+        positions = [feet[0].copy(), feet[1].copy()]
+        first = self.footsteps[0]
+        if t < first.lift_s:
+            u = t / first.lift_s
+            return centre + u * (positions[1 - first.foot] - centre)
+        for i, step in enumerate(self.footsteps):
+            stance = positions[1 - step.foot]
+            if t < step.land_s:
+                return stance.copy()
+            positions[step.foot] = step.target_xy_m.copy()
+            nxt = self.footsteps[i + 1] if i + 1 < len(self.footsteps) else None
+            if nxt is None:
+                end = 0.5 * (positions[0] + positions[1])
+                u = min((t - step.land_s) / self.spec.double_support_s, 1.0)
+                return stance + u * (end - stance) if u < 1 else end
+            if t < nxt.lift_s:
+                u = (t - step.land_s) / (nxt.lift_s - step.land_s)
+                return stance + u * (positions[1 - nxt.foot] - stance)
+        return 0.5 * (positions[0] + positions[1])
+
+    def _index(self, t: float) -> tuple[int, float]:
+        x = min(max(t, 0.0), self.times_s[-1] - 1e-9) / PLAN_DT_S
+        i = int(x)
+        return i, x - i
+
+    def com(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """CoM position (3,) and velocity (3,) references (constant height)."""
+        i, a = self._index(t)
+        xy = (1 - a) * self.com_ref_m[i] + a * self.com_ref_m[i + 1]
+        vxy = (1 - a) * self.com_vel_ref_mps[i] + a * self.com_vel_ref_mps[i + 1]
+        return np.array([xy[0], xy[1], self.com_height_m]), np.array([vxy[0], vxy[1], 0.0])
+
+    def zmp(self, t: float) -> np.ndarray:
+        i, a = self._index(t)
+        return (1 - a) * self.zmp_ref_m[i] + a * self.zmp_ref_m[i + 1]
+
+    def heading(self, t: float) -> float:
+        """Torso yaw reference: the mean of the feet yaws."""
+        return 0.5 * (self.foot(LEFT, t).yaw_rad + self.foot(1 - LEFT, t).yaw_rad)
+
+    def arm_swing(self, t: float) -> tuple[float, float]:
+        """Shoulder-pitch offsets (left, right), opposite to the legs, zero outside the walk."""
+        amp = self.spec.arm_swing_rad
+        if amp == 0.0 or not self.footsteps:
+            return 0.0, 0.0
+        start, end = self.footsteps[0].lift_s, self.footsteps[-1].land_s
+        if not start < t < end:
+            return 0.0, 0.0
+        period = 2.0 * (self.spec.swing_s + self.spec.double_support_s)
+        ramp = min(1.0, (t - start) / 1.0, (end - t) / 1.0)
+        sign = 1.0 if self.footsteps[0].foot == LEFT else -1.0
+        value = sign * amp * ramp * np.sin(2 * np.pi * (t - start) / period)
+        return value, -value
+
+    @property
+    def planned_distance_m(self) -> float:
+        return float(np.linalg.norm(self.com_ref_m[-1] - self.com_ref_m[0]))

@@ -1,0 +1,51 @@
+"""Swing-foot profile: lift and lower with minimum jerk; move horizontally only in mid-swing, so the
+foot leaves and lands vertically (a foot that lands while still moving forward pushes the robot back)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+LIFT_FRACTION = 0.45
+HORIZONTAL_WINDOW = (0.15, 0.80)
+
+
+def min_jerk(u: float) -> tuple[float, float]:
+    """Value and derivative of the minimum-jerk blend on [0, 1]."""
+    u = min(max(u, 0.0), 1.0)
+    u2 = u * u
+    return u2 * u * (10.0 - 15.0 * u + 6.0 * u2), 30.0 * u2 * (1.0 - 2.0 * u + u2)
+
+
+def swing_pose(
+    tau: float,
+    duration_s: float,
+    start_xy: np.ndarray,
+    target_xy: np.ndarray,
+    start_yaw: float,
+    target_yaw: float,
+    height_m: float,
+) -> tuple[np.ndarray, float, np.ndarray, float]:
+    """Position (3,), yaw, linear velocity (3,), yaw rate at swing phase tau in [0, 1]."""
+    a, b = HORIZONTAL_WINDOW
+    s, ds = min_jerk((tau - a) / (b - a))
+    ds /= (b - a) * duration_s
+    if not a < tau < b:
+        ds = 0.0
+    xy = start_xy + s * (target_xy - start_xy)
+    vxy = ds * (target_xy - start_xy)
+    yaw = start_yaw + s * (target_yaw - start_yaw)
+    yaw_rate = ds * (target_yaw - start_yaw)
+    if tau < LIFT_FRACTION:
+        h, dh = min_jerk(tau / LIFT_FRACTION)
+        dh /= LIFT_FRACTION * duration_s
+    else:
+        h, dh = min_jerk((1.0 - tau) / (1.0 - LIFT_FRACTION))
+        h, dh = h, -dh / ((1.0 - LIFT_FRACTION) * duration_s)
+    if not 0.0 < tau < 1.0:
+        dh = 0.0
+    return (
+        np.array([xy[0], xy[1], height_m * h]),
+        yaw,
+        np.array([vxy[0], vxy[1], height_m * dh]),
+        yaw_rate,
+    )

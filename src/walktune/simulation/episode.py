@@ -1,0 +1,133 @@
+"""One episode: the controller walks the robot along a trajectory in MuJoCo until the end or a fall."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from walktune.control.walking_controller import ControllerSettings, WalkingController
+from walktune.control.whole_body_qp import IkFailure
+from walktune.errors import ConfigurationError, WalktuneError
+from walktune.gains import Gains
+from walktune.planning.plan import WalkingPlan
+from walktune.planning.trajectory import TrajectorySpec, load_trajectory
+from walktune.robot.builder import GRAVITY_MPS2
+from walktune.robot.model import Robot
+from walktune.simulation.logging import SignalLog
+from walktune.simulation.measurements import measure
+from walktune.simulation.result import EpisodeResult, Failure
+
+
+@dataclass(frozen=True)
+class FallCriteria:
+    """A fall: the base below a fraction of its standing height, the pelvis tilted too far, or a
+    body other than the feet touching the floor."""
+
+    min_base_height_fraction: float = 0.7
+    max_tilt_rad: float = 0.6
+
+
+def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_base_z: float) -> tuple[Failure, str]:
+    qpos = data.qpos
+    if not np.all(np.isfinite(qpos)):
+        return Failure.NAN, "non-finite state"
+    if qpos[2] < min_base_z:
+        return Failure.BASE_TOO_LOW, f"base height {qpos[2]:.3f} m < {min_base_z:.3f} m"
+    # Pelvis z axis against the vertical.
+    zz = data.xmat[robot.pelvis_body_id][8]
+    if zz < np.cos(criteria.max_tilt_rad):
+        return Failure.TORSO_TILTED, f"pelvis tilted {np.degrees(np.arccos(np.clip(zz, -1, 1))):.0f} deg"
+    ncon = data.ncon
+    if ncon:
+        geoms = data.contact.geom[:ncon]
+        floor, feet = robot.floor_geom_id, robot.foot_geom_ids
+        other = (geoms != floor) & (geoms != feet[0]) & (geoms != feet[1])
+        if other.any():
+            body = robot.model.geom_bodyid[geoms[other][0]]
+            return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
+    return Failure.NONE, ""
+
+
+def simulate(
+    robot: Robot,
+    gains: Gains,
+    trajectory: TrajectorySpec | str = "forward",
+    duration: float | None = None,
+    *,
+    log_signals: bool = False,
+    settings: ControllerSettings | None = None,
+    criteria: FallCriteria | None = None,
+    perturbation: object | None = None,
+) -> EpisodeResult:
+    """Walk ``trajectory`` for ``duration`` s of simulated time (default: the trajectory's own)."""
+    wall_start = time.perf_counter()
+    spec = load_trajectory(trajectory) if isinstance(trajectory, str) else trajectory
+    duration_s = spec.duration_s if duration is None else float(duration)
+    if not np.isfinite(duration_s) or duration_s <= 0 or duration_s > 600:
+        raise ConfigurationError(f"duration must be in (0, 600] s, got {duration}")
+    if not isinstance(gains, Gains):
+        raise ConfigurationError("gains must be a walktune.Gains")
+    settings = settings or ControllerSettings()
+    criteria = criteria or FallCriteria()
+    model = robot.model
+    if perturbation is not None:
+        model = perturbation.apply_model(robot)  # type: ignore[attr-defined]
+    data = mujoco.MjData(model)
+    data.qpos[:] = robot.stance_qpos
+    data.ctrl[robot.actuator_indices] = robot.stance_qpos[robot.qpos_indices]
+    mujoco.mj_forward(model, data)
+
+    feet_xy = data.site_xpos[robot.foot_site_ids][:, :2].copy()
+    plan = WalkingPlan(spec, feet_xy, float(data.subtree_com[0][2]), GRAVITY_MPS2)
+    controller = WalkingController(robot, gains, plan, robot.stance_qpos, settings)
+    dt_ctrl = settings.control_period_s
+    n_sub = max(1, int(round(dt_ctrl / model.opt.timestep)))
+    n_ticks = int(round(duration_s / dt_ctrl))
+    min_base_z = criteria.min_base_height_fraction * robot.stance_qpos[2]
+    log = SignalLog(n_ticks) if log_signals else None
+    act = robot.actuator_indices
+    com_start = data.subtree_com[0][:2].copy()
+    torque_norm_sum = 0.0
+    failure, detail = Failure.NONE, ""
+    walked = duration_s
+    ticks_done = 0
+    for tick in range(n_ticks):
+        t = tick * dt_ctrl
+        measurement = measure(robot, data)
+        if perturbation is not None:
+            measurement = perturbation.corrupt(measurement, t)  # type: ignore[attr-defined]
+        try:
+            joints = controller.update(measurement)
+        except IkFailure as exc:
+            failure, detail, walked = Failure.IK_FAILED, str(exc), t
+            break
+        except WalktuneError as exc:  # the MPC layer raises MpcFailure
+            failure, detail, walked = Failure.MPC_FAILED, str(exc), t
+            break
+        if perturbation is not None:
+            perturbation.before_step(data, t)  # type: ignore[attr-defined]
+        data.ctrl[act] = joints
+        mujoco.mj_step(model, data, nstep=n_sub)
+        torque_norm_sum += float(np.linalg.norm(data.actuator_force))
+        ticks_done += 1
+        if log is not None:
+            log.record(tick, t, data, robot, measurement, controller)
+        failure, detail = _check_fall(robot, data, criteria, min_base_z)
+        if failure is not Failure.NONE:
+            walked = t + dt_ctrl
+            break
+    distance = float(np.linalg.norm(data.subtree_com[0][:2] - com_start)) if np.all(np.isfinite(data.qpos)) else 0.0
+    return EpisodeResult(
+        success=failure is Failure.NONE,
+        walked_time_s=float(walked if failure is not Failure.NONE else duration_s),
+        duration_s=duration_s,
+        failure=failure,
+        failure_detail=detail,
+        distance_m=distance,
+        mean_torque_norm_nm=torque_norm_sum / max(ticks_done, 1),
+        wall_time_s=time.perf_counter() - wall_start,
+        signals=log.arrays() if log is not None else None,
+    )

@@ -1,0 +1,60 @@
+"""Per-tick signals of an episode (references and measurements), recorded on request only."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from walktune.control.measurement import Measurement
+from walktune.robot.model import Robot
+
+_FIELDS = {
+    "time_s": 1, "com_m": 3, "com_ref_m": 3, "zmp_m": 2, "zmp_ref_m": 2,
+    "angular_momentum": 3, "angular_momentum_ref": 3, "left_foot_m": 3, "right_foot_m": 3,
+    "left_foot_ref_m": 3, "right_foot_ref_m": 3, "foot_forces_n": 6, "base_m": 3, "joint_torques_nm": 0,
+}
+
+
+class SignalLog:
+    def __init__(self, n_ticks: int) -> None:
+        self._n = 0
+        self._buffers: dict[str, np.ndarray] = {}
+        self._capacity = n_ticks
+
+    def _buffer(self, name: str, width: int) -> np.ndarray:
+        if name not in self._buffers:
+            self._buffers[name] = np.full((self._capacity, width), np.nan)
+        return self._buffers[name]
+
+    def record(self, tick: int, t: float, data: mujoco.MjData, robot: Robot, measurement: Measurement, controller) -> None:  # noqa: ANN001
+        refs = controller.references
+        values = {
+            "time_s": [t],
+            "com_m": measurement.com_m,
+            "com_ref_m": refs.com_m,
+            "zmp_m": measurement.zmp_m if measurement.zmp_m is not None else [np.nan, np.nan],
+            "zmp_ref_m": refs.zmp_m,
+            "angular_momentum": measurement.angular_momentum,
+            "angular_momentum_ref": refs.angular_momentum,
+            "left_foot_m": data.site_xpos[robot.foot_site_ids[0]],
+            "right_foot_m": data.site_xpos[robot.foot_site_ids[1]],
+            "left_foot_ref_m": controller.plan.foot(0, t).position_m,
+            "right_foot_ref_m": controller.plan.foot(1, t).position_m,
+            "foot_forces_n": measurement.foot_forces_n.ravel(),
+            "base_m": data.qpos[0:3],
+            "joint_torques_nm": data.actuator_force,
+        }
+        for name, value in values.items():
+            value = np.asarray(value, dtype=float).ravel()
+            self._buffer(name, value.size)[tick] = value
+        self._n = tick + 1
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = {}
+        for name, buffer in self._buffers.items():
+            array = buffer[: self._n]
+            out[name] = array[:, 0] if array.shape[1] == 1 else array
+        return out
+
+
+__all__ = ["SignalLog", "_FIELDS"]

@@ -1,0 +1,44 @@
+"""Sensor readings from the MuJoCo state: foot FT wrenches, measured ZMP, centroidal quantities."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from walktune.control.measurement import Measurement
+from walktune.control.zmp import zmp_from_wrenches
+from walktune.robot.model import Robot
+
+CONTACT_FORCE_THRESHOLD_N = 10.0
+
+
+def foot_wrenches(robot: Robot, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sensor points (2,3), ground-reaction forces (2,3) and torques about the sensor (2,3), world.
+
+    MuJoCo's force/torque sensors give the wrench the leg above exerts on the foot, in the sensor
+    site's frame; with the foot's small mass neglected, the ground reaction is its opposite.
+    """
+    points = data.site_xpos[robot.ft_site_ids]
+    forces = np.empty((2, 3))
+    torques = np.empty((2, 3))
+    for i in range(2):
+        rotation = data.site_xmat[robot.ft_site_ids[i]].reshape(3, 3)
+        fa, ta = robot.ft_force_adr[i], robot.ft_torque_adr[i]
+        forces[i] = -(rotation @ data.sensordata[fa : fa + 3])
+        torques[i] = -(rotation @ data.sensordata[ta : ta + 3])
+    return points, forces, torques
+
+
+def measure(robot: Robot, data: mujoco.MjData) -> Measurement:
+    mujoco.mj_subtreeVel(robot.model, data)
+    points, forces, torques = foot_wrenches(robot, data)
+    loaded = forces[:, 2] > CONTACT_FORCE_THRESHOLD_N
+    zmp = zmp_from_wrenches(points[loaded], forces[loaded], torques[loaded]) if loaded.any() else None
+    return Measurement(
+        time_s=float(data.time),
+        com_m=data.subtree_com[0].copy(),
+        com_velocity_mps=data.subtree_linvel[0].copy(),
+        angular_momentum=data.subtree_angmom[0].copy(),
+        zmp_m=zmp,
+        foot_forces_n=forces,
+    )
