@@ -28,7 +28,7 @@ class ControllerSettings:
     mpc_period_s: float = 0.1
     use_mpc: bool = True
     # The MPC starts each solve from the measured CoM state (True) or from its own integrated state.
-    mpc_measured_state: bool = True
+    mpc_measured_state: bool = False
     # Footholds the MPC moves stop moving once the swing is this far along.
     foothold_freeze_fraction: float = 0.6
 

@@ -1,0 +1,119 @@
+"""Glue between the walking plan and the centroidal MPC: builds each solve's contact schedule and
+references from the plan, and turns the solution into the CoM, velocity and ZMP references the
+ZMP-CoM layer tracks until the next solve.
+
+Between solves the reference is the centroidal dynamics under the first-knot forces, integrated
+exactly (constant force over the 100 ms period, as in the MPC's own discretisation):
+c(tau) = c0 + v0 tau + a tau^2 / 2 with a = g + F/m. The desired ZMP is the ZMP of those forces.
+Foothold offsets the MPC chooses retarget the swing foot's landing until the swing is
+``foothold_freeze_fraction`` along; after that the landing is fixed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from walktune.control.centroidal_mpc import (
+    CentroidalMPC,
+    CentroidalState,
+    ContactSchedule,
+    MpcSettings,
+    MpcWeights,
+)
+from walktune.control.measurement import Measurement
+from walktune.control.zmp import zmp_from_point_forces
+from walktune.gains import Gains
+from walktune.planning.plan import WalkingPlan
+from walktune.robot.model import Robot
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+class MpcLayer:
+    def __init__(self, robot: Robot, gains: Gains, plan: WalkingPlan, settings, mpc_settings: MpcSettings | None = None) -> None:  # noqa: ANN001
+        self.plan = plan
+        self.settings = settings
+        self.mpc_settings = mpc_settings or MpcSettings()
+        self.mass_kg = robot.mass_kg
+        self.mpc = CentroidalMPC(robot.mass_kg, robot.corner_offsets_m(), self.mpc_settings, MpcWeights.from_gains(gains))
+        self.n = self.mpc_settings.horizon_knots
+        self.dt = self.mpc_settings.sampling_time_s
+        self._t0 = 0.0
+        self._c0 = np.zeros(3)
+        self._v0 = np.zeros(3)
+        self._acc = np.zeros(3)
+        self._zmp = np.zeros(2)
+        self._angular = np.zeros((2, 3))
+        self.last_solution = None
+
+    def _schedule(self, t: float) -> ContactSchedule:
+        plan, n, dt = self.plan, self.n, self.dt
+        active = np.zeros((n, 2), dtype=bool)
+        position = np.zeros((n, 2, 3))
+        yaw = np.zeros((n, 2))
+        adjustable = np.zeros((n, 2), dtype=bool)
+        next_steps = []
+        for foot in (0, 1):
+            step = plan.next_step(foot, t)
+            if step is not None and t > step.lift_s:
+                progress = (t - step.lift_s) / (step.land_s - step.lift_s)
+                if progress >= self.settings.foothold_freeze_fraction:
+                    step = None
+            next_steps.append(step)
+        for k in range(n):
+            tk = t + (k + 0.5) * dt
+            for foot in (0, 1):
+                active[k, foot] = plan.in_contact(foot, tk)
+                xy, heading = plan.contact_xy_yaw(foot, tk)
+                step = next_steps[foot]
+                if step is not None and active[k, foot] and tk > step.land_s and (k > 0 or not active[0, foot]):
+                    following = plan.next_step(foot, step.land_s + 1e-6)
+                    if following is None or tk < following.lift_s:
+                        adjustable[k, foot] = True
+                        xy = step.target_xy_m  # nominal: the MPC returns the offset from it
+                position[k, foot, :2] = xy
+                yaw[k, foot] = heading
+        # keep the adjustable run contiguous (the schedule checks it)
+        for foot in (0, 1):
+            knots = np.flatnonzero(adjustable[:, foot])
+            if knots.size:
+                adjustable[knots[0] :, foot] &= np.cumprod(adjustable[knots[0] :, foot]).astype(bool)
+        self._next_steps = next_steps
+        return ContactSchedule(active, position, yaw, adjustable)
+
+    def solve(self, t: float, measurement: Measurement) -> None:
+        """Plan from the state at time t; raises MpcFailure."""
+        if self.settings.mpc_measured_state or self.last_solution is None:
+            state = CentroidalState(measurement.com_m, measurement.com_velocity_mps, measurement.angular_momentum)
+        else:
+            c, v = self._integrated(t)
+            state = CentroidalState(c, v, self.last_solution.angular_momentum[1])
+        times = t + self.dt * np.arange(self.n + 1)
+        refs = [self.plan.com(tk) for tk in times]
+        com_ref = np.array([r[0] for r in refs])
+        vel_ref = np.array([r[1] for r in refs])
+        schedule = self._schedule(t)
+        solution = self.mpc.solve(state, com_ref, vel_ref, schedule)
+        for foot in (0, 1):
+            step = self._next_steps[foot]
+            if step is not None and schedule.adjustable[:, foot].any():
+                self.plan.offsets_m[step.index] = solution.foothold_offset_m[foot]
+        forces = solution.forces_n[0]
+        self._t0 = t
+        self._c0 = state.com_m.copy()
+        self._v0 = state.com_velocity_mps.copy()
+        self._acc = GRAVITY + forces.reshape(-1, 3).sum(axis=0) / self.mass_kg
+        zmp = zmp_from_point_forces(solution.corner_positions_m[0], forces)
+        self._zmp = zmp if zmp is not None else self.plan.zmp(t)
+        self._angular = solution.angular_momentum[:2].copy()
+        self.last_solution = solution
+
+    def _integrated(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        tau = t - self._t0
+        return self._c0 + self._v0 * tau + 0.5 * self._acc * tau * tau, self._v0 + self._acc * tau
+
+    def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """CoM (3,), CoM velocity (3,), desired ZMP (2,), angular momentum (3,) at time t."""
+        c, v = self._integrated(t)
+        a = min(max((t - self._t0) / self.dt, 0.0), 1.0)
+        return c, v, self._zmp, (1 - a) * self._angular[0] + a * self._angular[1]
