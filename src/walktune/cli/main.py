@@ -26,6 +26,18 @@ app = typer.Typer(
 F = TypeVar("F", bound=Callable[..., Any])
 
 
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+) -> None:
+    """Keeps `walktune` a command group even while only one subcommand is installed."""
+    if version:
+        from walktune import __version__
+
+        typer.echo(__version__)
+        raise typer.Exit()
+
+
 def fail(message: str) -> None:
     """Print one line and exit 2 (bad input)."""
     typer.echo(f"walktune: error: {message}", err=True)

@@ -408,7 +408,8 @@ class CentroidalQp:
                 for a in range(3):
                     idx = [self.u_index(k, f, c, a) for c in range(4)]
                     block = w.w_force * (sym / self.sym_scale**2 + s.even_split_ratio * np.eye(4))
-                    block += np.eye(4) * rate[a] * (2.0 if k < n - 1 else 1.0)  # (u_k - u_{k-1}) and (u_{k+1} - u_k)
+                    # (u_k - u_{k-1}) for k >= 1 and (u_{k+1} - u_k) for k <= N-2; the k = 0 link is added below
+                    block += np.eye(4) * rate[a] * ((k > 0) + (k < n - 1))
                     H[np.ix_(idx, idx)] = block
                     if k < n - 1:
                         for c in range(4):

@@ -15,3 +15,6 @@ class Measurement:
     angular_momentum: np.ndarray  # (3,) about the CoM, kg m^2/s
     zmp_m: np.ndarray | None  # (2,) from the foot FT sensors; None when no foot carries load
     foot_forces_n: np.ndarray  # (2, 3) ground reaction force on each foot, world
+    torso_rotation: np.ndarray | None = None  # (3, 3) world, from the IMU / base estimator
+    torso_height_m: float | None = None
+    pelvis_rotation: np.ndarray | None = None  # (3, 3)

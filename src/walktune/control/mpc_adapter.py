@@ -83,8 +83,10 @@ class MpcLayer:
 
     def solve(self, t: float, measurement: Measurement) -> None:
         """Plan from the state at time t; raises MpcFailure."""
-        if self.settings.mpc_measured_state or self.last_solution is None:
+        if self.settings.mpc_measured_state:
             state = CentroidalState(measurement.com_m, measurement.com_velocity_mps, measurement.angular_momentum)
+        elif self.last_solution is None:  # episodes start at rest
+            state = CentroidalState(measurement.com_m, np.zeros(3), np.zeros(3))
         else:
             c, v = self._integrated(t)
             state = CentroidalState(c, v, self.last_solution.angular_momentum[1])

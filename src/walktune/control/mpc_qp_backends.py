@@ -63,7 +63,7 @@ class OsqpBackend(_Backend):
         if self._solver is None:
             self._solver = osqp.OSQP()
             self._solver.setup(P=data.P, q=data.q, A=data.A, l=data.l, u=data.u, eps_abs=self.settings.eps_abs,
-                               eps_rel=0.0, max_iter=self.settings.max_iterations, polish=False, verbose=False,
+                               eps_rel=0.0, max_iter=self.settings.max_iterations, polishing=False, verbose=False,
                                warm_starting=True, check_termination=10)
         else:
             self._solver.update(q=data.q, l=data.l, u=data.u, Px=data.P.data, Ax=data.A.data)

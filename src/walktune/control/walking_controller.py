@@ -29,6 +29,8 @@ class ControllerSettings:
     use_mpc: bool = True
     # The MPC starts each solve from the measured CoM state (True) or from its own integrated state.
     mpc_measured_state: bool = False
+    # The QP's CoM and torso errors use the measured state (True) or the QP's own state.
+    qp_measured_feedback: bool = True
     # Footholds the MPC moves stop moving once the swing is this far along.
     foothold_freeze_fraction: float = 0.6
 
@@ -95,7 +97,8 @@ class WalkingController:
             posture = posture.copy()
             for index, offset in zip(self._arm_pitch, swing):
                 posture[index] += offset
-        joints = self.qp.step(dt, command, (feet[0], feet[1]), self.plan.heading(t), posture)
+        joints = self.qp.step(dt, command, (feet[0], feet[1]), self.plan.heading(t), posture,
+                              measurement if self.settings.qp_measured_feedback else None)
         self.references = ControllerReferences(com_ref, com_vel_ref, zmp_ref, command, ang_mom)
         self._tick += 1
         return joints

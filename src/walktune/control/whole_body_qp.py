@@ -19,6 +19,7 @@ import daqp
 import mujoco
 import numpy as np
 
+from walktune.control.measurement import Measurement
 from walktune.errors import WalktuneError
 from walktune.robot.model import Robot
 from walktune.robot.stance import rotation_error
@@ -121,16 +122,25 @@ class WholeBodyQP:
         feet: tuple[FootTarget, FootTarget],
         heading_rad: float,
         posture_rad: np.ndarray,
+        measured: Measurement | None = None,
     ) -> np.ndarray:
-        """Solve one QP, integrate the state over dt_s, return the joint position references."""
+        """Solve one QP, integrate the state over dt_s, return the joint position references.
+
+        With ``measured``, the CoM and torso errors are taken from the measured state (the paper's
+        v*_CoM = xdot* - K_CoM (x - x*) with x the measured CoM); otherwise from the QP's own state.
+        """
         g = self.gains
         m, d, robot = self.model, self.data, self.robot
+        com_xy = self.com_m[:2] if measured is None else measured.com_m[:2]
+        torso_rotation = d.xmat[robot.torso_body_id].reshape(3, 3) if measured is None else measured.torso_rotation
+        pelvis_rotation = d.xmat[robot.pelvis_body_id].reshape(3, 3) if measured is None else measured.pelvis_rotation
+        torso_height = d.xpos[robot.torso_body_id][2] if measured is None else measured.torso_height_m
         # --- equality constraints: CoM xy and both feet ------------------------------------
         mujoco.mj_jacSubtreeCom(m, d, self._jac_com, 0)
         a_eq = self._a_eq
         b_eq = np.empty(14)
         a_eq[0:2] = self._jac_com[0:2]
-        b_eq[0:2] = com_velocity_xy_mps - g.k_com_per_s * (self.com_m[:2] - self.com_integral_xy_m)
+        b_eq[0:2] = com_velocity_xy_mps - g.k_com_per_s * (com_xy - self.com_integral_xy_m)
         for i, target in enumerate(feet):
             site = robot.foot_site_ids[i]
             mujoco.mj_jacSite(m, d, self._jacp, self._jacr, site)
@@ -146,12 +156,12 @@ class WholeBodyQP:
         rows, targets = [], []
         mujoco.mj_jacBody(m, d, self._jacp, self._jacr, robot.torso_body_id)
         rows.append(self._jacp[2:3].copy())
-        targets.append([-g.k_torso_height_per_s * (d.xpos[robot.torso_body_id][2] - self.torso_height_m)])
+        targets.append([-g.k_torso_height_per_s * (torso_height - self.torso_height_m)])
         rows.append(self._jacr.copy())
-        targets.append(g.k_torso_angular_per_s * rotation_error(d.xmat[robot.torso_body_id].reshape(3, 3), heading @ self._torso_rest))
+        targets.append(g.k_torso_angular_per_s * rotation_error(torso_rotation, heading @ self._torso_rest))
         mujoco.mj_jacBody(m, d, self._jacp, self._jacr, robot.pelvis_body_id)
         rows.append(self._jacr.copy())
-        targets.append(g.k_torso_angular_per_s * rotation_error(d.xmat[robot.pelvis_body_id].reshape(3, 3), heading @ self._pelvis_rest))
+        targets.append(g.k_torso_angular_per_s * rotation_error(pelvis_rotation, heading @ self._pelvis_rest))
         a_task = np.vstack(rows)
         b_task = np.concatenate(targets)
         hessian = TORSO_WEIGHT * (a_task.T @ a_task)

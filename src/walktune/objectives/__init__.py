@@ -1,11 +1,12 @@
 """The paper's objectives, to be maximised.
 
 G1 = 1 / (t* - t) and G2 = 1 / (W1 (t* - t) + W2 ||tau_mean||), with t the walked time and t* the
-trajectory duration. A complete walk makes t* - t zero; the paper's code turned that into a
-floating-point artefact (4.85e15). Here the remaining time is floored at ``MIN_REMAINING_TIME_S``
-(one 10 ms control period), so a complete walk has the finite, documented
-G1 = 1 / 0.01 = 100 and G2 = 1 / (W1 * 0.01 + W2 ||tau||): every complete walk ties under G1 and
-is ranked by its torque under G2.
+trajectory duration. A complete walk makes t* - t zero; the paper's code used t* = T + dt_sim
+(dt_sim = 2 ms) and accumulated time in floating point, which turned a complete walk into
+1 / 2e-13 = 4.85e15. Here the remaining time is floored at ``MIN_REMAINING_TIME_S`` = 2 ms (the
+paper's dt_sim, without the artefact), so a complete walk has the finite, documented
+G1 = 1 / 0.002 = 500 and G2 = 1 / (W1 * 0.002 + W2 ||tau||) (about 4.5 for iCub): every complete
+walk ties under G1 and is ranked by its torque under G2.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from walktune.simulation.result import EpisodeResult
 
 W1 = 100.0
 W2 = 0.001
-MIN_REMAINING_TIME_S = 0.01
+MIN_REMAINING_TIME_S = 0.002
 
 
 def _remaining_time_s(result: EpisodeResult) -> float:

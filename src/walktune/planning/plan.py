@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import bisect
+
 import numpy as np
 
 from walktune.planning.com_reference import lipm_com_reference
@@ -42,6 +44,8 @@ class WalkingPlan:
         self.footsteps: list[Footstep] = plan_footsteps(spec, width, origin)
         self.initial_feet_xy_m = np.array(initial_feet_xy_m, dtype=float)
         self.initial_yaw_rad = np.zeros(2)
+        self._steps_of_foot = [[s for s in self.footsteps if s.foot == f] for f in (0, 1)]
+        self._lifts_of_foot = [[s.lift_s for s in steps] for steps in self._steps_of_foot]
         self.offsets_m = np.zeros((len(self.footsteps), 2))
         self.horizon_end_s = spec.duration_s + PLAN_MARGIN_S
         self.times_s = np.arange(0.0, self.horizon_end_s + 1e-9, PLAN_DT_S)
@@ -52,22 +56,25 @@ class WalkingPlan:
     # --- footholds ------------------------------------------------------------------------------
     def _stance_before(self, foot: int, t: float) -> tuple[np.ndarray, float, Footstep | None]:
         """Where ``foot`` stands (or last stood) at time t, and its current swing if any."""
-        xy, yaw = self.initial_feet_xy_m[foot], 0.0
-        for step in self.footsteps:
-            if step.foot != foot or step.lift_s > t:
-                continue
-            if t < step.land_s:
-                return xy, yaw, step
-            xy, yaw = self.target_xy(step), step.target_yaw_rad
-        return xy, yaw, None
+        steps = self._steps_of_foot[foot]
+        i = bisect.bisect_right(self._lifts_of_foot[foot], t)  # steps[:i] have lifted by t
+        if i == 0:
+            return self.initial_feet_xy_m[foot], 0.0, None
+        last = steps[i - 1]
+        if t < last.land_s:
+            if i == 1:
+                return self.initial_feet_xy_m[foot], 0.0, last
+            previous = steps[i - 2]
+            return self.target_xy(previous), previous.target_yaw_rad, last
+        return self.target_xy(last), last.target_yaw_rad, None
 
     def target_xy(self, step: Footstep) -> np.ndarray:
         return step.target_xy_m + self.offsets_m[step.index]
 
     def next_step(self, foot: int, t: float) -> Footstep | None:
         """The first swing of ``foot`` that has not landed by time t."""
-        for step in self.footsteps:
-            if step.foot == foot and step.land_s > t:
+        for step in self._steps_of_foot[foot]:
+            if step.land_s > t:
                 return step
         return None
 

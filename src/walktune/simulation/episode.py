@@ -94,9 +94,10 @@ def simulate(
     failure, detail = Failure.NONE, ""
     walked = duration_s
     ticks_done = 0
+    centroidal = log_signals or settings.mpc_measured_state
     for tick in range(n_ticks):
         t = tick * dt_ctrl
-        measurement = measure(robot, data)
+        measurement = measure(robot, data, centroidal)
         if perturbation is not None:
             measurement = perturbation.corrupt(measurement, t)  # type: ignore[attr-defined]
         try:

@@ -10,6 +10,8 @@ from walktune.control.zmp import zmp_from_wrenches
 from walktune.robot.model import Robot
 
 CONTACT_FORCE_THRESHOLD_N = 10.0
+_NAN3 = np.full(3, np.nan)
+_NAN3.setflags(write=False)
 
 
 def foot_wrenches(robot: Robot, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -29,16 +31,22 @@ def foot_wrenches(robot: Robot, data: mujoco.MjData) -> tuple[np.ndarray, np.nda
     return points, forces, torques
 
 
-def measure(robot: Robot, data: mujoco.MjData) -> Measurement:
-    mujoco.mj_subtreeVel(robot.model, data)
+def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measurement:
+    """``centroidal=False`` skips the CoM velocity and angular momentum (left as NaN): only the
+    MPC in measured-state mode and the signal log read them."""
+    if centroidal:
+        mujoco.mj_subtreeVel(robot.model, data)
     points, forces, torques = foot_wrenches(robot, data)
     loaded = forces[:, 2] > CONTACT_FORCE_THRESHOLD_N
     zmp = zmp_from_wrenches(points[loaded], forces[loaded], torques[loaded]) if loaded.any() else None
     return Measurement(
         time_s=float(data.time),
         com_m=data.subtree_com[0].copy(),
-        com_velocity_mps=data.subtree_linvel[0].copy(),
-        angular_momentum=data.subtree_angmom[0].copy(),
+        com_velocity_mps=data.subtree_linvel[0].copy() if centroidal else _NAN3,
+        angular_momentum=data.subtree_angmom[0].copy() if centroidal else _NAN3,
         zmp_m=zmp,
         foot_forces_n=forces,
+        torso_rotation=data.xmat[robot.torso_body_id].reshape(3, 3).copy(),
+        torso_height_m=float(data.xpos[robot.torso_body_id][2]),
+        pelvis_rotation=data.xmat[robot.pelvis_body_id].reshape(3, 3).copy(),
     )

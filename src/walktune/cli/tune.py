@@ -1,0 +1,223 @@
+"""`walktune tune`: run or resume a tuning study, with a progress bar; writes the best gains."""
+
+from __future__ import annotations
+
+import signal
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+from walktune.cli.main import app, handles_errors
+from walktune.errors import ConfigurationError
+from walktune.gains import GAIN_NAMES
+
+# --preset paper: the paper's experiment (population 100, 30k evaluations, 20 s walks, GA).
+PAPER_PRESET: dict[str, Any] = {"algorithm": "ga", "popsize": 100, "budget": 30000, "duration_s": 20.0}
+PAPER_OPTIONS: dict[str, dict[str, Any]] = {"cmaes": {"sigma0": 0.5}}  # scale=10 in nevergrad 1.0.12
+PRESETS = ("default", "paper")
+
+
+def _parse_value(text: str) -> Any:
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def _parse_options(items: list[str]) -> dict[str, Any]:
+    options = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ConfigurationError(f"--option expects KEY=VALUE, got {item!r}")
+        options[key.strip()] = _parse_value(value.strip())
+    return options
+
+
+def _parse_bounds(items: list[str]) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+    if not items:
+        return None
+    from walktune.gains import LOWER_BOUNDS, UPPER_BOUNDS
+
+    lower, upper = LOWER_BOUNDS.copy(), UPPER_BOUNDS.copy()
+    for item in items:
+        name, sep, rng = item.partition("=")
+        low_text, sep2, high_text = rng.partition(":")
+        if not (sep and sep2):
+            raise ConfigurationError(f"--bound expects NAME=LOW:HIGH, got {item!r}")
+        if name not in GAIN_NAMES:
+            raise ConfigurationError(f"--bound: unknown gain {name!r}; valid names: {', '.join(GAIN_NAMES)}")
+        try:
+            low, high = float(low_text), float(high_text)
+        except ValueError:
+            raise ConfigurationError(f"--bound {item!r}: LOW and HIGH must be numbers") from None
+        index = GAIN_NAMES.index(name)
+        lower[index], upper[index] = low, high
+    return tuple(map(float, lower)), tuple(map(float, upper))
+
+
+class _StopFlag:
+    """First SIGINT/SIGTERM asks the loop to stop after its current write; a second one aborts."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+
+    def __call__(self) -> bool:
+        return self.signal is not None
+
+    def handle(self, signum: int, frame: Any) -> None:
+        if self.signal is not None:
+            raise KeyboardInterrupt
+        self.signal = signum
+
+
+def _default_study_path(algorithm: str, objective: str, seed: int) -> Path:
+    return Path("studies") / f"{algorithm}-{objective}-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}.sqlite"
+
+
+@app.command()
+@handles_errors
+def tune(
+    study_argument: Optional[Path] = typer.Argument(None, metavar="[STUDY]", help="Study file (same as --study)."),
+    algo: Optional[str] = typer.Option(None, "--algo", help="Optimiser: ga, cmaes, de, es, random, cma-ipop, tpe, ngopt, zo \\[default: cma-ipop]."),
+    objective: Optional[str] = typer.Option(None, help="g1 or g2 \\[default: g2]."),
+    budget: Optional[int] = typer.Option(None, help="Evaluations in the whole study \\[default: 1000]."),
+    popsize: Optional[int] = typer.Option(None, help="Population / batch size \\[default: the algorithm's]."),
+    workers: Optional[int] = typer.Option(None, help="Parallel workers \\[default: all cores]."),
+    executor: str = typer.Option("process", help="process, serial or ray."),
+    address: Optional[str] = typer.Option(None, help="Ray cluster address (ray executor; none: a local Ray)."),
+    study: Optional[Path] = typer.Option(None, "--study", help="Study file \\[default: studies/<algo>-<objective>-seed<S>-<time>.sqlite]."),
+    seed: Optional[int] = typer.Option(None, help="Seed of the optimiser \\[default: 0]."),
+    duration: Optional[float] = typer.Option(None, help="Simulated seconds per walk \\[default: 20]."),
+    robot: Optional[str] = typer.Option(None, help="Robot profile \\[default: icub]."),
+    robot_model: Optional[str] = typer.Option(None, "--robot-model", help="Robot model file overriding the profile's."),
+    trajectory: Optional[str] = typer.Option(None, help="Trajectory name \\[default: forward]."),
+    bound: list[str] = typer.Option([], "--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable)."),
+    option: list[str] = typer.Option([], "--option", help="Algorithm option KEY=VALUE, e.g. sigma0=0.3 (repeatable)."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the study to its full budget."),
+    preset: Optional[str] = typer.Option(None, help="paper (pop 100, 30k evaluations, 20 s, GA) or default."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Best gains file \\[default: <study>.best.yaml]."),
+    export: bool = typer.Option(False, "--export", help="Also write <study>.csv and <study>.parquet at the end."),
+    problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
+    synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
+) -> None:
+    """Tune the 14 gains: run (or --resume) a study, then write the best gains file."""
+    from walktune.execution.tuning import StudySettings, run_study
+
+    if study_argument is not None and study is not None and study_argument != study:
+        raise ConfigurationError(f"two study files given: {study_argument} and --study {study}")
+    path = study_argument or study
+    if preset is not None and preset not in PRESETS:
+        raise ConfigurationError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+
+    # Only what was given explicitly; the preset fills what was not.
+    explicit: dict[str, Any] = {
+        k: v for k, v in {
+            "algorithm": algo, "objective": objective, "budget": budget, "popsize": popsize, "seed": seed,
+            "duration_s": duration, "robot": robot, "robot_model": robot_model, "trajectory": trajectory,
+        }.items() if v is not None
+    }
+    bounds = _parse_bounds(bound)
+    if bounds is not None:
+        explicit["lower"], explicit["upper"] = bounds
+    options = _parse_options(option)
+    if preset == "paper":
+        explicit = {**PAPER_PRESET, **explicit}
+        options = {**PAPER_OPTIONS.get(explicit["algorithm"], {}), **options}
+    if options:
+        explicit["options"] = options
+    if problem != "walk":
+        explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
+
+    if resume:
+        if path is None:
+            raise ConfigurationError("--resume needs the study file: walktune tune --resume STUDY")
+        settings = None
+    else:
+        settings = StudySettings(**explicit)
+        if path is None:
+            path = _default_study_path(settings.algorithm, settings.objective, settings.seed)
+
+    flag = _StopFlag()
+    previous = {s: signal.signal(s, flag.handle) for s in (signal.SIGINT, signal.SIGTERM)}
+    display = _ProgressDisplay()
+    try:
+        result = run_study(
+            path, settings, resume=resume, requested=explicit if resume else None, executor=executor,
+            workers=workers, address=address, on_progress=display.update, on_start=display.start,
+            should_stop=flag,
+        )
+    finally:
+        display.stop()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+    typer.echo(f"study: {result.path} ({result.done}/{result.budget} evaluations, {result.status})")
+    if result.best is not None:
+        b = result.best
+        typer.echo(
+            f"best: evaluation {b['eval_id']}, score {b['score']:.6g}, walked {b['walked_time_s']:.2f}/"
+            f"{b['duration_s']:.0f} s ({'complete walk' if b['success'] else b['failure']})"
+        )
+    if result.status == "interrupted":
+        typer.echo(f"interrupted: every finished evaluation is saved; continue with: walktune tune --resume {result.path}", err=True)
+        raise typer.Exit(code=130 if flag.signal in (None, signal.SIGINT) else 128 + int(flag.signal))
+    if result.best_gains is not None:
+        gains_path = out or Path(str(result.path) + ".best.yaml")
+        result.best_gains.save(gains_path)
+        typer.echo(f"best gains written to {gains_path}")
+    if export:
+        from walktune.storage import export_study
+
+        for written in export_study(result.path):
+            typer.echo(f"exported {written}")
+
+
+class _ProgressDisplay:
+    """A rich progress bar on stderr: evaluations done, best score and its walked time, rate."""
+
+    def __init__(self) -> None:
+        self._progress: Any = None
+        self._task: Any = None
+
+    def start(self, settings: Any, done: int) -> None:
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        console = Console(stderr=True)
+        typer.echo(
+            f"{settings.algorithm} on {settings.objective}, {settings.budget} evaluations "
+            f"(popsize {settings.popsize}, seed {settings.seed}), {settings.duration_s:g} s walks"
+            + (f"; resuming at {done}" if done else ""),
+            err=True,
+        )
+        self._progress = Progress(
+            TextColumn("[bold]tune"), BarColumn(), MofNCompleteColumn(),
+            TextColumn("best {task.fields[best]}"), TextColumn("{task.fields[rate]}"),
+            TimeElapsedColumn(), TimeRemainingColumn(),
+            console=console, disable=not console.is_terminal,
+        )
+        self._task = self._progress.add_task("tune", total=settings.budget, completed=done, best="-", rate="")
+        self._progress.start()
+
+    def update(self, progress: Any) -> None:
+        if self._progress is None:
+            return
+        best = "-"
+        if progress.best_score is not None:
+            best = f"{progress.best_score:.4g} (walked {progress.best_walked_time_s:.1f} s{', complete' if progress.best_success else ''})"
+        self._progress.update(
+            self._task, completed=progress.done, best=best, rate=f"{progress.evaluations_per_s:.2f} eval/s"
+        )
+
+    def stop(self) -> None:
+        if self._progress is not None:
+            self._progress.stop()
+            self._progress = None
+
+
+__all__ = ["tune"]
