@@ -7,7 +7,6 @@ exit code 2; `--debug` (or WALKTUNE_DEBUG=1) shows the traceback instead.
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Callable
 from functools import wraps
 from typing import Any, TypeVar
@@ -77,6 +76,3 @@ _register()
 def main() -> None:  # pragma: no cover - console entry
     app()
 
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(app())
