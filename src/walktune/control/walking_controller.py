@@ -7,6 +7,7 @@ first-knot forces; the desired ZMP is the ZMP of those forces.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,6 +72,7 @@ class WalkingController:
 
             self.mpc = MpcLayer(robot, gains, plan, self.settings)
         self.references: ControllerReferences | None = None
+        self.timings_s = {"mpc": 0.0, "qp": 0.0}
 
     def update(self, measurement: Measurement) -> np.ndarray:
         """One control tick: joint position references (n_joints,) in rad."""
@@ -78,7 +80,9 @@ class WalkingController:
         dt = self.settings.control_period_s
         if self.mpc is not None:
             if self._tick % self._ticks_per_mpc == 0:
+                start = time.perf_counter()
                 self.mpc.solve(t, measurement)
+                self.timings_s["mpc"] += time.perf_counter() - start
             com_ref, com_vel_ref, zmp_ref, ang_mom = self.mpc.reference(t)
         else:
             com_ref, com_vel_ref = self.plan.com(t)
@@ -97,8 +101,10 @@ class WalkingController:
             posture = posture.copy()
             for index, offset in zip(self._arm_pitch, swing):
                 posture[index] += offset
+        start = time.perf_counter()
         joints = self.qp.step(dt, command, (feet[0], feet[1]), self.plan.heading(t), posture,
                               measurement if self.settings.qp_measured_feedback else None)
+        self.timings_s["qp"] += time.perf_counter() - start
         self.references = ControllerReferences(com_ref, com_vel_ref, zmp_ref, command, ang_mom)
         self._tick += 1
         return joints

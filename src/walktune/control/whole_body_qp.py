@@ -83,6 +83,12 @@ class WholeBodyQP:
         self._sense = np.zeros(nv + 14, dtype=np.int32)
         self._sense[nv:] = 5  # equalities
         self._a_eq = np.zeros((14, nv))
+        self._b_eq = np.zeros(14)
+        self._a_task = np.zeros((9, nv))
+        self._b_task = np.zeros(9)
+        self._task_weight = TORSO_WEIGHT * np.array([0, 0, 1, 1, 1, 1, 1, 1, 1], dtype=float)
+        self._posture_velocity = np.zeros(nv)
+        self._diagonal = np.diag_indices(nv)
         self._posture_weight = np.zeros(nv)
         self._posture_weight[self._joint_dofs] = POSTURE_WEIGHT
         self.reset(qpos)
@@ -136,39 +142,34 @@ class WholeBodyQP:
         pelvis_rotation = d.xmat[robot.pelvis_body_id].reshape(3, 3) if measured is None else measured.pelvis_rotation
         torso_height = d.xpos[robot.torso_body_id][2] if measured is None else measured.torso_height_m
         # --- equality constraints: CoM xy and both feet ------------------------------------
+        # Jacobians are written straight into preallocated rows (contiguous (3, nv) views).
         mujoco.mj_jacSubtreeCom(m, d, self._jac_com, 0)
-        a_eq = self._a_eq
-        b_eq = np.empty(14)
+        a_eq, b_eq = self._a_eq, self._b_eq
         a_eq[0:2] = self._jac_com[0:2]
         b_eq[0:2] = com_velocity_xy_mps - g.k_com_per_s * (com_xy - self.com_integral_xy_m)
         for i, target in enumerate(feet):
             site = robot.foot_site_ids[i]
-            mujoco.mj_jacSite(m, d, self._jacp, self._jacr, site)
             row = 2 + 6 * i
-            a_eq[row : row + 3] = self._jacp
-            a_eq[row + 3 : row + 6] = self._jacr
+            mujoco.mj_jacSite(m, d, a_eq[row : row + 3], a_eq[row + 3 : row + 6], site)
             b_eq[row : row + 3] = target.velocity_mps - g.k_foot_linear_per_s * (d.site_xpos[site] - target.position_m)
             b_eq[row + 3 : row + 6] = target.angular_velocity_radps + g.k_foot_angular_per_s * rotation_error(
                 d.site_xmat[site].reshape(3, 3), target.rotation
             )
         # --- weighted tasks: torso height and orientation, pelvis orientation, posture -----
+        # rows 0-2 torso position (only z weighted), 3-5 torso rotation, 6-8 pelvis rotation
         heading = yaw_rotation(heading_rad)
-        rows, targets = [], []
-        mujoco.mj_jacBody(m, d, self._jacp, self._jacr, robot.torso_body_id)
-        rows.append(self._jacp[2:3].copy())
-        targets.append([-g.k_torso_height_per_s * (torso_height - self.torso_height_m)])
-        rows.append(self._jacr.copy())
-        targets.append(g.k_torso_angular_per_s * rotation_error(torso_rotation, heading @ self._torso_rest))
-        mujoco.mj_jacBody(m, d, self._jacp, self._jacr, robot.pelvis_body_id)
-        rows.append(self._jacr.copy())
-        targets.append(g.k_torso_angular_per_s * rotation_error(pelvis_rotation, heading @ self._pelvis_rest))
-        a_task = np.vstack(rows)
-        b_task = np.concatenate(targets)
-        hessian = TORSO_WEIGHT * (a_task.T @ a_task)
-        gradient = -TORSO_WEIGHT * (a_task.T @ b_task)
-        posture_velocity = np.zeros(self.nv)
+        a_task, b_task = self._a_task, self._b_task
+        mujoco.mj_jacBody(m, d, a_task[0:3], a_task[3:6], robot.torso_body_id)
+        mujoco.mj_jacBody(m, d, self._jacp, a_task[6:9], robot.pelvis_body_id)
+        b_task[2] = -g.k_torso_height_per_s * (torso_height - self.torso_height_m)
+        b_task[3:6] = g.k_torso_angular_per_s * rotation_error(torso_rotation, heading @ self._torso_rest)
+        b_task[6:9] = g.k_torso_angular_per_s * rotation_error(pelvis_rotation, heading @ self._pelvis_rest)
+        weighted = a_task.T * self._task_weight  # (nv, 9)
+        hessian = weighted @ a_task
+        gradient = -(weighted @ b_task)
+        posture_velocity = self._posture_velocity
         posture_velocity[self._joint_dofs] = -POSTURE_GAIN_PER_S * (self.joint_positions_rad - posture_rad)
-        hessian[np.diag_indices(self.nv)] += self._posture_weight + REGULARISATION
+        hessian[self._diagonal] += self._posture_weight + REGULARISATION
         gradient -= self._posture_weight * posture_velocity
         upper = self._upper
         upper[self.nv :] = b_eq

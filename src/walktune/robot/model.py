@@ -42,6 +42,11 @@ class Robot:
     mass_kg: float
 
     @property
+    def ft_sensor_indices(self) -> np.ndarray:
+        """(12,) sensordata indices: left force, left torque, right force, right torque."""
+        return np.concatenate([np.arange(a, a + 3) for pair in zip(self.ft_force_adr, self.ft_torque_adr) for a in pair])
+
+    @property
     def name(self) -> str:
         return self.profile.name
 

@@ -30,9 +30,10 @@ class FallCriteria:
     max_tilt_rad: float = 0.6
 
 
-def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_base_z: float) -> tuple[Failure, str]:
+def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_base_z: float,
+                body_geoms: np.ndarray) -> tuple[Failure, str]:
     qpos = data.qpos
-    if not np.all(np.isfinite(qpos)):
+    if not np.isfinite(qpos).all():
         return Failure.NAN, "non-finite state"
     if qpos[2] < min_base_z:
         return Failure.BASE_TOO_LOW, f"base height {qpos[2]:.3f} m < {min_base_z:.3f} m"
@@ -43,10 +44,9 @@ def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_b
     ncon = data.ncon
     if ncon:
         geoms = data.contact.geom[:ncon]
-        floor, feet = robot.floor_geom_id, robot.foot_geom_ids
-        other = (geoms != floor) & (geoms != feet[0]) & (geoms != feet[1])
-        if other.any():
-            body = robot.model.geom_bodyid[geoms[other][0]]
+        touching = body_geoms[geoms]
+        if touching.any():
+            body = robot.model.geom_bodyid[geoms[touching][0]]
             return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
     return Failure.NONE, ""
 
@@ -91,12 +91,15 @@ def simulate(
     act = robot.actuator_indices
     com_start = data.subtree_com[0][:2].copy()
     torque_norm_sum = 0.0
+    body_geoms = np.ones(model.ngeom, dtype=bool)  # geoms other than the floor and the foot boxes
+    body_geoms[[robot.floor_geom_id, *robot.foot_geom_ids]] = False
     failure, detail = Failure.NONE, ""
     walked = duration_s
     ticks_done = 0
+    physics_s = 0.0
     centroidal = log_signals or settings.mpc_measured_state
     for tick in range(n_ticks):
-        t = tick * dt_ctrl
+        t = round(tick * dt_ctrl, 9)
         measurement = measure(robot, data, centroidal)
         if perturbation is not None:
             measurement = perturbation.corrupt(measurement, t)  # type: ignore[attr-defined]
@@ -111,14 +114,16 @@ def simulate(
         if perturbation is not None:
             perturbation.before_step(data, t)  # type: ignore[attr-defined]
         data.ctrl[act] = joints
+        physics_start = time.perf_counter()
         mujoco.mj_step(model, data, nstep=n_sub)
+        physics_s += time.perf_counter() - physics_start
         torque_norm_sum += float(np.linalg.norm(data.actuator_force))
         ticks_done += 1
         if log is not None:
             log.record(tick, t, data, robot, measurement, controller)
-        failure, detail = _check_fall(robot, data, criteria, min_base_z)
+        failure, detail = _check_fall(robot, data, criteria, min_base_z, body_geoms)
         if failure is not Failure.NONE:
-            walked = t + dt_ctrl
+            walked = round(t + dt_ctrl, 9)
             break
     distance = float(np.linalg.norm(data.subtree_com[0][:2] - com_start)) if np.all(np.isfinite(data.qpos)) else 0.0
     return EpisodeResult(
@@ -131,4 +136,5 @@ def simulate(
         mean_torque_norm_nm=torque_norm_sum / max(ticks_done, 1),
         wall_time_s=time.perf_counter() - wall_start,
         signals=log.arrays() if log is not None else None,
+        timings_s=controller.timings_s | {"physics": physics_s},
     )

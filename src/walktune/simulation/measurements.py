@@ -21,13 +21,10 @@ def foot_wrenches(robot: Robot, data: mujoco.MjData) -> tuple[np.ndarray, np.nda
     site's frame; with the foot's small mass neglected, the ground reaction is its opposite.
     """
     points = data.site_xpos[robot.ft_site_ids]
-    forces = np.empty((2, 3))
-    torques = np.empty((2, 3))
-    for i in range(2):
-        rotation = data.site_xmat[robot.ft_site_ids[i]].reshape(3, 3)
-        fa, ta = robot.ft_force_adr[i], robot.ft_torque_adr[i]
-        forces[i] = -(rotation @ data.sensordata[fa : fa + 3])
-        torques[i] = -(rotation @ data.sensordata[ta : ta + 3])
+    rotations = data.site_xmat[robot.ft_site_ids].reshape(2, 3, 3)
+    sensed = data.sensordata[robot.ft_sensor_indices].reshape(2, 2, 3, 1)  # foot, (force, torque), xyz
+    forces = -(rotations @ sensed[:, 0])[..., 0]
+    torques = -(rotations @ sensed[:, 1])[..., 0]
     return points, forces, torques
 
 

@@ -34,6 +34,8 @@ class EpisodeResult:
     wall_time_s: float
     failure_detail: str = ""
     signals: dict[str, np.ndarray] | None = field(default=None, repr=False, compare=False)
+    # wall seconds spent in each part: "mpc", "qp", "physics" (the rest is glue and sensing)
+    timings_s: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (signals left out)."""
