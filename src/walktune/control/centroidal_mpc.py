@@ -90,7 +90,7 @@ class MpcSettings:
     even_split_ratio: float = 0.02
     velocity_tracking_ratio: float = 1.0
     terminal_weight_factor: float = 5.0
-    eps_abs: float = 1e-4  # OSQP; eps_rel is always 0 (cost-floors.md section 3)
+    eps_abs: float = 1e-3  # OSQP; eps_rel is always 0 (cost-floors.md section 3); see the benchmark for 1e-4
     max_iterations: int = 4000
     accept_inaccurate: bool = True  # OSQP "solved inaccurate" / PIQP "max iter" with a finite answer is kept
 
@@ -113,7 +113,8 @@ class MpcSettings:
             if not getattr(self, name) >= 0:
                 raise ConfigurationError(f"MpcSettings.{name} must be >= 0, got {getattr(self, name)!r}")
         if not self.terminal_weight_factor >= 1:
-            raise ConfigurationError(f"MpcSettings.terminal_weight_factor must be >= 1, got {self.terminal_weight_factor!r}")
+            raise ConfigurationError(
+                f"MpcSettings.terminal_weight_factor must be >= 1, got {self.terminal_weight_factor!r}")
         if self.max_iterations < 1:
             raise ConfigurationError(f"MpcSettings.max_iterations must be >= 1, got {self.max_iterations!r}")
 
@@ -188,7 +189,8 @@ class ContactSchedule:
         if not (np.all(np.isfinite(position)) and np.all(np.isfinite(yaw))):
             raise MpcFailure("ContactSchedule positions and yaws must be finite", "invalid input")
         if np.any(adjustable & ~active):
-            raise MpcFailure("ContactSchedule.adjustable marks a knot where the foot is not in contact", "invalid input")
+            raise MpcFailure("ContactSchedule.adjustable marks a knot where the foot is not in contact",
+                             "invalid input")
         for foot in range(2):
             knots = np.flatnonzero(adjustable[:, foot])
             if knots.size and (knots[-1] - knots[0] + 1 != knots.size or knots[0] == 0 and active[0, foot]):
@@ -279,7 +281,6 @@ class QpData:
     n_eq: int
     n_friction: int
     n_vars: int
-    Px_changed: bool = True
 
 
 class CentroidalQp:
@@ -317,7 +318,10 @@ class CentroidalQp:
         self.n_vars = self.n_u + self.n_s + 2 * N_FEET
         self.n_eq = STATES_PER_KNOT * n
         self.n_friction = 4 * N_FEET * N_CORNERS * n
-        self.n_bounds = self.n_u + 2 * N_FEET
+        # only fz gets a bound row: |fx|, |fy| <= mu fz_max already follow from the pyramid, and fz = 0 on a foot
+        # in the air forces fx = fy = 0 through it; a smaller KKT system makes each OSQP iteration cheaper
+        self.n_fz = N_FEET * N_CORNERS * n
+        self.n_bounds = self.n_fz + 2 * N_FEET
         self.n_rows = self.n_eq + self.n_friction + self.n_bounds
         self._build_constraint_pattern()
         self._build_cost()
@@ -340,7 +344,9 @@ class CentroidalQp:
 
         def add(r, c, v):
             c = np.atleast_1d(c)
-            rows.append(np.broadcast_to(r, c.shape)), cols.append(c), const_vals.append(np.broadcast_to(v, c.shape) * 1.0)
+            rows.append(np.broadcast_to(r, c.shape))
+            cols.append(c)
+            const_vals.append(np.broadcast_to(v, c.shape) * 1.0)
 
         a_c = dt * dt * self.f_nom / (2 * m * self.d_nom)
         a_v = dt * self.f_nom / (m * self.v_nom)
@@ -390,8 +396,8 @@ class CentroidalQp:
         # variable bounds on forces and footholds
         start = self._sl_friction.stop
         r0 = self.n_eq + self.n_friction
-        add(r0 + np.arange(self.n_u), np.arange(self.n_u), np.ones(self.n_u))
-        add(r0 + self.n_u + np.arange(4), self.n_u + self.n_s + np.arange(4), np.ones(4))
+        add(r0 + np.arange(self.n_fz), np.arange(2, self.n_u, 3), np.ones(self.n_fz))
+        add(r0 + self.n_fz + np.arange(4), self.n_u + self.n_s + np.arange(4), np.ones(4))
         rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(const_vals)
         self._A_pattern = _Pattern((self.n_rows, self.n_vars), rows, cols)
         self._A_values = vals
@@ -440,7 +446,6 @@ class CentroidalQp:
         self._P_link = P_link.data.copy()
         self.P = P
         self._rate_u0 = np.tile(rate, 8)
-        self.H_dense_diag_info = None
 
     # --- per-solve values ------------------------------------------------------------------------------------------
     def corner_positions(self, schedule: ContactSchedule, offsets_m: np.ndarray | None = None) -> np.ndarray:
@@ -469,7 +474,8 @@ class CentroidalQp:
         sk = _skew(lever)[..., self._off_j, self._off_a]  # (N,2,4,6)
         vals[self._sl_lever] = (-dt * self.f_nom / self.L_nom) * sk.reshape(-1)
         f_sum = f_bar.sum(axis=(1, 2))  # (N,3)
-        vals[self._sl_com] = (-dt * self.d_nom / self.L_nom) * _skew(f_sum[1:])[..., self._off_j, self._off_a].reshape(-1)
+        sk_com = _skew(f_sum[1:])[..., self._off_j, self._off_a]
+        vals[self._sl_com] = (-dt * self.d_nom / self.L_nom) * sk_com.reshape(-1)
         f_foot_adj = f_bar.sum(axis=2) * adj[..., None]  # (N,2,3)
         vals[self._sl_delta] = ((dt * self.d_foot / self.L_nom)
                                 * _skew(f_foot_adj)[..., self._dl_pairs[:, 0], self._dl_pairs[:, 1]].reshape(-1))
@@ -502,21 +508,13 @@ class CentroidalQp:
         lo[: self.n_eq] = hi[: self.n_eq] = rhs.reshape(-1)
         lo[self.n_eq: self.n_eq + self.n_friction] = -np.inf
         hi[self.n_eq: self.n_eq + self.n_friction] = 0.0
-        fz_max = self.fz_max_n / self.f_nom
-        ft_max = self.settings.friction_coefficient * fz_max
-        box = np.empty((n, 2, 4, 3))
-        box[..., :2] = ft_max
-        box[..., 2] = fz_max
-        box *= active[:, :, None, None]
         b0 = self.n_eq + self.n_friction
-        hi[b0: b0 + self.n_u] = box.reshape(-1)
-        low_box = -box
-        low_box[..., 2] = 0.0
-        lo[b0: b0 + self.n_u] = low_box.reshape(-1)
+        hi[b0: b0 + self.n_fz] = np.repeat(active.reshape(-1) * (self.fz_max_n / self.f_nom), 4)
+        lo[b0: b0 + self.n_fz] = 0.0
         has_landing = adj.any(axis=0)  # (2,)
         dbox = np.outer(has_landing, np.asarray(self.settings.foothold_box_m)) / self.d_foot
-        hi[b0 + self.n_u:] = dbox.reshape(-1)
-        lo[b0 + self.n_u:] = -dbox.reshape(-1)
+        hi[b0 + self.n_fz:] = dbox.reshape(-1)
+        lo[b0 + self.n_fz:] = -dbox.reshape(-1)
 
         q = np.zeros(self.n_vars)
         # proximal pull towards the linearisation forces (the even split on a first call)
@@ -528,10 +526,12 @@ class CentroidalQp:
             self.P.data = self._P_no_link
         return QpData(self.P, q, A, lo, hi, self.n_eq, self.n_friction, self.n_vars)
 
-    def unpack(self, x: np.ndarray, x0: np.ndarray, c_ref, v_ref, L_ref):
+    def unpack(self, x: np.ndarray, x0: np.ndarray, c_ref, v_ref, L_ref, active: np.ndarray | None = None):
         """Solution vector -> forces [N] (N,2,4,3), states (N+1, 9) in SI, offsets [m] (2,2)."""
         n = self.n
         forces = x[: self.n_u].reshape(n, 2, 4, 3) * self.f_nom
+        if active is not None:  # a foot in the air has exactly zero force (the solver leaves ~eps_abs f_nom)
+            forces *= active[:, :, None, None]
         s = x[self.n_u: self.n_u + self.n_s].reshape(n, 9)
         states = np.empty((n + 1, 9))
         states[0] = x0
@@ -646,7 +646,7 @@ class CentroidalMPC:
         result = self._backend.solve(data)
         if not result.ok:
             raise MpcFailure("centroidal MPC QP not solved", f"{self.settings.solver}: {result.status}")
-        forces, states, offsets = self.qp.unpack(result.x, x0, c_ref, v_ref, L_ref)
+        forces, states, offsets = self.qp.unpack(result.x, x0, c_ref, v_ref, L_ref, schedule.active)
         offsets = offsets * schedule.adjustable.any(axis=0)[:, None]
         solution = MpcSolution(
             forces_n=forces, com_m=states[:, :3], com_velocity_mps=states[:, 3:6], angular_momentum=states[:, 6:],

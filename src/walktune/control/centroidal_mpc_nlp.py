@@ -89,7 +89,7 @@ def solve_nlp(qp: CentroidalQp, state: CentroidalState, com_reference_m: np.ndar
     except RuntimeError as exc:
         raise MpcFailure("NLP reference not solved", str(opti.stats().get("return_status", exc))) from None
     xv = np.array(sol.value(x)).reshape(-1)
-    forces, states, offsets = qp.unpack(xv, x0, c_ref, v_ref, L_ref)
+    forces, states, offsets = qp.unpack(xv, x0, c_ref, v_ref, L_ref, schedule.active)
     offsets = offsets * adj.any(axis=0)[:, None]
     stats = opti.stats()
     elapsed = time.perf_counter() - t0
