@@ -43,7 +43,8 @@ class _Backend:
 
 
 class OsqpBackend(_Backend):
-    """One OSQP object; ``update`` of q, l, u, Px, Ax (one refactorisation) + OSQP's own warm start.
+    """One OSQP object; ``update`` of q, l, u, Ax (and Px only when the cost matrix changed: skipping an
+    unchanged Px saves about a fifth of the MPC time) + OSQP's own warm start.
 
     eps_rel = 0 on purpose: with a relative tolerance OSQP stops 30-70 N away from the optimum while reporting
     "solved" (cost-floors.md section 3).
@@ -65,7 +66,11 @@ class OsqpBackend(_Backend):
             self._solver.setup(P=data.P, q=data.q, A=data.A, l=data.l, u=data.u, eps_abs=self.settings.eps_abs,
                                eps_rel=0.0, max_iter=self.settings.max_iterations, polishing=False, verbose=False,
                                warm_starting=True, check_termination=10)
+            self._px = data.P.data.copy()
+        elif np.array_equal(self._px, data.P.data):
+            self._solver.update(q=data.q, l=data.l, u=data.u, Ax=data.A.data)
         else:
+            self._px = data.P.data.copy()
             self._solver.update(q=data.q, l=data.l, u=data.u, Px=data.P.data, Ax=data.A.data)
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
