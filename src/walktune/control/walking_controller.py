@@ -91,10 +91,13 @@ class WalkingController:
         zmp = measurement.zmp_m if measurement.zmp_m is not None else zmp_ref
         command = zmp_com_velocity(self.zmp_com_gains, com_ref[:2], com_vel_ref[:2], zmp_ref, measurement.com_m[:2], zmp)
         feet = []
+        yaws = []
         for foot in (0, 1):
             ref = self.plan.foot(foot, t + dt)
+            yaws.append(ref.yaw_rad)
             feet.append(FootTarget(ref.position_m, yaw_rotation(ref.yaw_rad), ref.velocity_mps,
                                    np.array([0.0, 0.0, ref.yaw_rate_radps])))
+        heading = 0.5 * (yaws[0] + yaws[1])  # the torso faces the mean of the feet yaws
         posture = self._posture
         if self._arm_pitch:
             swing = self.plan.arm_swing(t)
@@ -102,7 +105,7 @@ class WalkingController:
             for index, offset in zip(self._arm_pitch, swing):
                 posture[index] += offset
         start = time.perf_counter()
-        joints = self.qp.step(dt, command, (feet[0], feet[1]), self.plan.heading(t), posture,
+        joints = self.qp.step(dt, command, (feet[0], feet[1]), heading, posture,
                               measurement if self.settings.qp_measured_feedback else None)
         self.timings_s["qp"] += time.perf_counter() - start
         self.references = ControllerReferences(com_ref, com_vel_ref, zmp_ref, command, ang_mom)
