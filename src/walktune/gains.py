@@ -167,7 +167,9 @@ class Gains:
     # --- factories ---------------------------------------------------------------------------
     @classmethod
     def default(cls) -> Gains:
-        """A hand-picked set that walks the default trajectory on the default robot."""
+        """A hand-picked set that walks the default trajectory on the default robot, chosen with a
+        margin: moving any one gain by a quarter of its range still walks the 20 s forward and
+        curved walks (K_zmp, K_com, K^p_CoM and k_omegaT are the sensitive ones)."""
         return cls(**DEFAULT_GAINS)
 
     @classmethod
@@ -193,12 +195,12 @@ DEFAULT_GAINS: dict[str, float] = {
     "w_linear_momentum_z": 100.0,
     "w_angular_momentum": 50.0,
     "w_contact_position": 100.0,
-    "k_zmp": 0.7,
-    "k_com": 4.0,
+    "k_zmp": 0.9,
+    "k_com": 3.7,
     "k_foot_linear": 4.0,
     "k_foot_angular": 5.0,
-    "k_com_qp": 3.0,
+    "k_com_qp": 2.0,
     "k_torso_height": 3.0,
-    "k_torso_angular": 5.0,
+    "k_torso_angular": 3.5,
 }
 
