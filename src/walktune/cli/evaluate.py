@@ -33,8 +33,9 @@ def evaluate(
     default: bool = typer.Option(False, "--default", help="Use the default gains (the default when nothing is given)."),
     random_seed: Optional[int] = typer.Option(None, "--random", help="Uniform random gains from the Table I box."),
     robot: str = typer.Option("icub", "--robot", help="Robot profile name or profile YAML."),
-    robot_model: Optional[str] = typer.Option(None, "--robot-model", envvar="WALKTUNE_ROBOT_MODEL",
-                                              help="Model path for robots not shipped on PyPI (ergoCub)."),
+    robot_model: Optional[str] = typer.Option(None, "--robot-model",
+                                              help="Model path of a robot not shipped on PyPI (ergoCub: its URDF "
+                                                   "or folder; or set WALKTUNE_ERGOCUB_MODEL)."),
     trajectory: str = typer.Option("forward", "--trajectory", help="Trajectory name or YAML file."),
     duration: Optional[float] = typer.Option(None, "--duration", help="Simulated seconds (default: the trajectory's, 20 s)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),

@@ -37,30 +37,44 @@ def resolve_urdf_path(profile: RobotProfile, model_path: str | Path | None) -> t
                 f"robot {profile.name!r} is not shipped with walktune: give its model with --robot-model PATH{hint}"
             )
         model_path = value
+    if not str(model_path).strip():
+        raise RobotModelError(f"robot {profile.name!r}: the model path is empty")
     path = Path(model_path).expanduser()
     if path.is_dir():
-        candidates = sorted(path.rglob(profile.source.get("urdf_name", "model.urdf")))
+        urdf_name = profile.source.get("urdf_name", "model.urdf")
+        candidates = sorted(path.rglob(urdf_name))
         wanted = profile.source.get("urdf_glob")
         if wanted:
             candidates = [c for c in candidates if c.match(wanted)] or candidates
         if not candidates:
-            raise RobotModelError(f"no URDF found under {str(path)!r}")
+            raise RobotModelError(f"no {urdf_name} found under {str(path)!r}; give the URDF file of robot {profile.name!r}")
         path = candidates[0]
     if not path.is_file():
         raise RobotModelError(f"robot model path {str(path)!r} does not exist")
     if path.suffix.lower() != ".urdf":
-        raise RobotModelError(f"robot model {str(path)!r} is not a .urdf file")
+        hint = " (MJCF models are not supported: give the robot's URDF)" if path.suffix.lower() == ".xml" else ""
+        raise RobotModelError(f"robot model {str(path)!r} is not a .urdf file{hint}")
     package = profile.source.get("package", "")
     roots: dict[str, Path] = {}
     if package:
-        # <root>/<package>/robots/<variant>/model.urdf -> package root is the folder named <package>.
-        for parent in path.parents:
-            if parent.name == package:
-                roots[package] = parent
-                break
-        else:
-            roots[package] = path.parent.parent.parent
+        roots[package] = _package_root(package, path)
     return path, roots
+
+
+def _package_root(package: str, urdf: Path) -> Path:
+    """Where ``package://<package>/`` points for this URDF.
+
+    <root>/<package>/robots/<variant>/model.urdf: the nearest folder above the URDF named <package>;
+    else a folder <entry>/<package> for an entry of RRU_ADDITIONAL_PATHS (as resolve-robotics-uri
+    reads it); else three levels above the URDF.
+    """
+    for parent in urdf.resolve().parents:
+        if parent.name == package:
+            return parent
+    for entry in os.environ.get("RRU_ADDITIONAL_PATHS", "").split(os.pathsep):
+        if entry and (Path(entry).expanduser() / package).is_dir():
+            return Path(entry).expanduser() / package
+    return urdf.parent.parent.parent
 
 
 def _fix_inertia(inertia: ET.Element) -> None:
@@ -94,6 +108,10 @@ def preprocess_urdf(profile: RobotProfile, urdf: Path, package_roots: dict[str, 
 
     controlled = set(profile.controlled_joints)
     joints = {j.get("name"): j for j in root.findall("joint")}
+    for name, joint in joints.items():
+        ends = [joint.find(tag) for tag in ("parent", "child")]
+        if any(end is None or not end.get("link") for end in ends):
+            raise RobotModelError(f"URDF {str(urdf)!r}: joint {name!r} lacks a parent or child link")
     missing = sorted(controlled - set(joints))
     if missing:
         raise RobotModelError(f"URDF {str(urdf)!r} lacks controlled joints {missing}")
@@ -141,7 +159,11 @@ def preprocess_urdf(profile: RobotProfile, urdf: Path, package_roots: dict[str, 
         elif not os.path.isabs(filename):
             filename = str(urdf.parent / filename)
         if not os.path.exists(filename):
-            raise RobotModelError(f"URDF mesh file {filename!r} not found")
+            hint = ""
+            if mesh.get("filename", "").startswith("package://"):
+                hint = (f"; keep the URDF inside its package folder {package!r} or set RRU_ADDITIONAL_PATHS "
+                        f"to the folder that holds {package + '/'!r}")
+            raise RobotModelError(f"URDF mesh file {filename!r} not found{hint}")
         mesh.set("filename", filename)
 
     extension = ET.SubElement(root, "mujoco")
