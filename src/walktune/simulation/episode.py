@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -73,8 +74,12 @@ def simulate(
     settings = settings or ControllerSettings()
     criteria = criteria or FallCriteria()
     model = robot.model
+    sensed_robot = robot  # whose model the sensors read: the plant's
     if perturbation is not None:
+        # The plant may be a perturbed copy; the controller keeps the nominal ``robot``.
         model = perturbation.apply_model(robot)  # type: ignore[attr-defined]
+        if model is not robot.model:
+            sensed_robot = dataclasses.replace(robot, model=model)
     data = mujoco.MjData(model)
     data.qpos[:] = robot.stance_qpos
     data.ctrl[robot.actuator_indices] = robot.stance_qpos[robot.qpos_indices]
@@ -100,11 +105,13 @@ def simulate(
     centroidal = log_signals or settings.mpc_measured_state
     for tick in range(n_ticks):
         t = round(tick * dt_ctrl, 9)
-        measurement = measure(robot, data, centroidal)
+        measurement = measure(sensed_robot, data, centroidal)
+        sensed = measurement
         if perturbation is not None:
-            measurement = perturbation.corrupt(measurement, t)  # type: ignore[attr-defined]
+            # What the controller reads (delayed, noisy); the log keeps the true state too.
+            sensed = perturbation.corrupt(measurement, t)  # type: ignore[attr-defined]
         try:
-            joints = controller.update(measurement)
+            joints = controller.update(sensed)
         except IkFailure as exc:
             failure, detail, walked = Failure.IK_FAILED, str(exc), t
             break
@@ -120,7 +127,8 @@ def simulate(
         torque_norm_sum += float(np.linalg.norm(data.actuator_force))
         ticks_done += 1
         if log is not None:
-            log.record(tick, t, data, robot, measurement, controller)
+            log.record(tick, t, data, robot, measurement, controller,
+                       sensed=sensed if perturbation is not None else None)
         failure, detail = _check_fall(robot, data, criteria, min_base_z, body_geoms)
         if failure is not Failure.NONE:
             walked = round(t + dt_ctrl, 9)

@@ -1,4 +1,10 @@
-"""Per-tick signals of an episode (references and measurements), recorded on request only."""
+"""Per-tick signals of an episode (references and measurements), recorded on request only.
+
+``com_m``, ``zmp_m``, ``angular_momentum`` and ``foot_forces_n`` are the true (ideal-sensor) values
+at the start of the tick; under a perturbation, ``com_sensed_m`` and ``zmp_sensed_m`` add what the
+controller read (delayed, noisy). ``qpos`` (and ``base_m``, the feet, the torques) are the state
+after the tick's physics steps, i.e. at ``time_s + 10 ms``: renderers replay ``qpos``.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +17,8 @@ from walktune.robot.model import Robot
 _FIELDS = {
     "time_s": 1, "com_m": 3, "com_ref_m": 3, "zmp_m": 2, "zmp_ref_m": 2,
     "angular_momentum": 3, "angular_momentum_ref": 3, "left_foot_m": 3, "right_foot_m": 3,
-    "left_foot_ref_m": 3, "right_foot_ref_m": 3, "foot_forces_n": 6, "base_m": 3, "joint_torques_nm": 0,
+    "left_foot_ref_m": 3, "right_foot_ref_m": 3, "foot_forces_n": 6, "base_m": 3, "joint_torques_nm": 0, "qpos": 0,
+    "com_sensed_m": 3, "zmp_sensed_m": 2,  # only under a perturbation
 }
 
 
@@ -26,7 +33,8 @@ class SignalLog:
             self._buffers[name] = np.full((self._capacity, width), np.nan)
         return self._buffers[name]
 
-    def record(self, tick: int, t: float, data: mujoco.MjData, robot: Robot, measurement: Measurement, controller) -> None:  # noqa: ANN001
+    def record(self, tick: int, t: float, data: mujoco.MjData, robot: Robot, measurement: Measurement, controller,  # noqa: ANN001
+               sensed: Measurement | None = None) -> None:
         refs = controller.references
         values = {
             "time_s": [t],
@@ -43,7 +51,11 @@ class SignalLog:
             "foot_forces_n": measurement.foot_forces_n.ravel(),
             "base_m": data.qpos[0:3],
             "joint_torques_nm": data.actuator_force,
+            "qpos": data.qpos,
         }
+        if sensed is not None:
+            values["com_sensed_m"] = sensed.com_m
+            values["zmp_sensed_m"] = sensed.zmp_m if sensed.zmp_m is not None else [np.nan, np.nan]
         for name, value in values.items():
             value = np.asarray(value, dtype=float).ravel()
             self._buffer(name, value.size)[tick] = value

@@ -1,0 +1,15 @@
+gains:
+  w_force: 13.834263047709662
+  w_force_rate_xy: 103.86545142497631
+  w_force_rate_z: 68.42267233139778
+  w_linear_momentum_xy: 28.817111765396078
+  w_linear_momentum_z: 88.42321631571403
+  w_angular_momentum: 37.73420847188303
+  w_contact_position: 122.10423961457514
+  k_zmp: 0.9841307878596988
+  k_com: 3.970136267238864
+  k_foot_linear: 4.230806539173285
+  k_foot_angular: 8.887502370664345
+  k_com_qp: 4.57842665401539
+  k_torso_height: 1.3401768454791116
+  k_torso_angular: 1.3514930490959411

@@ -1,0 +1,15 @@
+gains:
+  w_force: 134.5328089524603
+  w_force_rate_xy: 57.82591137395535
+  w_force_rate_z: 89.4001778678793
+  w_linear_momentum_xy: 22.522206238213283
+  w_linear_momentum_z: 106.20483578160794
+  w_angular_momentum: 40.50702491414761
+  w_contact_position: 84.98458428967189
+  k_zmp: 0.9768711134724333
+  k_com: 4.316312240222153
+  k_foot_linear: 2.705237305687562
+  k_foot_angular: 7.928507681716587
+  k_com_qp: 4.403402016018006
+  k_torso_height: 2.6251001721918032
+  k_torso_angular: 1.2448212930536462

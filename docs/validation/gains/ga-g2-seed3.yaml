@@ -1,0 +1,15 @@
+gains:
+  w_force: 130.9767537174901
+  w_force_rate_xy: 50.722142416126644
+  w_force_rate_z: 146.0274015909173
+  w_linear_momentum_xy: 19.6497431985661
+  w_linear_momentum_z: 92.29638613446674
+  w_angular_momentum: 43.679844846843864
+  w_contact_position: 114.9748625438784
+  k_zmp: 0.9826140742969577
+  k_com: 4.548214997570636
+  k_foot_linear: 2.7076803705801495
+  k_foot_angular: 9.35142712805913
+  k_com_qp: 4.150472798013905
+  k_torso_height: 1.1759850357036532
+  k_torso_angular: 1.8291843262053245

@@ -1,0 +1,15 @@
+gains:
+  w_force: 111.0084219692757
+  w_force_rate_xy: 47.208491984911284
+  w_force_rate_z: 19.721939665435862
+  w_linear_momentum_xy: 24.53544184436371
+  w_linear_momentum_z: 138.88812425636064
+  w_angular_momentum: 65.85227254639906
+  w_contact_position: 139.7355661341424
+  k_zmp: 0.9563133818518916
+  k_com: 4.737216080657788
+  k_foot_linear: 2.7355068304433066
+  k_foot_angular: 4.249435766174281
+  k_com_qp: 1.7140238524738294
+  k_torso_height: 1.4458152495120933
+  k_torso_angular: 2.4247888094138608

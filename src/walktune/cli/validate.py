@@ -1,0 +1,195 @@
+"""`walktune validate` and `walktune plot-tracking`: gains on a held-out walk under random errors.
+
+validate GAINS runs the nominal episode, N trials per kind of perturbation (that kind alone) and
+N trials with every kind at once (the headline success rate); trial j of every group uses the
+same seed, so the per-kind rates attribute the combined one. See walktune.simulation.perturbations.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+from walktune.cli.main import app, fail, handles_errors
+
+GAINS_HELP = "Gains YAML/JSON file, or the word 'default'."
+
+
+def resolve_gains_arg(text: str) -> tuple[str, Any]:
+    """(label, Gains) of a GAINS argument: 'default' or a gains file."""
+    from walktune.gains import Gains
+
+    if text.strip().lower() == "default":
+        return "default", Gains.default()
+    path = Path(text)
+    return path.stem, Gains.load(path)
+
+
+def parse_zoom(text: str) -> tuple[float, float]:
+    try:
+        start, stop = (float(v) for v in text.split(","))
+    except ValueError:
+        fail(f"--zoom must be START,END in seconds, e.g. 6,11; got {text!r}")
+    if not (0 <= start < stop):
+        fail(f"--zoom must have 0 <= START < END, got {text!r}")
+    return start, stop
+
+
+def _check_counts(trials: int, seed: int, workers: int) -> None:
+    if trials < 1:
+        fail(f"--trials must be >= 1, got {trials}")
+    if seed < 0:
+        fail(f"--seed must be >= 0, got {seed}")
+    if workers < 1:
+        fail(f"--workers must be >= 1, got {workers}")
+
+
+def _check_duration(duration: Optional[float]) -> None:
+    if duration is not None and not 0 < duration <= 600:
+        fail(f"--duration must be in (0, 600] s, got {duration}")
+
+
+def _plot(runs: list, path: Path, zoom: tuple[float, float], title: str, include_falls: bool,
+          notes: dict[str, Any]) -> tuple[list[Path], Any]:
+    from walktune.reports.tracking import compute_tracking, plot_tracking
+
+    chosen = [r for r in runs if include_falls or r.success]
+    if not chosen:
+        fail("no complete run to plot (every run fell); use --include-falls to plot them anyway")
+    data = compute_tracking([r.signals for r in chosen], [r.label for r in chosen], zoom, title, notes)
+    return plot_tracking(data, path), data
+
+
+@app.command()
+@handles_errors
+def validate(
+    gains_arg: str = typer.Argument(..., metavar="GAINS", help=GAINS_HELP),
+    trajectory: str = typer.Option("curved", "--trajectory", help="Trajectory name or YAML file (held out: curved)."),
+    perturb: str = typer.Option("mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40", "--perturb",
+                                help="Sizes: mass (relative), friction (relative), latency (s), noise (m), push (N); 'none' for nominal only."),
+    trials: int = typer.Option(10, "--trials", help="Trials per kind of perturbation, and again with all kinds combined."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the random perturbations."),
+    robot: str = typer.Option("icub", "--robot", help="Robot profile name or profile YAML."),
+    robot_model: Optional[str] = typer.Option(None, "--robot-model", envvar="WALKTUNE_ROBOT_MODEL",
+                                              help="Model path for robots not shipped on PyPI (ergoCub)."),
+    duration: Optional[float] = typer.Option(None, "--duration", help="Simulated seconds (default: the trajectory's)."),
+    combined_only: bool = typer.Option(False, "--combined-only", help="Skip the per-kind trials."),
+    workers: int = typer.Option(1, "--workers", help="Parallel episode processes."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Also write a Fig.-5 tracking plot (PNG + SVG) of the complete runs."),
+    zoom: str = typer.Option("6,11", "--zoom", help="Zoomed window of the plot, START,END s."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Success rate overall and per kind of perturbation, walked time and torque."""
+    from walktune import load_robot, load_trajectory
+    from walktune.simulation.perturbations import PerturbationSpec, validate as run_validation
+
+    _check_counts(trials, seed, workers)
+    _check_duration(duration)
+    spec = PerturbationSpec.parse(perturb)
+    zoom_s = parse_zoom(zoom)
+    label, gains = resolve_gains_arg(gains_arg)
+    traj = load_trajectory(trajectory)
+    model = load_robot(robot, robot_model)
+
+    progress = None
+    if not as_json:
+        from rich.console import Console
+
+        err = Console(stderr=True)
+
+        def progress(trial, done, total):  # noqa: ANN001, ANN202
+            r = trial.result
+            state = "ok" if r.success else f"fell at {r.walked_time_s:.2f} s ({r.failure.value})"
+            err.print(f"[{done}/{total}] {trial.group} #{trial.index}: {state}", highlight=False)
+
+    report = run_validation(model, gains, traj, duration, spec, trials, seed, per_kind=not combined_only,
+                            workers=workers, log_signals=plot is not None, progress=progress)
+    summary: dict[str, Any] = {"gains": label, "robot": model.name} | report.to_dict()
+    if plot is not None:
+        from walktune.reports.tracking import Run
+
+        runs = [Run(f"{t.group} #{t.index}", t.result.success, t.result.walked_time_s, t.result.signals or {})
+                for t in report.trials]
+        written, data = _plot(runs, plot, zoom_s, f"{label} gains, {traj.name}, {spec}", False,
+                              {"perturbation": str(spec)})
+        summary["plot"] = {"files": [str(p) for p in written], "runs": data.n_runs}
+    if as_json:
+        typer.echo(json.dumps(summary))
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"walktune validate: {label} gains, {model.name}, {traj.name}, {report.duration_s:g} s, "
+                        f"perturbation {spec}, seed {seed}")
+    for column in ("group", "trials", "success", "95 % CI", "walked mean [s]", "walked min [s]", "torque [N m]",
+                   "failures"):
+        table.add_column(column, justify="left" if column in ("group", "failures") else "right")
+    rows = summary["groups"] | {"overall (perturbed)": summary["overall"]}
+    for name, g in rows.items():
+        low, high = g["success_rate_ci95"]
+        failures = ", ".join(f"{k} {v}" for k, v in g["failures"].items()) or "-"
+        table.add_row(name, str(g["trials"]), f"{100 * g['success_rate']:.0f} %", f"{100 * low:.0f}-{100 * high:.0f} %",
+                      f"{g['walked_time_mean_s']:.2f}", f"{g['walked_time_min_s']:.2f}",
+                      f"{g['mean_torque_norm_Nm']:.2f} ± {g['mean_torque_norm_std_Nm']:.2f}", failures)
+    console = Console()
+    console.print(table)
+    console.print(f"success rate (combined): {100 * summary['success_rate']:.0f} %")
+    if plot is not None:
+        console.print(f"tracking plot of {summary['plot']['runs']} complete runs: {', '.join(summary['plot']['files'])}")
+
+
+@app.command("plot-tracking")
+@handles_errors
+def plot_tracking_command(
+    gains_args: list[str] = typer.Argument(..., metavar="GAINS...", help="One or more gains files (or 'default')."),
+    out: Path = typer.Option(Path("docs/validation/tracking.png"), "--out", help="Figure path; PNG and SVG are written."),
+    trajectory: str = typer.Option("curved", "--trajectory", help="Trajectory name or YAML file."),
+    perturb: str = typer.Option("none", "--perturb", help="Also run --trials perturbed episodes per gain set (spec as in validate)."),
+    trials: int = typer.Option(0, "--trials", help="Perturbed runs per gain set (with --perturb)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the perturbations."),
+    robot: str = typer.Option("icub", "--robot", help="Robot profile name or profile YAML."),
+    robot_model: Optional[str] = typer.Option(None, "--robot-model", envvar="WALKTUNE_ROBOT_MODEL"),
+    duration: Optional[float] = typer.Option(None, "--duration", help="Simulated seconds (default: the trajectory's)."),
+    zoom: str = typer.Option("6,11", "--zoom", help="Zoomed window, START,END s."),
+    include_falls: bool = typer.Option(False, "--include-falls", help="Also average runs that fell (they stop counting when they fall)."),
+    title: Optional[str] = typer.Option(None, "--title", help="Figure title (default: the gain sets and trajectory)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object (files, runs, tracking errors)."),
+) -> None:
+    """Fig.-5 tracking plot: CoM, ZMP, angular momentum (reference and measured) and foot forces,
+    mean +/- std over the gain sets (and their perturbed runs), full run and zoom."""
+    from walktune import load_robot, load_trajectory
+    from walktune.reports.tracking import collect_runs
+    from walktune.simulation.perturbations import PerturbationSpec
+
+    if trials < 0 or seed < 0:
+        fail("--trials and --seed must be >= 0")
+    _check_duration(duration)
+    spec = PerturbationSpec.parse(perturb)
+    if trials and spec.is_nominal:
+        fail("--trials needs --perturb SPEC")
+    zoom_s = parse_zoom(zoom)
+    gain_sets = [resolve_gains_arg(g) for g in gains_args]
+    traj = load_trajectory(trajectory)
+    model = load_robot(robot, robot_model)
+    runs = collect_runs(model, gain_sets, traj, duration, spec if trials else None, trials, seed)
+    title = title or (f"{len(gain_sets)} gain set{'s' if len(gain_sets) > 1 else ''}, {traj.name}"
+                      + (f", {spec}" if trials else ""))
+    written, data = _plot(runs, out, zoom_s, title, include_falls, {})
+    used = data.n_runs
+    summary = {
+        "files": [str(p) for p in written],
+        "runs": used,
+        "runs_total": len(runs),
+        "fell": [r.label for r in runs if not r.success],
+        "tracking": data.summary(),
+    }
+    if as_json:
+        typer.echo(json.dumps(summary))
+        return
+    typer.echo(f"{used} of {len(runs)} runs plotted: {', '.join(summary['files'])}")
+    if summary["fell"]:
+        typer.echo(f"fell (not plotted): {', '.join(summary['fell'])}" if not include_falls else
+                   f"fell (plotted until the fall): {', '.join(summary['fell'])}")

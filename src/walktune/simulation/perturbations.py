@@ -1,0 +1,690 @@
+"""Perturbations for validation and robust tuning: model errors, sensing errors and pushes.
+
+A ``PerturbationSpec`` gives the *size* of each kind of error, parsed from text such as
+``mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40``. ``Perturbation.draw`` turns a spec into
+one random realisation (seeded); ``simulate(..., perturbation=p)`` runs an episode under it through
+three hooks:
+
+* ``apply_model(robot) -> MjModel`` (once per episode): a *copy* of the robot's model with the
+  drawn mass and friction errors; the nominal model is never touched. The controller keeps the
+  nominal model (its QP, its robot mass): the error is between the controller's model and the plant.
+* ``corrupt(measurement, t) -> Measurement`` (every 10 ms control tick): latency, then noise.
+* ``before_step(data, t)`` (before the physics steps of each tick): the push, through
+  ``data.xfrc_applied``. A push is an external disturbance, applied on purpose; nothing else
+  touches the physics (the base floats freely, torque limits are unchanged).
+
+How each size is drawn (one independent random stream per kind, see ``Perturbation.draw``):
+
+========  =====================================================================================
+mass      every body's mass *and* rotational inertia scaled by its own factor ``1 + U(-s, s)``
+          (relative error, ``s < 0.9``); the model's derived constants are recomputed
+          (``mj_setConst``).
+friction  every geom's friction coefficients (so the floor/sole contact) scaled by one factor
+          ``1 + U(-s, s)`` (relative, ``s < 0.9``); nominal floor friction is the profile's 1.0.
+latency   the controller reads the measurement of ``d = U(0, s)`` seconds ago (``s <= 0.5``). The
+          stream is delayed by ``d / dt`` control ticks (``dt`` = 10 ms), *linearly interpolated*
+          between the two neighbouring past ticks (rotations blended, then re-orthonormalised),
+          so a non-integer delay is honoured. Before the stream has ``d`` s of history the oldest
+          sample is held (the robot starts at rest). The clock (``time_s``) is not delayed.
+noise     white Gaussian noise of std ``s`` (in metres, ``s <= 0.1``) added every tick after the
+          delay: CoM position, ZMP and torso height ``s`` m; torso and pelvis orientation a random
+          rotation of ``s`` rad per axis (1 rad per metre); foot forces ``s * m g / 1 m`` N per
+          component (0.01 -> 3.2 N on iCub); CoM velocity ``s / 1 s`` m/s and angular momentum
+          ``s / 1 s * m * z_com`` (only the measured-state MPC and the log read those two). Each
+          field gets independent noise; the ZMP is not recomputed from the noisy forces.
+push      a horizontal force of exactly ``s`` N (``s <= 2000``) on the torso (the ``torso_frame``
+          body, at its centre of mass) for 0.1 s, in a direction ``U(0, 2 pi)`` and starting at a
+          time ``U`` over the walking phase (first lift-off to last touch-down, 10 ms ticks; for
+          a trajectory without steps, over the run less 0.5 s at each end).
+========  =====================================================================================
+
+Each kind draws from its own stream of the trial's seed, so ``Perturbation.draw(spec.only("mass"),
+..., seed)`` has the very mass errors of ``Perturbation.draw(spec, ..., seed)``: the per-kind
+trials of ``validate`` and its combined trials share their random numbers (common random numbers),
+which makes the per-kind success rates an attribution of the combined one.
+
+``validate`` runs the trials and summarises them; ``robust_episode`` is the robust objective for
+tuning (the mean over K perturbed episodes).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+from collections import Counter, deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from walktune.control.measurement import Measurement
+from walktune.errors import ConfigurationError
+from walktune.robot.builder import GRAVITY_MPS2
+from walktune.robot.model import Robot
+from walktune.simulation.result import EpisodeResult, Failure
+
+KINDS: tuple[str, ...] = ("mass", "friction", "latency", "noise", "push")
+UNITS = {"mass": "relative", "friction": "relative", "latency": "s", "noise": "m", "push": "N"}
+LIMITS = {"mass": 0.9, "friction": 0.9, "latency": 0.5, "noise": 0.1, "push": 2000.0}
+PUSH_DURATION_S = 0.1
+CONTROL_PERIOD_S = 0.01
+NOISE_TIME_S = 1.0  # velocity noise = noise / NOISE_TIME_S
+NOISE_FORCE_LENGTH_M = 1.0  # force noise = noise * m g / NOISE_FORCE_LENGTH_M
+NOISE_RAD_PER_M = 1.0
+DEFAULT_SPEC_TEXT = "mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40"
+
+
+# --------------------------------------------------------------------------------------------
+# The spec
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class PerturbationSpec:
+    """Sizes of each kind of error; 0 means that kind is off. See the module docstring."""
+
+    mass: float = 0.0
+    friction: float = 0.0
+    latency: float = 0.0
+    noise: float = 0.0
+    push: float = 0.0
+
+    def __post_init__(self) -> None:
+        for kind in KINDS:
+            value = getattr(self, kind)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise ConfigurationError(f"perturbation {kind!r} must be a number, got {value!r}")
+            value = float(value)
+            if not math.isfinite(value):
+                raise ConfigurationError(f"perturbation {kind!r} must be finite, got {value}")
+            if value < 0:
+                raise ConfigurationError(f"perturbation {kind!r} must be >= 0, got {value:g}")
+            if value > LIMITS[kind]:
+                raise ConfigurationError(
+                    f"perturbation {kind!r} = {value:g} {UNITS[kind]} is too large (at most {LIMITS[kind]:g})"
+                )
+            object.__setattr__(self, kind, value)
+
+    @classmethod
+    def parse(cls, text: str | PerturbationSpec | None) -> PerturbationSpec:
+        """``"mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40"``; ``""``/``"none"``: no error."""
+        if isinstance(text, PerturbationSpec):
+            return text
+        if text is None:
+            return cls()
+        if not isinstance(text, str):
+            raise ConfigurationError(f"a perturbation spec must be text like {DEFAULT_SPEC_TEXT!r}, got {text!r}")
+        stripped = text.strip()
+        if stripped.lower() in ("", "none", "nominal"):
+            return cls()
+        values: dict[str, float] = {}
+        for item in stripped.split(","):
+            item = item.strip()
+            match = re.fullmatch(r"([A-Za-z_]+)\s*=\s*(\S+)", item)
+            if not match:
+                raise ConfigurationError(
+                    f"bad perturbation spec {text!r}: expected KEY=VALUE pairs separated by commas, "
+                    f"e.g. {DEFAULT_SPEC_TEXT!r}; got {item!r}"
+                )
+            key, raw = match.group(1).lower(), match.group(2)
+            if key not in KINDS:
+                raise ConfigurationError(f"unknown perturbation {key!r} in {text!r}; valid: {', '.join(KINDS)}")
+            if key in values:
+                raise ConfigurationError(f"perturbation {key!r} given twice in {text!r}")
+            try:
+                number = float(raw)
+            except ValueError:
+                raise ConfigurationError(f"perturbation {key!r} must be a number, got {raw!r}") from None
+            values[key] = number
+        return cls(**values)
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The kinds switched on, in ``KINDS`` order."""
+        return tuple(k for k in KINDS if getattr(self, k) > 0)
+
+    @property
+    def is_nominal(self) -> bool:
+        return not self.kinds
+
+    def only(self, kind: str) -> PerturbationSpec:
+        if kind not in KINDS:
+            raise ConfigurationError(f"unknown perturbation {kind!r}; valid: {', '.join(KINDS)}")
+        return PerturbationSpec(**{kind: getattr(self, kind)})
+
+    def to_dict(self) -> dict[str, float]:
+        return {k: getattr(self, k) for k in KINDS}
+
+    def __str__(self) -> str:
+        return ",".join(f"{k}={getattr(self, k):g}" for k in self.kinds) or "none"
+
+
+# --------------------------------------------------------------------------------------------
+# One drawn perturbation: the simulate() hooks
+# --------------------------------------------------------------------------------------------
+def _rotation_from_vector(w: np.ndarray) -> np.ndarray:
+    angle = float(np.linalg.norm(w))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = w / angle
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
+
+
+def _orthonormalise(matrix: np.ndarray) -> np.ndarray:
+    u, _, vt = np.linalg.svd(matrix)
+    r = u @ vt
+    if np.linalg.det(r) < 0:
+        u[:, -1] *= -1
+        r = u @ vt
+    return r
+
+
+def _blend(a: Any, b: Any, f: float, rotation: bool = False) -> Any:
+    """(1 - f) a + f b; None-aware (the nearer sample wins), rotations re-orthonormalised."""
+    if a is None or b is None:
+        return a if f < 0.5 else b
+    if f == 0.0:
+        return a
+    value = (1.0 - f) * np.asarray(a) + f * np.asarray(b)
+    if rotation:
+        return _orthonormalise(value)
+    return float(value) if np.ndim(value) == 0 else value
+
+
+_BLENDED = ("com_m", "com_velocity_mps", "angular_momentum", "zmp_m", "foot_forces_n", "torso_height_m")
+_ROTATIONS = ("torso_rotation", "pelvis_rotation")
+
+
+@dataclass
+class Perturbation:
+    """One realisation of a ``PerturbationSpec``; pass it to ``simulate(..., perturbation=...)``.
+
+    Build it with ``Perturbation.draw``. The drawn values are plain fields (picklable, printable);
+    the sensing stream (delay buffer, noise generator) is reset by ``apply_model`` at the start of
+    every episode, so the same object gives the same episode every time.
+    """
+
+    spec: PerturbationSpec
+    seed: int
+    mass_scale: np.ndarray | None = None  # (nbody,) factor per body, world first (1)
+    friction_scale: float = 1.0
+    latency_s: float = 0.0
+    noise_std: float = 0.0
+    noise_seed: int = 0
+    push_force_n: np.ndarray | None = None  # (3,) world, horizontal
+    push_start_s: float = 0.0
+    push_duration_s: float = PUSH_DURATION_S
+    push_body: str = ""
+    control_period_s: float = CONTROL_PERIOD_S
+    _history: deque = field(default_factory=deque, init=False, repr=False, compare=False)
+    _rng: np.random.Generator | None = field(default=None, init=False, repr=False, compare=False)
+    _push_body_id: int = field(default=-1, init=False, repr=False, compare=False)
+    _pushing: bool = field(default=False, init=False, repr=False, compare=False)
+    _weight_n: float = field(default=0.0, init=False, repr=False, compare=False)
+
+    # --- drawing ---------------------------------------------------------------------------
+    @classmethod
+    def draw(cls, spec: PerturbationSpec | str, robot: Robot, trajectory: Any, duration_s: float | None = None,
+             seed: int = 0) -> Perturbation:
+        """Draw every kind of ``spec`` from its own stream of ``seed`` (see the module docstring).
+
+        ``trajectory`` is a ``TrajectorySpec`` (or name); it and ``duration_s`` set the push window.
+        """
+        from walktune.planning.trajectory import TrajectorySpec, load_trajectory
+
+        spec = PerturbationSpec.parse(spec)
+        traj = trajectory if isinstance(trajectory, TrajectorySpec) else load_trajectory(trajectory)
+        duration = traj.duration_s if duration_s is None else float(duration_s)
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+            raise ConfigurationError(f"perturbation seed must be an integer >= 0, got {seed!r}")
+        streams = {k: np.random.default_rng(np.random.SeedSequence([int(seed), i])) for i, k in enumerate(KINDS)}
+        # Every stream is consumed identically whatever the sizes, so a kind's draw never depends
+        # on which other kinds are on.
+        u_mass = streams["mass"].uniform(-1.0, 1.0, robot.model.nbody)
+        u_friction = streams["friction"].uniform(-1.0, 1.0)
+        u_latency = streams["latency"].uniform(0.0, 1.0)
+        noise_seed = int(streams["noise"].integers(0, 2**31 - 1))
+        push_angle = streams["push"].uniform(0.0, 2 * math.pi)
+        u_push_time = streams["push"].uniform(0.0, 1.0)
+
+        mass_scale = None
+        if spec.mass > 0:
+            mass_scale = 1.0 + spec.mass * u_mass
+            mass_scale[0] = 1.0
+        push_force = None
+        push_start = 0.0
+        if spec.push > 0:
+            push_force = spec.push * np.array([math.cos(push_angle), math.sin(push_angle), 0.0])
+            first, last = traj.initial_double_support_s, min(traj.walking_end_s, duration) - PUSH_DURATION_S
+            if traj.steps == 0 or last <= first:
+                first, last = min(0.5, duration / 4), max(duration - 0.5 - PUSH_DURATION_S, min(0.5, duration / 4))
+            push_start = round((first + u_push_time * (last - first)) / CONTROL_PERIOD_S) * CONTROL_PERIOD_S
+        return cls(
+            spec=spec,
+            seed=int(seed),
+            mass_scale=mass_scale,
+            friction_scale=1.0 + spec.friction * u_friction if spec.friction > 0 else 1.0,
+            latency_s=spec.latency * u_latency if spec.latency > 0 else 0.0,
+            noise_std=spec.noise,
+            noise_seed=noise_seed,
+            push_force_n=push_force,
+            push_start_s=round(push_start, 9),
+            push_body=robot.profile.torso_frame,
+        )
+
+    def describe(self) -> dict[str, Any]:
+        """The drawn values, JSON-ready."""
+        out: dict[str, Any] = {"seed": self.seed, "spec": str(self.spec)}
+        if self.mass_scale is not None:
+            out["mass_scale_min"] = float(self.mass_scale[1:].min())
+            out["mass_scale_max"] = float(self.mass_scale[1:].max())
+        if self.friction_scale != 1.0:
+            out["friction_scale"] = self.friction_scale
+        if self.spec.latency > 0:
+            out["latency_s"] = self.latency_s
+        if self.noise_std > 0:
+            out["noise_std_m"] = self.noise_std
+        if self.push_force_n is not None:
+            out["push_force_n"] = [float(v) for v in self.push_force_n]
+            out["push_start_s"] = self.push_start_s
+            out["push_duration_s"] = self.push_duration_s
+            out["push_body"] = self.push_body
+        return out
+
+    # --- simulate() hooks ------------------------------------------------------------------
+    def apply_model(self, robot: Robot) -> mujoco.MjModel:
+        """The plant: a perturbed copy of ``robot.model`` (or the nominal model itself when no
+        model error is drawn). Also resets the sensing stream for a new episode."""
+        self._history = deque(maxlen=int(math.ceil(self.latency_s / self.control_period_s)) + 2)
+        self._rng = np.random.default_rng(self.noise_seed)
+        self._pushing = False
+        self._weight_n = robot.mass_kg * GRAVITY_MPS2
+        self._push_body_id = -1
+        if self.push_force_n is not None:
+            self._push_body_id = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_BODY, self.push_body)
+            if self._push_body_id < 0:
+                raise ConfigurationError(f"robot has no body {self.push_body!r} to push")
+        if self.mass_scale is None and self.friction_scale == 1.0:
+            return robot.model
+        model = copy.deepcopy(robot.model)
+        if self.mass_scale is not None:
+            if self.mass_scale.shape != (model.nbody,):
+                raise ConfigurationError("mass perturbation was drawn for another robot")
+            model.body_mass[:] = model.body_mass * self.mass_scale
+            model.body_inertia[:] = model.body_inertia * self.mass_scale[:, None]
+            mujoco.mj_setConst(model, mujoco.MjData(model))
+        if self.friction_scale != 1.0:
+            model.geom_friction[:] = model.geom_friction * self.friction_scale
+        return model
+
+    def _delayed(self, measurement: Measurement) -> Measurement:
+        self._history.append(measurement)
+        ticks = self.latency_s / self.control_period_s
+        k = int(math.floor(ticks + 1e-9))
+        f = ticks - k if ticks - k > 1e-9 else 0.0
+        newest = len(self._history) - 1
+        a = self._history[max(newest - k, 0)]
+        b = self._history[max(newest - k - 1, 0)]
+        values = {name: _blend(getattr(a, name), getattr(b, name), f) for name in _BLENDED}
+        values |= {name: _blend(getattr(a, name), getattr(b, name), f, rotation=True) for name in _ROTATIONS}
+        return replace(measurement, **values)
+
+    def _noisy(self, m: Measurement) -> Measurement:
+        rng, s = self._rng, self.noise_std
+        assert rng is not None, "apply_model starts the episode"
+        com = m.com_m + rng.normal(0.0, s, 3)
+        height = max(float(m.com_m[2]), 0.1)
+        values: dict[str, Any] = {
+            "com_m": com,
+            "com_velocity_mps": m.com_velocity_mps + rng.normal(0.0, s / NOISE_TIME_S, 3),
+            "angular_momentum": m.angular_momentum
+            + rng.normal(0.0, s / NOISE_TIME_S * self._weight_n / GRAVITY_MPS2 * height, 3),
+            "foot_forces_n": m.foot_forces_n + rng.normal(0.0, s * self._weight_n / NOISE_FORCE_LENGTH_M, (2, 3)),
+        }
+        zmp_noise = rng.normal(0.0, s, 2)
+        values["zmp_m"] = None if m.zmp_m is None else m.zmp_m + zmp_noise
+        for name in _ROTATIONS:
+            w = rng.normal(0.0, s * NOISE_RAD_PER_M, 3)
+            rotation = getattr(m, name)
+            values[name] = None if rotation is None else rotation @ _rotation_from_vector(w)
+        height_noise = rng.normal(0.0, s)
+        values["torso_height_m"] = None if m.torso_height_m is None else m.torso_height_m + height_noise
+        return replace(m, **values)
+
+    def corrupt(self, measurement: Measurement, t: float) -> Measurement:
+        """What the controller reads at tick time ``t``: delayed, then noisy."""
+        del t
+        if self.latency_s > 0:
+            measurement = self._delayed(measurement)
+        if self.noise_std > 0:
+            measurement = self._noisy(measurement)
+        return measurement
+
+    def push_active(self, t: float) -> bool:
+        return (self.push_force_n is not None
+                and self.push_start_s - 1e-9 <= t < self.push_start_s + self.push_duration_s - 1e-9)
+
+    def before_step(self, data: mujoco.MjData, t: float) -> None:
+        """Apply (or clear) the push for the physics steps of the tick starting at ``t``."""
+        if self.push_force_n is None:
+            return
+        active = self.push_active(t)
+        if active:
+            data.xfrc_applied[self._push_body_id, :3] = self.push_force_n
+            data.xfrc_applied[self._push_body_id, 3:] = 0.0
+        elif self._pushing:
+            data.xfrc_applied[self._push_body_id] = 0.0
+        self._pushing = active
+
+
+# --------------------------------------------------------------------------------------------
+# Trials: validation and the robust objective
+# --------------------------------------------------------------------------------------------
+VALIDATION_STREAM, ROBUST_STREAM = 0, 1
+
+
+def trial_seed(seed: int, trial: int, stream: int = VALIDATION_STREAM) -> int:
+    """The seed of trial ``trial`` of a campaign seeded ``seed`` (independent streams).
+
+    ``stream`` separates uses: ``validate`` draws from ``VALIDATION_STREAM``, ``robust_episode``
+    from ``ROBUST_STREAM``, so tuning robustly with seed S never meets the perturbations that
+    ``validate --seed S`` then tests (the validation stays held out)."""
+    entropy = [int(seed), int(trial)] + ([int(stream)] if stream else [])
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0])
+
+
+def perturbed_episode(robot: Robot, gains: Any, trajectory: Any, duration: float | None,
+                      perturbation: Perturbation | None, *, log_signals: bool = False,
+                      settings: Any = None, criteria: Any = None) -> EpisodeResult:
+    from walktune.simulation.episode import simulate
+
+    return simulate(robot, gains, trajectory, duration, log_signals=log_signals, settings=settings,
+                    criteria=criteria, perturbation=perturbation)
+
+
+def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", duration: float | None = None,
+                   spec: PerturbationSpec | str = DEFAULT_SPEC_TEXT, k: int = 4, seed: int = 0, *,
+                   settings: Any = None, criteria: Any = None) -> EpisodeResult:
+    """The robust objective's episode: K episodes under perturbations drawn from ``spec``.
+
+    Trial j uses ``Perturbation.draw(spec, robot, trajectory, duration, trial_seed(seed, j,
+    ROBUST_STREAM))``, so the result is deterministic given ``seed``, every gain set scored with the
+    same seed meets the same K perturbations (common random numbers: keep the seed fixed within a
+    study), and none of them is one that ``validate`` draws (a different stream).
+
+    Returns one ``EpisodeResult`` whose ``walked_time_s``, ``mean_torque_norm_nm`` and
+    ``distance_m`` are the means over the K episodes, ``wall_time_s`` and ``timings_s`` their sums;
+    ``success`` is True only when all K complete (then G1/G2 of the mean are those of a complete
+    walk); ``failure`` is the most frequent failure among those that fell, ``failure_detail`` says
+    how many fell. ``g1``/``g2`` apply to it unchanged.
+    """
+    from walktune.planning.trajectory import TrajectorySpec, load_trajectory
+
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+        raise ConfigurationError(f"robust K must be an integer >= 1, got {k!r}")
+    spec = PerturbationSpec.parse(spec)
+    traj = trajectory if isinstance(trajectory, TrajectorySpec) else load_trajectory(trajectory)
+    results = []
+    for j in range(int(k)):
+        perturbation = Perturbation.draw(spec, robot, traj, duration, trial_seed(seed, j, ROBUST_STREAM))
+        results.append(perturbed_episode(robot, gains, traj, duration, perturbation, settings=settings,
+                                         criteria=criteria))
+    return combine_results(results)
+
+
+def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
+    """The mean episode of several (see ``robust_episode``)."""
+    if not results:
+        raise ConfigurationError("no episodes to combine")
+    fell = [r for r in results if not r.success]
+    failure = Failure.NONE
+    detail = ""
+    if fell:
+        failure = Counter(r.failure for r in fell).most_common(1)[0][0]
+        detail = f"{len(fell)}/{len(results)} perturbed episodes fell; first: {fell[0].failure_detail}"
+    timings: dict[str, float] = {}
+    for r in results:
+        for key, value in r.timings_s.items():
+            timings[key] = timings.get(key, 0.0) + value
+    mean_walked = float(np.mean([r.walked_time_s for r in results]))
+    duration = results[0].duration_s
+    return EpisodeResult(
+        success=not fell,
+        walked_time_s=duration if not fell else min(mean_walked, duration),
+        duration_s=duration,
+        failure=failure,
+        distance_m=float(np.mean([r.distance_m for r in results])),
+        mean_torque_norm_nm=float(np.mean([r.mean_torque_norm_nm for r in results])),
+        wall_time_s=float(sum(r.wall_time_s for r in results)),
+        failure_detail=detail,
+        timings_s=timings,
+    )
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One validation episode."""
+
+    group: str  # a kind, "combined", or "nominal"
+    index: int
+    perturbation: Perturbation | None
+    result: EpisodeResult
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "group": self.group,
+            "trial": self.index,
+            "perturbation": self.perturbation.describe() if self.perturbation is not None else None,
+            "result": self.result.to_dict(),
+        }
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    denominator = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+@dataclass(frozen=True)
+class GroupSummary:
+    group: str
+    trials: int
+    successes: int
+    walked_time_mean_s: float
+    walked_time_min_s: float
+    torque_mean_nm: float
+    torque_std_nm: float
+    failures: dict[str, int]
+
+    @property
+    def success_rate(self) -> float:
+        return self.successes / self.trials if self.trials else float("nan")
+
+    @classmethod
+    def of(cls, group: str, trials: Sequence[Trial]) -> GroupSummary:
+        results = [t.result for t in trials]
+        torques = np.array([r.mean_torque_norm_nm for r in results])
+        walked = np.array([r.walked_time_s for r in results])
+        return cls(
+            group=group,
+            trials=len(results),
+            successes=sum(r.success for r in results),
+            walked_time_mean_s=float(walked.mean()),
+            walked_time_min_s=float(walked.min()),
+            torque_mean_nm=float(torques.mean()),
+            torque_std_nm=float(torques.std()),
+            failures=dict(Counter(r.failure.value for r in results if not r.success)),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        low, high = wilson_interval(self.successes, self.trials)
+        return {
+            "trials": self.trials,
+            "successes": self.successes,
+            "success_rate": self.success_rate,
+            "success_rate_ci95": [low, high],
+            "walked_time_mean_s": self.walked_time_mean_s,
+            "walked_time_min_s": self.walked_time_min_s,
+            "mean_torque_norm_Nm": self.torque_mean_nm,
+            "mean_torque_norm_std_Nm": self.torque_std_nm,
+            "failures": self.failures,
+        }
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """``validate``'s outcome. ``groups``: the nominal run, one group per kind (N trials with that
+    kind alone), and ``combined`` (N trials with every kind at once, the headline rate)."""
+
+    spec: PerturbationSpec
+    trials_per_group: int
+    seed: int
+    trajectory: str
+    duration_s: float
+    trials: tuple[Trial, ...]
+
+    def group(self, name: str) -> list[Trial]:
+        return [t for t in self.trials if t.group == name]
+
+    @property
+    def group_names(self) -> list[str]:
+        seen: list[str] = []
+        for t in self.trials:
+            if t.group not in seen:
+                seen.append(t.group)
+        return seen
+
+    def summaries(self) -> dict[str, GroupSummary]:
+        return {name: GroupSummary.of(name, self.group(name)) for name in self.group_names}
+
+    @property
+    def success_rate(self) -> float:
+        """Headline: the combined group's rate (the single kind's when only one kind is on)."""
+        for name in ("combined", *self.spec.kinds, "nominal"):
+            group = self.group(name)
+            if group:
+                return GroupSummary.of(name, group).success_rate
+        return float("nan")
+
+    def overall(self) -> GroupSummary:
+        """Every perturbed trial pooled (per-kind and combined)."""
+        perturbed = [t for t in self.trials if t.group != "nominal"]
+        return GroupSummary.of("overall", perturbed or list(self.trials))
+
+    def to_dict(self, episodes: bool = True) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "trajectory": self.trajectory,
+            "duration_s": self.duration_s,
+            "perturbation": str(self.spec),
+            "perturbation_sizes": self.spec.to_dict(),
+            "trials_per_group": self.trials_per_group,
+            "seed": self.seed,
+            "success_rate": self.success_rate,
+            "overall": self.overall().to_dict(),
+            "groups": {name: s.to_dict() for name, s in self.summaries().items()},
+        }
+        if episodes:
+            out["episodes"] = [t.to_dict() for t in self.trials]
+        return out
+
+
+_WORKER_ROBOT: Robot | None = None
+
+
+def _init_worker(robot: Robot) -> None:  # pragma: no cover - runs in a child process
+    global _WORKER_ROBOT
+    import os
+
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    _WORKER_ROBOT = robot
+
+
+def _run_job(job: tuple) -> EpisodeResult:  # pragma: no cover - runs in a child process
+    gains, trajectory, duration, perturbation, log_signals = job
+    assert _WORKER_ROBOT is not None
+    return perturbed_episode(_WORKER_ROBOT, gains, trajectory, duration, perturbation, log_signals=log_signals)
+
+
+def validation_plan(spec: PerturbationSpec, robot: Robot, trajectory: Any, duration: float | None,
+                    trials: int, seed: int, *, per_kind: bool = True,
+                    nominal: bool = True) -> list[tuple[str, int, Perturbation | None]]:
+    """(group, trial index, perturbation) of every episode ``validate`` runs, in order."""
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ConfigurationError(f"trials must be an integer >= 1, got {trials!r}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ConfigurationError(f"seed must be an integer >= 0, got {seed!r}")
+    jobs: list[tuple[str, int, Perturbation | None]] = []
+    if nominal or spec.is_nominal:
+        jobs.append(("nominal", 0, None))
+    kinds = spec.kinds
+    groups: list[tuple[str, PerturbationSpec]] = []
+    if per_kind or len(kinds) == 1:
+        groups += [(kind, spec.only(kind)) for kind in kinds]
+    if len(kinds) > 1:
+        groups.append(("combined", spec))
+    for name, group_spec in groups:
+        for j in range(int(trials)):
+            jobs.append((name, j, Perturbation.draw(group_spec, robot, trajectory, duration, trial_seed(seed, j))))
+    return jobs
+
+
+def validate(robot: Robot, gains: Any, trajectory: Any = "curved", duration: float | None = None,
+             spec: PerturbationSpec | str = DEFAULT_SPEC_TEXT, trials: int = 10, seed: int = 0, *,
+             per_kind: bool = True, nominal: bool = True, workers: int = 1, log_signals: bool = False,
+             progress: Callable[[Trial, int, int], None] | None = None) -> ValidationReport:
+    """Run the nominal episode, ``trials`` episodes per kind of ``spec`` (that kind alone) and
+    ``trials`` with every kind at once; trial j of every group uses the seed ``trial_seed(seed, j)``.
+
+    ``workers > 1`` runs the episodes in a ``ProcessPoolExecutor`` (results are identical).
+    ``progress(trial, done, total)`` is called after each episode.
+    """
+    from walktune.planning.trajectory import TrajectorySpec, load_trajectory
+
+    spec = PerturbationSpec.parse(spec)
+    traj = trajectory if isinstance(trajectory, TrajectorySpec) else load_trajectory(trajectory)
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
+    plan = validation_plan(spec, robot, traj, duration, trials, seed, per_kind=per_kind, nominal=nominal)
+    done: list[Trial] = []
+
+    def record(index: int, result: EpisodeResult) -> None:
+        group, j, perturbation = plan[index]
+        trial = Trial(group, j, perturbation, result)
+        done.append(trial)
+        if progress is not None:
+            progress(trial, len(done), len(plan))
+
+    if workers == 1 or len(plan) == 1:
+        for index, (_, _, perturbation) in enumerate(plan):
+            record(index, perturbed_episode(robot, gains, traj, duration, perturbation, log_signals=log_signals))
+        ordered = done
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        results: dict[int, EpisodeResult] = {}
+        with ProcessPoolExecutor(max_workers=int(workers), initializer=_init_worker, initargs=(robot,)) as pool:
+            futures = {pool.submit(_run_job, (gains, traj, duration, p, log_signals)): i
+                       for i, (_, _, p) in enumerate(plan)}
+            from concurrent.futures import as_completed
+
+            for future in as_completed(futures):
+                index = futures[future]
+                results[index] = future.result()
+                record(index, results[index])
+        ordered = [Trial(plan[i][0], plan[i][1], plan[i][2], results[i]) for i in range(len(plan))]
+    duration_s = traj.duration_s if duration is None else float(duration)
+    return ValidationReport(spec, int(trials), int(seed), traj.name, duration_s, tuple(ordered))
+
+
+__all__ = [
+    "DEFAULT_SPEC_TEXT", "KINDS", "ROBUST_STREAM", "VALIDATION_STREAM", "Perturbation", "PerturbationSpec", "Trial", "GroupSummary",
+    "ValidationReport", "combine_results", "robust_episode", "trial_seed", "validate", "validation_plan",
+    "wilson_interval",
+]
