@@ -83,9 +83,9 @@ def _default_study_path(algorithm: str, objective: str, seed: int) -> Path:
 @handles_errors
 def tune(
     study_argument: Optional[Path] = typer.Argument(None, metavar="[STUDY]", help="Study file (same as --study)."),
-    algo: Optional[str] = typer.Option(None, "--algo", help="Optimiser: ga, cmaes, de, es, random, cma-ipop, tpe, ngopt, zo \\[default: cma-ipop]."),
+    algo: Optional[str] = typer.Option(None, "--algo", help="Optimiser: ga, cmaes, de, es, random, cma-ipop, tpe, zo \\[default: cma-ipop]."),
     objective: Optional[str] = typer.Option(None, help="g1 or g2 \\[default: g2]."),
-    budget: Optional[int] = typer.Option(None, help="Evaluations in the whole study \\[default: 1000]."),
+    budget: Optional[int] = typer.Option(None, help="Evaluations in the whole study \\[default: 300]."),
     popsize: Optional[int] = typer.Option(None, help="Population / batch size \\[default: the algorithm's]."),
     workers: Optional[int] = typer.Option(None, help="Parallel workers \\[default: all cores]."),
     executor: str = typer.Option("process", help="process, serial or ray."),
@@ -151,6 +151,10 @@ def tune(
             workers=workers, address=address, on_progress=display.update, on_start=display.start,
             should_stop=flag,
         )
+    except KeyboardInterrupt:  # a second Ctrl-C: stop at once; finished evaluations are committed
+        display.stop()
+        typer.echo(f"aborted: every finished evaluation is saved; continue with: walktune tune --resume {path}", err=True)
+        raise typer.Exit(code=130) from None
     finally:
         display.stop()
         for signum, handler in previous.items():
@@ -183,6 +187,7 @@ class _ProgressDisplay:
     def __init__(self) -> None:
         self._progress: Any = None
         self._task: Any = None
+        self._plain_every = 0  # without a terminal: one plain line every 5 % of the budget
 
     def start(self, settings: Any, done: int) -> None:
         from rich.console import Console
@@ -195,6 +200,9 @@ class _ProgressDisplay:
             + (f"; resuming at {done}" if done else ""),
             err=True,
         )
+        if settings.algorithm == "tpe" and settings.budget > 1000:
+            typer.echo("note: TPE's cost per point grows with the trials (optuna #2172): past ~1000 evaluations "
+                       "it slows down; prefer cma-ipop for large budgets", err=True)
         self._progress = Progress(
             TextColumn("[bold]tune"), BarColumn(), MofNCompleteColumn(),
             TextColumn("best {task.fields[best]}"), TextColumn("{task.fields[rate]}"),
@@ -203,6 +211,8 @@ class _ProgressDisplay:
         )
         self._task = self._progress.add_task("tune", total=settings.budget, completed=done, best="-", rate="")
         self._progress.start()
+        if not console.is_terminal:
+            self._plain_every = max(1, settings.budget // 20)
 
     def update(self, progress: Any) -> None:
         if self._progress is None:
@@ -210,9 +220,10 @@ class _ProgressDisplay:
         best = "-"
         if progress.best_score is not None:
             best = f"{progress.best_score:.4g} (walked {progress.best_walked_time_s:.1f} s{', complete' if progress.best_success else ''})"
-        self._progress.update(
-            self._task, completed=progress.done, best=best, rate=f"{progress.evaluations_per_s:.2f} eval/s"
-        )
+        rate = f"{progress.evaluations_per_s:.2f} eval/s"
+        self._progress.update(self._task, completed=progress.done, best=best, rate=rate)
+        if self._plain_every and (progress.done % self._plain_every == 0 or progress.done == progress.budget):
+            typer.echo(f"{progress.done}/{progress.budget} evaluations, best {best}, {rate}", err=True)
 
     def stop(self) -> None:
         if self._progress is not None:

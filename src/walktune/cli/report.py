@@ -1,0 +1,26 @@
+"""`walktune report DIR`: the comparison report of a campaign folder (or any folder of study files)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from walktune.cli.main import app, handles_errors
+
+
+@app.command()
+@handles_errors
+def report(
+    directory: Path = typer.Argument(..., metavar="DIR", help="Campaign folder, or any folder of study files."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Report folder \\[default: DIR/report]."),
+) -> None:
+    """Write Fig. 4 (G1, G2), the mean/std tables, evaluations to a full walk and the tuned-gain spread."""
+    from walktune.reports.report import build_report
+
+    result = build_report(directory, out)
+    typer.echo(f"report: {result.report} ({len(result.files)} files)")
+
+
+__all__ = ["report"]

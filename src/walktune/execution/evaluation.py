@@ -1,0 +1,239 @@
+"""What a worker does with one gain set: simulate the walk (or the synthetic test problem) and score it.
+
+``EvaluationSpec`` is the small, picklable description every worker receives once; the heavy
+context (robot model, trajectory) is built lazily in the worker and cached for its lifetime.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+import traceback
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from walktune.errors import ConfigurationError
+from walktune.gains import GAIN_NAMES, Gains
+from walktune.objectives import get_objective
+from walktune.simulation.result import EpisodeResult, Failure
+
+PROBLEMS = ("walk", "synthetic")
+SYNTHETIC_COSTS = ("sleep", "cpu")
+
+
+@dataclass(frozen=True)
+class EvaluationSpec:
+    """How to score a gain set; identical in every worker of a study.
+
+    Attributes:
+        robot: robot profile name for ``walktune.load_robot``.
+        robot_model: optional model file overriding the profile's.
+        trajectory: trajectory name for ``walktune.planning.load_trajectory``.
+        duration_s: simulated time of one episode, in [s].
+        objective: ``g1`` or ``g2``.
+        problem: ``walk`` (the real simulation) or ``synthetic`` (a cheap deterministic test
+            fixture with the same 14 bounds, for optimiser and executor mechanics only).
+        synthetic_cost_s: wall time one *complete* synthetic walk costs, in [s]; a synthetic
+            fall costs in proportion to its walked time, as a real falling walk returns early.
+        synthetic_cost: ``sleep`` (frees the core) or ``cpu`` (busy loop, occupies the core).
+    """
+
+    robot: str = "icub"
+    robot_model: str | None = None
+    trajectory: str = "forward"
+    duration_s: float = 20.0
+    objective: str = "g2"
+    problem: str = "walk"
+    synthetic_cost_s: float = 0.0
+    synthetic_cost: str = "sleep"
+
+    def __post_init__(self) -> None:
+        if self.problem not in PROBLEMS:
+            raise ConfigurationError(f"unknown problem {self.problem!r}; choose one of {', '.join(PROBLEMS)}")
+        if not (isinstance(self.duration_s, (int, float)) and math.isfinite(self.duration_s) and self.duration_s > 0):
+            raise ConfigurationError(f"duration must be a positive number of seconds, got {self.duration_s!r}")
+        if self.synthetic_cost not in SYNTHETIC_COSTS:
+            raise ConfigurationError(f"synthetic_cost must be one of {', '.join(SYNTHETIC_COSTS)}, got {self.synthetic_cost!r}")
+        if not self.synthetic_cost_s >= 0:
+            raise ConfigurationError(f"synthetic_cost_s must be >= 0, got {self.synthetic_cost_s!r}")
+        get_objective(self.objective)  # validates the name
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class EvaluationOutcome:
+    """One finished evaluation, as a worker returns it (plain fields: cheap to pickle)."""
+
+    eval_id: int
+    score: float
+    success: bool
+    walked_time_s: float
+    duration_s: float
+    failure: str
+    failure_detail: str
+    distance_m: float
+    mean_torque_norm_nm: float
+    sim_wall_time_s: float
+    eval_wall_time_s: float
+    worker: str
+    started_at: float
+    finished_at: float
+    error: str | None = None  # traceback of an unexpected exception; the other fields are then void
+
+    @classmethod
+    def from_episode(
+        cls, eval_id: int, score: float, episode: EpisodeResult, worker: str, started_at: float, finished_at: float
+    ) -> EvaluationOutcome:
+        return cls(
+            eval_id=eval_id,
+            score=float(score),
+            success=bool(episode.success),
+            walked_time_s=float(episode.walked_time_s),
+            duration_s=float(episode.duration_s),
+            failure=Failure(episode.failure).value,
+            failure_detail=episode.failure_detail,
+            distance_m=float(episode.distance_m),
+            mean_torque_norm_nm=float(episode.mean_torque_norm_nm),
+            sim_wall_time_s=float(episode.wall_time_s),
+            eval_wall_time_s=finished_at - started_at,
+            worker=worker,
+            started_at=started_at,
+            finished_at=finished_at,
+        )
+
+    @classmethod
+    def lost(cls, eval_id: int, spec: EvaluationSpec, worker: str, reason: str, detail: str) -> EvaluationOutcome:
+        """A worker died (e.g. a simulator crash): recorded as a zero-length walk, the worst score."""
+        episode = EpisodeResult(
+            success=False, walked_time_s=0.0, duration_s=spec.duration_s, failure=Failure.NAN,
+            distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0, failure_detail=detail,
+        )
+        now = time.time()
+        outcome = cls.from_episode(eval_id, get_objective(spec.objective)(episode), episode, worker, now, now)
+        return _replace(outcome, failure=reason)
+
+
+def _replace(outcome: EvaluationOutcome, **changes: Any) -> EvaluationOutcome:
+    return EvaluationOutcome(**{**asdict(outcome), **changes})
+
+
+# --- the synthetic test problem --------------------------------------------------------------
+_SYNTHETIC_RNG = np.random.default_rng(20240918)
+_SYNTHETIC_OPTIMUM = _SYNTHETIC_RNG.uniform(0.2, 0.8, len(GAIN_NAMES))
+_SYNTHETIC_SCALES = _SYNTHETIC_RNG.uniform(0.4, 1.6, len(GAIN_NAMES))  # per-gain sensitivity
+_SYNTHETIC_TRAPS = _SYNTHETIC_RNG.uniform(0.0, 1.0, (6, len(GAIN_NAMES)))  # local optima
+
+
+def synthetic_walked_fraction(unit_vector: Any) -> float:
+    """Fraction of the episode a synthetic walk lasts, in [0, 1]: smooth and multimodal.
+
+    A broad basin around a fixed optimum (height 1.15, clipped at 1: a small region "walks the
+    full duration"), six narrower traps of height 0.45-0.7, and a ripple. Table I normalised
+    coordinates, so custom bounds see the same landscape.
+    """
+    u = np.asarray(unit_vector, dtype=float)
+    z = (u - _SYNTHETIC_OPTIMUM) * _SYNTHETIC_SCALES
+    value = 1.15 * math.exp(-float(z @ z) / (2 * 0.3**2))
+    for k, trap in enumerate(_SYNTHETIC_TRAPS):
+        d = u - trap
+        value = max(value, (0.45 + 0.05 * k) * math.exp(-float(d @ d) / (2 * 0.15**2)))
+    value += 0.03 * math.cos(12.0 * float(np.sum(u)))
+    return float(min(1.0, max(0.02, value)))
+
+
+def _synthetic_episode(gains: Gains, spec: EvaluationSpec) -> EpisodeResult:
+    started = time.perf_counter()
+    u = gains.to_normalised()
+    fraction = synthetic_walked_fraction(u)
+    success = fraction >= 1.0
+    cost_s = spec.synthetic_cost_s * fraction
+    if cost_s > 0:
+        if spec.synthetic_cost == "sleep":
+            time.sleep(cost_s)
+        else:
+            deadline = time.perf_counter() + cost_s
+            x = 0.0
+            while time.perf_counter() < deadline:
+                for _ in range(1000):
+                    x += 1e-9
+    torque = 40.0 + 60.0 * float(np.sum((u - 0.35) ** 2))
+    walked = spec.duration_s if success else fraction * spec.duration_s
+    return EpisodeResult(
+        success=success,
+        walked_time_s=walked,
+        duration_s=spec.duration_s,
+        failure=Failure.NONE if success else Failure.BASE_TOO_LOW,
+        distance_m=0.05 * walked,
+        mean_torque_norm_nm=torque,
+        wall_time_s=time.perf_counter() - started,
+        failure_detail="" if success else "synthetic fall",
+    )
+
+
+# --- the worker side -------------------------------------------------------------------------
+class EvaluationContext:
+    """What one worker keeps for its lifetime: the spec, its robot and trajectory, its name."""
+
+    def __init__(self, spec: EvaluationSpec) -> None:
+        self.spec = spec
+        self.objective = get_objective(spec.objective)
+        self.worker = f"{socket.gethostname()}:{os.getpid()}"
+        self.robot: Any = None
+        self.trajectory: Any = None
+        if spec.problem == "walk":
+            import walktune  # noqa: PLC0415 - the simulator is heavy and may not be installed yet
+            from walktune.planning import load_trajectory
+
+            self.robot = walktune.load_robot(spec.robot, model_path=spec.robot_model)
+            self.trajectory = load_trajectory(spec.trajectory)
+            self._simulate = walktune.simulate
+
+    def episode(self, gains: Gains) -> EpisodeResult:
+        if self.spec.problem == "synthetic":
+            return _synthetic_episode(gains, self.spec)
+        return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s)
+
+    def evaluate(self, eval_id: int, gains_vector: Any) -> EvaluationOutcome:
+        """Simulate and score; an unexpected exception comes back as ``error`` (never raised)."""
+        started = time.time()
+        try:
+            episode = self.episode(Gains.from_vector(gains_vector))
+            score = self.objective(episode)
+            return EvaluationOutcome.from_episode(eval_id, score, episode, self.worker, started, time.time())
+        except Exception:  # noqa: BLE001 - reported to the driver, which stops the study cleanly
+            return _replace(
+                EvaluationOutcome.lost(eval_id, self.spec, self.worker, "error", ""),
+                error=traceback.format_exc(),
+            )
+
+
+_CONTEXTS: dict[EvaluationSpec, EvaluationContext] = {}
+
+
+def worker_context(spec: EvaluationSpec) -> EvaluationContext:
+    """This process's context for ``spec``, built on first use and then reused."""
+    context = _CONTEXTS.get(spec)
+    if context is None:
+        context = _CONTEXTS[spec] = EvaluationContext(spec)
+    return context
+
+
+def evaluate(spec: EvaluationSpec, eval_id: int, gains_vector: Any) -> EvaluationOutcome:
+    """Worker entry point: score one gain vector (14 gain values, paper order) under ``spec``."""
+    return worker_context(spec).evaluate(eval_id, gains_vector)
+
+
+__all__ = [
+    "EvaluationContext",
+    "EvaluationOutcome",
+    "EvaluationSpec",
+    "evaluate",
+    "synthetic_walked_fraction",
+    "worker_context",
+]

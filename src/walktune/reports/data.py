@@ -1,0 +1,185 @@
+"""What a comparison report reads: the studies of a campaign folder (or any folder of study files).
+
+Only the engine's read API is used (``StudyStore.open(path, readonly=True)``), so a report can be
+made while a campaign runs. Evaluations are counted in the order they finished (``tell_index``):
+"after n evaluations" means after the first n finished ones, which is what the optimiser had seen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from walktune.errors import StudyError
+from walktune.gains import GAIN_NAMES
+from walktune.optimisers import ALGORITHMS
+from walktune.storage.study_store import StudyStore
+
+CAMPAIGN_FILE = "campaign.json"
+
+
+@dataclass
+class StudyData:
+    """One study's settings and finished evaluations (sorted by completion order)."""
+
+    path: Path
+    algorithm: str
+    objective: str
+    run: int
+    seed: int
+    budget: int
+    popsize: int
+    duration_s: float
+    lower: np.ndarray
+    upper: np.ndarray
+    status: str
+    evaluations: pd.DataFrame = field(repr=False)
+
+    @property
+    def n_done(self) -> int:
+        return int(len(self.evaluations))
+
+    @property
+    def complete(self) -> bool:
+        return self.n_done >= self.budget
+
+    @property
+    def scores(self) -> np.ndarray:
+        """Scores in completion order."""
+        return self.evaluations["score"].to_numpy(dtype=float)
+
+    @property
+    def best_so_far(self) -> np.ndarray:
+        """Best score after 1, 2, ... finished evaluations."""
+        return np.maximum.accumulate(self.scores) if self.n_done else np.array([], dtype=float)
+
+    @property
+    def best_score(self) -> float:
+        return float(self.scores.max()) if self.n_done else float("nan")
+
+    @property
+    def best_row(self) -> pd.Series | None:
+        """The first finished evaluation that reached the best score (the store's ``best()`` rule)."""
+        if not self.n_done:
+            return None
+        return self.evaluations.iloc[int(np.argmax(self.scores))]
+
+    @property
+    def first_walk(self) -> int | None:
+        """How many evaluations had finished when the first full walk finished (1-based), or None."""
+        hits = np.flatnonzero(self.evaluations["success"].to_numpy(dtype=bool))
+        return int(hits[0]) + 1 if hits.size else None
+
+    def best_gains_normalised(self) -> np.ndarray | None:
+        """The best gain set, normalised to the study's bounds: 0 = lower, 1 = upper bound."""
+        row = self.best_row
+        if row is None:
+            return None
+        values = row[list(GAIN_NAMES)].to_numpy(dtype=float)
+        return (values - self.lower) / (self.upper - self.lower)
+
+    @property
+    def label(self) -> str:
+        return f"{self.algorithm}-{self.objective}-run{self.run:02d}"
+
+
+@dataclass
+class CampaignData:
+    """Every study of a folder, with the campaign manifest when there is one."""
+
+    directory: Path
+    studies: list[StudyData]
+    manifest: dict[str, Any] | None
+
+    @property
+    def algorithms(self) -> list[str]:
+        present = {s.algorithm for s in self.studies}
+        if self.manifest is not None:
+            order = [a for a in self.manifest["settings"]["algorithms"] if a in present]
+        else:
+            order = [a for a in ALGORITHMS if a in present]
+        return order + sorted(present - set(order))
+
+    @property
+    def objectives(self) -> list[str]:
+        present = {s.objective for s in self.studies}
+        return sorted(present)
+
+    def group(self, algorithm: str, objective: str) -> list[StudyData]:
+        return sorted((s for s in self.studies if s.algorithm == algorithm and s.objective == objective),
+                      key=lambda s: (s.run, s.seed, str(s.path)))
+
+
+def _study_files(directory: Path) -> list[Path]:
+    return sorted(p for p in directory.rglob("*.sqlite") if p.is_file())
+
+
+def load_study(path: Path, run: int | None = None) -> StudyData:
+    with StudyStore.open(path, readonly=True) as store:
+        row = store.study_row()
+        frame = store.evaluations()
+    frame = frame.sort_values("tell_index", kind="stable").reset_index(drop=True)
+    return StudyData(
+        path=path, algorithm=str(row["algorithm"]), objective=str(row["objective"]).lower(),
+        run=int(run) if run is not None else -1, seed=int(row["seed"]), budget=int(row["budget"]),
+        popsize=int(row["popsize"]), duration_s=float(row["duration_s"]),
+        lower=np.asarray(row["lower"], dtype=float), upper=np.asarray(row["upper"], dtype=float),
+        status=str(row["status"]), evaluations=frame,
+    )
+
+
+def load_campaign(directory: str | Path) -> CampaignData:
+    """Read a campaign folder (its manifest's studies) or any folder of study files.
+
+    Without a manifest, the runs of each (algorithm, objective) are numbered by seed.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise StudyError(f"{str(directory)!r} is not a folder")
+    manifest = None
+    manifest_file = directory / CAMPAIGN_FILE
+    studies: list[StudyData] = []
+    if manifest_file.is_file():
+        from walktune.execution.campaign import read_manifest
+
+        manifest = read_manifest(directory)
+        for entry in manifest["studies"]:
+            path = directory / entry["path"]
+            if path.is_file():  # a campaign killed while creating its studies has fewer files
+                studies.append(load_study(path, entry["run"]))
+    else:
+        loaded = [load_study(p) for p in _study_files(directory)]
+        for key in sorted({(s.algorithm, s.objective) for s in loaded}):
+            group = sorted((s for s in loaded if (s.algorithm, s.objective) == key), key=lambda s: (s.seed, str(s.path)))
+            for run, study in enumerate(group):
+                study.run = run
+        studies = loaded
+    if not studies:
+        raise StudyError(f"no study files (*.sqlite) in {str(directory)!r}")
+    return CampaignData(directory, studies, manifest)
+
+
+def manifest_summary(manifest: dict[str, Any] | None) -> dict[str, Any]:
+    """Wall time and load figures of a campaign's sessions (empty without a manifest)."""
+    if manifest is None:
+        return {}
+    sessions = manifest.get("sessions", [])
+    loads = [x for s in sessions for x in s.get("load_average_1min", [])]
+    return {
+        "sessions": len(sessions),
+        "wall_s": float(sum(s.get("wall_s", 0.0) for s in sessions)),
+        "executor": sorted({str(s.get("executor")) for s in sessions}),
+        "workers": sorted({s.get("workers") for s in sessions if s.get("workers") is not None}),
+        "cpu_count": sorted({s.get("cpu_count") for s in sessions if s.get("cpu_count") is not None}),
+        "load_average_mean": float(np.mean(loads)) if loads else None,
+        "load_average_max": float(np.max(loads)) if loads else None,
+        "status": manifest.get("status"),
+        "settings": manifest.get("settings", {}),
+    }
+
+
+__all__ = ["CampaignData", "StudyData", "load_campaign", "load_study", "manifest_summary"]

@@ -1,0 +1,288 @@
+"""`walktune report DIR`: the comparison report of a campaign folder (or any folder of studies).
+
+``compute_report(DIR)`` computes every number (tested against the SQLite files);
+``build_report(DIR, OUT)`` renders them: the paper's Fig. 4 for G1 and G2 (PNG and SVG), the mean
+and std tables (Markdown and CSV), evaluations to the first full walk, the spread of the tuned
+gains, and ``report.md`` showing them all with relative links.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from walktune.reports.convergence import (
+    algorithm_label,
+    objective_label,
+    plot_fig4,
+    plot_first_walk_ecdf,
+    plot_median_convergence,
+)
+from walktune.reports.data import CampaignData, load_campaign, manifest_summary
+from walktune.reports.gain_spread import HIGHLIGHT, plot_gain_spread
+from walktune.reports.tables import (
+    GAIN_LABELS,
+    best_objective_markdown,
+    best_objective_table,
+    first_walk_markdown,
+    first_walk_table,
+    fmt,
+    gain_focus_markdown,
+    gain_focus_table,
+    gain_spread_table,
+    runs_table,
+    write_csv,
+)
+
+REPORT_FILE = "report.md"
+
+
+@dataclass
+class ReportData:
+    data: CampaignData
+    runs: pd.DataFrame
+    best: pd.DataFrame
+    first_walk: pd.DataFrame
+    spread: pd.DataFrame
+    focus: pd.DataFrame
+    summary: dict[str, Any]
+
+
+@dataclass
+class ReportResult:
+    directory: Path
+    report: Path
+    files: list[Path] = field(default_factory=list)
+    data: ReportData | None = None
+
+
+def compute_report(directory: str | Path) -> ReportData:
+    data = load_campaign(directory)
+    spread = gain_spread_table(data)
+    return ReportData(
+        data=data, runs=runs_table(data), best=best_objective_table(data), first_walk=first_walk_table(data),
+        spread=spread, focus=gain_focus_table(spread), summary=manifest_summary(data.manifest),
+    )
+
+
+def build_report(directory: str | Path, out: str | Path | None = None) -> ReportResult:
+    directory = Path(directory)
+    out = Path(out) if out is not None else directory / "report"
+    rd = compute_report(directory)  # before anything is written: a bad DIR leaves no trace
+    out.mkdir(parents=True, exist_ok=True)
+    data = rd.data
+    files: list[Path] = []
+    figures: dict[str, list[Path]] = {}
+    for objective in data.objectives:
+        figures[f"fig4_{objective}"] = plot_fig4(data, objective, out / f"fig4_{objective}")
+    figures["convergence_median"] = plot_median_convergence(data, out / "convergence_median")
+    figures["first_walk"] = plot_first_walk_ecdf(data, out / "first_walk")
+    figures["gains_spread"] = plot_gain_spread(rd.spread, data.algorithms, data.objectives, out / "gains_spread")
+    for paths in figures.values():
+        files.extend(paths)
+    files += [
+        write_csv(rd.best, out / "best_objective.csv"),
+        write_csv(rd.first_walk, out / "first_walk.csv"),
+        write_csv(rd.runs, out / "runs.csv"),
+        write_csv(rd.spread, out / "gains_best.csv"),
+        write_csv(rd.focus, out / "gains_focus.csv"),
+    ]
+    best_md = "\n\n".join(
+        f"**{objective_label(o).strip('$').replace('_', '')}**\n\n{best_objective_markdown(rd.best, o)}"
+        for o in data.objectives
+    )
+    (out / "best_objective.md").write_text(best_md + "\n")
+    (out / "first_walk.md").write_text(first_walk_markdown(rd.first_walk) + "\n")
+    files += [out / "best_objective.md", out / "first_walk.md"]
+    report = out / REPORT_FILE
+    report.write_text(_report_markdown(rd, out, figures))
+    files.append(report)
+    return ReportResult(directory, report, files, rd)
+
+
+# --- report.md ---------------------------------------------------------------------------------
+def _hms(seconds: float) -> str:
+    seconds = int(round(seconds))
+    return f"{seconds // 3600}:{seconds % 3600 // 60:02d}:{seconds % 60:02d}"
+
+
+def _settings_lines(rd: ReportData) -> list[str]:
+    data, s = rd.data, rd.summary
+    studies = data.studies
+    budgets = sorted({st.budget for st in studies})
+    popsizes = sorted({st.popsize for st in studies})
+    durations = sorted({st.duration_s for st in studies})
+    done = sum(st.n_done for st in studies)
+    total = sum(st.budget for st in studies)
+    runs = sorted({len(data.group(a, o)) for a in data.algorithms for o in data.objectives if data.group(a, o)})
+    settings = s.get("settings", {})
+    lines = [
+        f"- algorithms: {', '.join(algorithm_label(a) for a in data.algorithms)}; objectives: "
+        f"{', '.join(o.upper() for o in data.objectives)}; runs per algorithm and objective: {', '.join(map(str, runs))}",
+        f"- budget: {', '.join(map(str, budgets))} evaluations per run; population: {', '.join(map(str, popsizes))}; "
+        f"walk: {', '.join(f'{d:g}' for d in durations)} s"
+        + (f" ({settings.get('robot')}, trajectory {settings.get('trajectory')})" if settings else ""),
+        f"- evaluations: {done} of {total} ({len(studies)} studies, {sum(st.complete for st in studies)} complete)",
+    ]
+    if settings:
+        lines.append(f"- preset: {settings.get('preset') or 'none'}; campaign seed: {settings.get('seed')}"
+                     + (f"; options: {settings.get('options')}" if settings.get("options") else ""))
+    if s:
+        wall = s["wall_s"]
+        rate = done / wall if wall > 0 else float("nan")
+        lines.append(
+            f"- wall time: {_hms(wall)} ({wall:.0f} s) in {s['sessions']} session(s), executor "
+            f"{'/'.join(s['executor'])} with {'/'.join(map(str, s['workers']))} worker(s) on "
+            f"{'/'.join(map(str, s['cpu_count']))} CPU(s): {fmt(rate)} evaluations/s"
+        )
+        if s.get("load_average_mean") is not None:
+            lines.append(f"- 1-min load average during the campaign: mean {s['load_average_mean']:.2f}, "
+                         f"max {s['load_average_max']:.2f} (sampled every 30 s)")
+    walls = np.concatenate([st.evaluations["wall_time_s"].to_numpy(dtype=float) for st in studies])
+    full = np.concatenate([st.evaluations.loc[st.evaluations["success"], "wall_time_s"].to_numpy(dtype=float)
+                           for st in studies])
+    if walls.size:
+        lines.append(f"- wall time per evaluation: mean {walls.mean():.2f} s"
+                     + (f", full walks {full.mean():.2f} s" if full.size else ""))
+    return lines
+
+
+def _findings(rd: ReportData) -> list[str]:
+    """Plain statements read off the tables (no judgement beyond the numbers)."""
+    lines = []
+    best, fw = rd.best, rd.first_walk
+    studies = rd.data.studies
+    incomplete = [s for s in studies if not s.complete]
+    if incomplete:
+        lines.append(f"**Incomplete:** {len(incomplete)} of {len(studies)} runs have not spent their budget "
+                     f"({sum(s.n_done for s in studies)} of {sum(s.budget for s in studies)} evaluations); "
+                     "the numbers below are of the evaluations that finished.")
+    for objective in rd.data.objectives:
+        sub = best[best["objective"] == objective]
+        if not len(sub):
+            continue
+        name = objective.upper()
+        top = sub.loc[sub["mean"].idxmax()]
+        ties = sub[np.isclose(sub["mean"], top["mean"], rtol=1e-12, atol=0)]
+        if len(ties) > 1:
+            lines.append(f"{name}: {', '.join(map(algorithm_label, ties['algorithm']))} tie on the highest mean "
+                         f"best value ({fmt(top['mean'])}).")
+        else:
+            lines.append(f"{name}: highest mean best value {algorithm_label(top['algorithm'])} ({fmt(top['mean'])} "
+                         f"± {fmt(top['std'])}); lowest {algorithm_label(sub.loc[sub['mean'].idxmin(), 'algorithm'])} "
+                         f"({fmt(sub['mean'].min())}).")
+        f = fw[fw["objective"] == objective]
+        if len(f):
+            all_walk = [algorithm_label(a) for a, w, r in zip(f["algorithm"], f["walked_runs"], f["runs"]) if w == r]
+            some_not = [f"{algorithm_label(a)} ({n} of {r})" for a, n, r in zip(f["algorithm"], f["never_walked_runs"], f["runs"]) if n]
+            if all_walk:
+                lines.append(f"{name}: every run walked the full duration within the budget with {', '.join(all_walk)}.")
+            if some_not:
+                lines.append(f"{name}: runs that never walked the full duration: {', '.join(some_not)}.")
+            low = f["median"].min()
+            if np.isfinite(low):
+                fastest = [algorithm_label(a) for a, m in zip(f["algorithm"], f["median"]) if m == low]
+                worst = f.loc[f["worst"].idxmax()]
+                lines.append(f"{name}: fewest evaluations to the first full walk (median): {', '.join(fastest)} "
+                             f"({fmt(low)}); the slowest run needed {fmt(worst['worst'])} "
+                             f"({algorithm_label(worst['algorithm'])}).")
+    focus = rd.focus
+    if len(focus) and {"g1", "g2"} <= set(rd.data.objectives):
+        for gain in HIGHLIGHT:
+            parts = []
+            for algorithm in rd.data.algorithms:
+                g1 = focus[(focus["gain"] == gain) & (focus["algorithm"] == algorithm) & (focus["objective"] == "g1")]
+                g2 = focus[(focus["gain"] == gain) & (focus["algorithm"] == algorithm) & (focus["objective"] == "g2")]
+                if len(g1) and len(g2):
+                    parts.append(f"{algorithm_label(algorithm)} {fmt(g1.iloc[0]['median'])} → {fmt(g2.iloc[0]['median'])}")
+            if parts:
+                lines.append(f"{GAIN_LABELS[gain]} (normalised, median G1 → G2): {'; '.join(parts)}.")
+    return lines
+
+
+def _img(path: Path, out: Path, alt: str) -> str:
+    return f"![{alt}]({os.path.relpath(path, out).replace(os.sep, '/')})"
+
+
+def _report_markdown(rd: ReportData, out: Path, figures: dict[str, list[Path]]) -> str:
+    data = rd.data
+    name = data.directory.resolve().name
+    studies_link = os.path.relpath(data.directory, out).replace(os.sep, "/")
+    parts = [
+        f"# Gain-tuning comparison: `{name}`",
+        "",
+        f"Generated by `walktune report` on {time.strftime('%Y-%m-%d')} from the study files in "
+        f"[`{studies_link}`]({studies_link}) (one SQLite file per algorithm, objective and run).",
+        "",
+        "## Setup",
+        "",
+        *_settings_lines(rd),
+        "",
+        "## What it says",
+        "",
+        *[f"- {line}" for line in _findings(rd)],
+        "",
+        "## Convergence (the paper's Fig. 4)",
+        "",
+        "Best objective so far against function evaluations (completion order), log scale, one line per run, "
+        "one panel per algorithm; a dot marks each run's first full walk. A complete walk scores "
+        "G1 = 1/0.002 s = 500 (the paper's 4.85e15 was a floating-point artefact of t* − t = 0).",
+        "",
+    ]
+    for objective in data.objectives:
+        png, svg = figures[f"fig4_{objective}"]
+        parts += [f"### {objective.upper()}", "", _img(png, out, f"best {objective.upper()} so far"), "",
+                  f"[SVG]({os.path.relpath(svg, out)})", ""]
+    png, _ = figures["convergence_median"]
+    parts += ["All algorithms together: the median run and the interquartile band.", "",
+              _img(png, out, "median convergence"), ""]
+    parts += [
+        "## Best objective per algorithm (the paper's tables)",
+        "",
+        "Mean μ and standard deviation σ (n − 1) over the runs of each run's best objective value "
+        "([`best_objective.csv`](best_objective.csv); per run: [`runs.csv`](runs.csv)).",
+        "",
+    ]
+    for objective in data.objectives:
+        parts += [f"**{objective.upper()}**", "", best_objective_markdown(rd.best, objective), ""]
+    parts += [
+        "## Evaluations to the first full walk",
+        "",
+        "How many evaluations had finished when a run's first full walk (the whole trajectory, no fall) "
+        "finished. Median and quartiles count a run that never walked as ∞ (so they read 'never' once "
+        "that many runs failed); the success rate is the share of runs with a full walk within the budget "
+        "([`first_walk.csv`](first_walk.csv)).",
+        "",
+        first_walk_markdown(rd.first_walk),
+        "",
+        _img(figures["first_walk"][0], out, "share of runs with a full walk"),
+        "",
+        "## Spread of the tuned gains",
+        "",
+        "Each run's best gain set (the first evaluation reaching its best score: under G1 every full walk "
+        "ties at 500, so that is its first full walk), normalised to the bounds of Table I: 0 = lower, "
+        "1 = upper bound. Shaded: W_f and K_zmp, which the paper finds higher under G2 than under G1 "
+        "([`gains_best.csv`](gains_best.csv)).",
+        "",
+        _img(figures["gains_spread"][0], out, "tuned gains, normalised"),
+        "",
+        "Median (Q1–Q3) of the normalised W_f and K_zmp ([`gains_focus.csv`](gains_focus.csv)):",
+        "",
+        gain_focus_markdown(rd.focus, data.algorithms, data.objectives),
+        "",
+        "## Files",
+        "",
+        "Every figure is also in SVG next to its PNG; CSV files hold full-precision numbers; "
+        "`walktune report DIR` regenerates this folder from the study files.",
+        "",
+    ]
+    return "\n".join(parts)
+
+
+__all__ = ["REPORT_FILE", "ReportData", "ReportResult", "build_report", "compute_report"]
