@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import mujoco
 import numpy as np
@@ -41,7 +42,7 @@ class Robot:
     stance_qpos: np.ndarray  # (nq,) standing posture with both soles flat on the floor
     mass_kg: float
 
-    @property
+    @cached_property
     def ft_sensor_indices(self) -> np.ndarray:
         """(12,) sensordata indices: left force, left torque, right force, right torque."""
         return np.concatenate([np.arange(a, a + 3) for pair in zip(self.ft_force_adr, self.ft_torque_adr) for a in pair])
