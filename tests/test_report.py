@@ -22,7 +22,7 @@ from walktune.execution.tuning import StudySettings, run_study
 from walktune.gains import GAIN_NAMES
 from walktune.reports.convergence import quantile_with_inf
 from walktune.reports.report import build_report
-from walktune.reports.tables import fmt
+from walktune.reports.tables import BEST_DIGITS, fmt
 
 runner = CliRunner()
 
@@ -30,10 +30,10 @@ runner = CliRunner()
 # --- fixtures: real studies --------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def real_campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """GA and random search on G1 and G2, 2 runs of 4 real 2.5 s walks each, over 2 worker processes."""
+    """GA and random search on G1 and G2, 2 runs of 4 real 2 s walks each, over 2 worker processes."""
     directory = tmp_path_factory.mktemp("real") / "campaign"
     settings = CampaignSettings(algorithms=("ga", "random"), objectives=("g1", "g2"), runs=2, budget=4, popsize=3,
-                                seed=1, duration_s=2.5)
+                                seed=1, duration_s=2.0)
     result = run_campaign(directory, settings, executor="process", workers=2)
     assert result.status == "finished"
     return directory
@@ -67,7 +67,7 @@ def study_rows(directory: Path) -> list[dict]:
             algorithm, objective, budget, lower, upper = db.execute(
                 "SELECT algorithm, objective, budget, lower, upper FROM studies").fetchone()
             (n,) = db.execute("SELECT COUNT(*) FROM evaluations").fetchone()
-            best = db.execute(f"SELECT score, eval_id, {', '.join(GAIN_NAMES)} FROM evaluations "
+            best = db.execute(f"SELECT score, eval_id, mean_torque_norm_nm, {', '.join(GAIN_NAMES)} FROM evaluations "
                               "ORDER BY score DESC, tell_index ASC LIMIT 1").fetchone()
             (first,) = db.execute("SELECT MIN(tell_index) FROM evaluations WHERE success = 1").fetchone()
             (walks,) = db.execute("SELECT COUNT(*) FROM evaluations WHERE success = 1").fetchone()
@@ -75,7 +75,8 @@ def study_rows(directory: Path) -> list[dict]:
             db.close()
         rows.append({
             "study": path.relative_to(directory).as_posix(), "algorithm": algorithm, "objective": objective,
-            "budget": budget, "n": n, "best": best[0], "best_eval_id": best[1], "gains": np.array(best[2:]),
+            "budget": budget, "n": n, "best": best[0], "best_eval_id": best[1], "best_torque": best[2],
+            "gains": np.array(best[3:]),
             "lower": np.array(json.loads(lower)), "upper": np.array(json.loads(upper)),
             "first_walk": None if first is None else first + 1, "walks": walks,
         })
@@ -114,7 +115,15 @@ def check_tables(directory: Path, out: Path) -> None:
         assert int(r["runs"]) == best.size
         assert int(r["complete_runs"]) == sum(s["n"] >= s["budget"] for s in by_group[(r["objective"], r["algorithm"])])
         expected = {"mean": best.mean(), "std": best.std(ddof=1) if best.size > 1 else math.nan,
-                    "min": best.min(), "median": np.median(best), "max": best.max()}
+                    "min": best.min(), "median": np.median(best), "max": best.max(),
+                    "best_torque_mean_nm": np.mean([s["best_torque"] for s in by_group[(r["objective"], r["algorithm"])]])}
+        base = np.array([s["best"] for s in by_group.get((r["objective"], "random"), [])])
+        if r["algorithm"] != "random" and base.size >= 2 and best.size >= 2 and np.unique(np.r_[best, base]).size > 1:
+            from scipy import stats
+
+            expected["p_vs_random"] = stats.mannwhitneyu(best, base, alternative="two-sided").pvalue
+        else:
+            expected["p_vs_random"] = math.nan
         for key, value in expected.items():
             assert same(as_float(r[key]), float(value)), (r, key, value)
 
@@ -124,8 +133,8 @@ def check_tables(directory: Path, out: Path) -> None:
         best = np.array([s["best"] for s in group])
         mu_row = next(line for line in section(markdown, objective.upper()) if line.startswith("| μ"))
         sigma_row = next(line for line in section(markdown, objective.upper()) if line.startswith("| σ"))
-        assert fmt(best.mean()) in cells(mu_row)
-        assert fmt(best.std(ddof=1) if best.size > 1 else math.nan) in cells(sigma_row)
+        assert fmt(best.mean(), BEST_DIGITS) in cells(mu_row)
+        assert fmt(best.std(ddof=1) if best.size > 1 else math.nan, BEST_DIGITS) in cells(sigma_row)
 
     # evaluations to the first full walk
     first = read_csv(out / "first_walk.csv")
@@ -164,6 +173,25 @@ def check_tables(directory: Path, out: Path) -> None:
         assert same(as_float(r["value"]), s["gains"][i])
         assert same(as_float(r["normalised"]), (s["gains"][i] - s["lower"][i]) / (s["upper"][i] - s["lower"][i]))
         assert 0.0 <= as_float(r["normalised"]) <= 1.0
+
+
+    # gain-torque rank correlation over every full walk
+    from scipy import stats
+
+    gains, torque = [], []
+    for path in sorted(directory.rglob("*.sqlite")):
+        db = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        lower, upper = (np.array(json.loads(x)) for x in db.execute("SELECT lower, upper FROM studies").fetchone())
+        for row in db.execute(f"SELECT mean_torque_norm_nm, {', '.join(GAIN_NAMES)} FROM evaluations WHERE success = 1"):
+            torque.append(row[0])
+            gains.append((np.array(row[1:]) - lower) / (upper - lower))
+        db.close()
+    correlation = {r["gain"]: r for r in read_csv(out / "gains_torque.csv")}
+    for i, name in enumerate(GAIN_NAMES):
+        assert int(correlation[name]["full_walks"]) == len(torque)
+        if len(torque) >= 3 and len(set(torque)) > 1:
+            rho = stats.spearmanr(np.array(gains)[:, i], torque)[0]
+            assert same(as_float(correlation[name]["spearman_rho"]), float(rho))
 
 
 def section(markdown: str, title: str) -> list[str]:
@@ -224,7 +252,7 @@ def test_real_campaign_stores_the_real_walks(real_campaign: Path) -> None:
     (max_walked,) = db.execute("SELECT MAX(walked_time_s) FROM evaluations").fetchone()
     (sim,) = db.execute("SELECT MIN(sim_wall_time_s) FROM evaluations").fetchone()
     db.close()
-    assert 0 < max_walked <= 2.5 and sim > 0  # real 2.5 s episodes, simulated
+    assert 0 < max_walked <= 2.0 and sim > 0  # real 2 s episodes, simulated
 
 
 def test_report_counts_runs_that_never_walked(synthetic_report: tuple[Path, Path]) -> None:

@@ -13,7 +13,7 @@ from typing import Any
 
 from walktune.errors import ConfigurationError
 from walktune.errors import WalktuneError
-from walktune.execution.base import Executor, Job, build_worker_context, single_thread_env
+from walktune.execution.base import Executor, Job, WorkerSetupError, build_worker_context, single_thread_env
 from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec
 
 
@@ -56,9 +56,13 @@ def _local_runtime_env() -> dict[str, Any]:
 class RayExecutor(Executor):
     name = "ray"
 
-    def __init__(self, spec: EvaluationSpec, n_workers: int | None = None, address: str | None = None) -> None:
+    def __init__(
+        self, spec: EvaluationSpec, n_workers: int | None = None, address: str | None = None,
+        setup_timeout_s: float = 300.0,
+    ) -> None:
         super().__init__(spec, n_workers or 0)
         self.address = address
+        self.setup_timeout_s = setup_timeout_s  # actors that cannot be placed (no free CPU) never start
         self._owns_ray = False
         self._actors: list[Any] = []
         self._idle: list[Any] = []
@@ -79,10 +83,18 @@ class RayExecutor(Executor):
         self._actor_cls = ray.remote(num_cpus=1, max_restarts=0)(EvaluationActor)
         self._actors = [self._actor_cls.remote(self.spec) for _ in range(self.n_workers)]
         try:
-            errors = [error for _, error in ray.get([actor.ready.remote() for actor in self._actors]) if error]
+            ready = ray.get([actor.ready.remote() for actor in self._actors], timeout=self.setup_timeout_s)
+        except ray.exceptions.GetTimeoutError:
+            free = ray.available_resources().get("CPU", 0)
+            self._close()
+            raise WorkerSetupError(
+                f"Ray did not start {self.n_workers} workers within {self.setup_timeout_s:g} s "
+                f"({free:g} CPUs free in the cluster); ask for fewer --workers"
+            ) from None
         except BaseException:
             self._close()
             raise
+        errors = [error for _, error in ready if error]
         if errors:
             self._close()
             raise errors[0]

@@ -1,6 +1,6 @@
 """Reports: the comparison report of a campaign (convergence, tables, tuned gains) and validation plots.
 
-Submodules are imported on use (matplotlib is loaded only when a plot is drawn).
+matplotlib and scipy are imported only when a plot is drawn or a statistic computed.
 """
 
 from __future__ import annotations

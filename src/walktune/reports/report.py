@@ -27,6 +27,7 @@ from walktune.reports.convergence import (
 from walktune.reports.data import CampaignData, load_campaign, manifest_summary
 from walktune.reports.gain_spread import HIGHLIGHT, plot_gain_spread
 from walktune.reports.tables import (
+    BEST_DIGITS,
     GAIN_LABELS,
     best_objective_markdown,
     best_objective_table,
@@ -36,6 +37,8 @@ from walktune.reports.tables import (
     gain_focus_markdown,
     gain_focus_table,
     gain_spread_table,
+    gain_torque_markdown,
+    gain_torque_table,
     runs_table,
     write_csv,
 )
@@ -51,6 +54,7 @@ class ReportData:
     first_walk: pd.DataFrame
     spread: pd.DataFrame
     focus: pd.DataFrame
+    torque: pd.DataFrame
     summary: dict[str, Any]
 
 
@@ -67,7 +71,8 @@ def compute_report(directory: str | Path) -> ReportData:
     spread = gain_spread_table(data)
     return ReportData(
         data=data, runs=runs_table(data), best=best_objective_table(data), first_walk=first_walk_table(data),
-        spread=spread, focus=gain_focus_table(spread), summary=manifest_summary(data.manifest),
+        spread=spread, focus=gain_focus_table(spread), torque=gain_torque_table(data),
+        summary=manifest_summary(data.manifest),
     )
 
 
@@ -92,6 +97,7 @@ def build_report(directory: str | Path, out: str | Path | None = None) -> Report
         write_csv(rd.runs, out / "runs.csv"),
         write_csv(rd.spread, out / "gains_best.csv"),
         write_csv(rd.focus, out / "gains_focus.csv"),
+        write_csv(rd.torque, out / "gains_torque.csv"),
     ]
     best_md = "\n\n".join(
         f"**{objective_label(o).strip('$').replace('_', '')}**\n\n{best_objective_markdown(rd.best, o)}"
@@ -174,9 +180,23 @@ def _findings(rd: ReportData) -> list[str]:
             lines.append(f"{name}: {', '.join(map(algorithm_label, ties['algorithm']))} tie on the highest mean "
                          f"best value ({fmt(top['mean'])}).")
         else:
-            lines.append(f"{name}: highest mean best value {algorithm_label(top['algorithm'])} ({fmt(top['mean'])} "
-                         f"± {fmt(top['std'])}); lowest {algorithm_label(sub.loc[sub['mean'].idxmin(), 'algorithm'])} "
-                         f"({fmt(sub['mean'].min())}).")
+            low = sub.loc[sub["mean"].idxmin()]
+            lines.append(f"{name}: highest mean best value {algorithm_label(top['algorithm'])} "
+                         f"({fmt(top['mean'], BEST_DIGITS)} ± {fmt(top['std'], 2)}); lowest "
+                         f"{algorithm_label(low['algorithm'])} ({fmt(low['mean'], BEST_DIGITS)} ± {fmt(low['std'], 2)}).")
+        if "p_vs_random" in sub and sub["p_vs_random"].notna().any():
+            others = sub[sub["algorithm"] != "random"].dropna(subset=["p_vs_random"])
+            base = sub[sub["algorithm"] == "random"]
+            if len(others) and len(base):
+                b0 = float(base["mean"].iloc[0])
+                better = [algorithm_label(r.algorithm) for r in others.itertuples() if r.p_vs_random < 0.05 and r.mean > b0]
+                worse = [algorithm_label(r.algorithm) for r in others.itertuples() if r.p_vs_random < 0.05 and r.mean < b0]
+                same = [algorithm_label(r.algorithm) for r in others.itertuples() if r.p_vs_random >= 0.05]
+                lines.append(
+                    f"{name} against random search (Mann–Whitney U on the runs' best, p < 0.05): "
+                    f"better {', '.join(better) or 'none'}; worse {', '.join(worse) or 'none'}; "
+                    f"not distinguishable {', '.join(same) or 'none'}."
+                )
         f = fw[fw["objective"] == objective]
         if len(f):
             all_walk = [algorithm_label(a) for a, w, r in zip(f["algorithm"], f["walked_runs"], f["runs"]) if w == r]
@@ -203,6 +223,12 @@ def _findings(rd: ReportData) -> list[str]:
                     parts.append(f"{algorithm_label(algorithm)} {fmt(g1.iloc[0]['median'])} → {fmt(g2.iloc[0]['median'])}")
             if parts:
                 lines.append(f"{GAIN_LABELS[gain]} (normalised, median G1 → G2): {'; '.join(parts)}.")
+    torque = rd.torque.dropna(subset=["spearman_rho"])
+    if len(torque):
+        top = torque.reindex(torque["spearman_rho"].abs().sort_values(ascending=False).index).head(3)
+        lines.append(f"Torque of the {int(top['full_walks'].iloc[0])} full walks, strongest rank correlations: "
+                     + "; ".join(f"{GAIN_LABELS.get(r.gain, r.gain)} ρ = {fmt(r.spearman_rho, 2)}" for r in top.itertuples())
+                     + ".")
     return lines
 
 
@@ -213,12 +239,17 @@ def _img(path: Path, out: Path, alt: str) -> str:
 def _report_markdown(rd: ReportData, out: Path, figures: dict[str, list[Path]]) -> str:
     data = rd.data
     name = data.directory.resolve().name
-    studies_link = os.path.relpath(data.directory, out).replace(os.sep, "/")
+    where = os.path.relpath(data.directory, out).replace(os.sep, "/")
+    if data.manifest is not None:
+        source = (f"the campaign [`{where}/campaign.json`]({where}/campaign.json) and its study files in "
+                  f"[`{where}/studies`]({where}/studies)")
+    else:
+        source = f"the study files in [`{where}`]({where})"
     parts = [
         f"# Gain-tuning comparison: `{name}`",
         "",
-        f"Generated by `walktune report` on {time.strftime('%Y-%m-%d')} from the study files in "
-        f"[`{studies_link}`]({studies_link}) (one SQLite file per algorithm, objective and run).",
+        f"Generated by `walktune report` on {time.strftime('%Y-%m-%d')} from {source} "
+        "(one SQLite file per algorithm, objective and run).",
         "",
         "## Setup",
         "",
@@ -245,7 +276,8 @@ def _report_markdown(rd: ReportData, out: Path, figures: dict[str, list[Path]]) 
     parts += [
         "## Best objective per algorithm (the paper's tables)",
         "",
-        "Mean μ and standard deviation σ (n − 1) over the runs of each run's best objective value "
+        "Mean μ and standard deviation σ (n − 1) over the runs of each run's best objective value; the last "
+        "rows give the mean joint-torque norm of those best walks, which G2 trades against the walked time "
         "([`best_objective.csv`](best_objective.csv); per run: [`runs.csv`](runs.csv)).",
         "",
     ]
@@ -275,6 +307,12 @@ def _report_markdown(rd: ReportData, out: Path, figures: dict[str, list[Path]]) 
         "Median (Q1–Q3) of the normalised W_f and K_zmp ([`gains_focus.csv`](gains_focus.csv)):",
         "",
         gain_focus_markdown(rd.focus, data.algorithms, data.objectives),
+        "",
+        "Which gains a low-torque walk needs: the rank correlation of each gain with the mean joint-torque "
+        "norm over every full walk in this folder, all algorithms and objectives together "
+        "([`gains_torque.csv`](gains_torque.csv)); ρ > 0: a higher gain costs more torque.",
+        "",
+        gain_torque_markdown(rd.torque),
         "",
         "## Files",
         "",

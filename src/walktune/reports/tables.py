@@ -34,8 +34,12 @@ GAIN_LABELS = {
 }
 
 
-def fmt(value: Any) -> str:
-    """A number for Markdown: 4 significant digits, 'n/a' for nan, 'never' for inf."""
+# Significant digits of the best-objective tables: G2 values of full walks differ in the 3rd decimal.
+BEST_DIGITS = 5
+
+
+def fmt(value: Any, digits: int = 4) -> str:
+    """A number for Markdown: ``digits`` significant digits, 'n/a' for nan, 'never' for inf."""
     if value is None:
         return "n/a"
     if isinstance(value, (bool, np.bool_)):
@@ -51,7 +55,7 @@ def fmt(value: Any) -> str:
         return "0"
     if value == int(value) and abs(value) < 1e6:
         return str(int(value))
-    return f"{value:.4g}"
+    return f"{value:.{digits}g}"
 
 
 def runs_table(data: CampaignData) -> pd.DataFrame:
@@ -76,23 +80,39 @@ def runs_table(data: CampaignData) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def best_objective_table(data: CampaignData) -> pd.DataFrame:
-    """One row per (objective, algorithm): statistics of the runs' best objective values."""
+def best_objective_table(data: CampaignData, baseline: str = "random") -> pd.DataFrame:
+    """One row per (objective, algorithm): statistics of the runs' best objective values.
+
+    ``p_vs_<baseline>``: two-sided Mann-Whitney U test of the runs' best values against those of
+    the baseline (random search) on the same objective; nan without a baseline or with ties only.
+    """
+    from scipy import stats
+
     rows = []
     for objective in data.objectives:
+        base = np.array([s.best_score for s in data.group(baseline, objective) if s.n_done])
         for algorithm in data.algorithms:
             group = [s for s in data.group(algorithm, objective) if s.n_done]
             if not group:
                 continue
             best = np.array([s.best_score for s in group])
+            torque = np.array([float(s.best_row["mean_torque_norm_nm"]) for s in group])
             rows.append({
                 "objective": objective, "algorithm": algorithm, "runs": len(group),
                 "complete_runs": sum(s.complete for s in group),
                 "mean": float(best.mean()),
                 "std": float(best.std(ddof=STD_DDOF)) if len(best) > STD_DDOF else float("nan"),
                 "min": float(best.min()), "median": float(np.median(best)), "max": float(best.max()),
+                "best_torque_mean_nm": float(torque.mean()),
+                f"p_vs_{baseline}": _mann_whitney(stats, best, base) if algorithm != baseline else float("nan"),
             })
     return pd.DataFrame(rows)
+
+
+def _mann_whitney(stats: Any, a: np.ndarray, b: np.ndarray) -> float:
+    if a.size < 2 or b.size < 2 or np.unique(np.concatenate([a, b])).size < 2:
+        return float("nan")
+    return float(stats.mannwhitneyu(a, b, alternative="two-sided").pvalue)
 
 
 def first_walk_table(data: CampaignData) -> pd.DataFrame:
@@ -151,6 +171,33 @@ def gain_focus_table(spread: pd.DataFrame, gains: tuple[str, ...] = ("w_force", 
     return pd.DataFrame(rows)
 
 
+def gain_torque_table(data: CampaignData) -> pd.DataFrame:
+    """Spearman rank correlation of each gain (normalised) with the mean joint-torque norm, over every
+    full walk of the folder (all algorithms and objectives): which gains a low-torque walk needs."""
+    from scipy import stats
+
+    frames = [s.evaluations.loc[s.evaluations["success"]].assign(
+        **{f"_n_{g}": (s.evaluations.loc[s.evaluations["success"], g] - s.lower[i]) / (s.upper[i] - s.lower[i])
+           for i, g in enumerate(GAIN_NAMES)}) for s in data.studies]
+    walks = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    rows = []
+    for gain in GAIN_NAMES:
+        n = int(len(walks))
+        if n >= 3 and walks["mean_torque_norm_nm"].nunique() > 1 and walks[f"_n_{gain}"].nunique() > 1:
+            result = stats.spearmanr(walks[f"_n_{gain}"], walks["mean_torque_norm_nm"])
+            rho, pvalue = float(result[0]), float(result[1])
+        else:
+            rho, pvalue = float("nan"), float("nan")
+        rows.append({"gain": gain, "full_walks": n, "spearman_rho": rho, "p_value": pvalue})
+    return pd.DataFrame(rows)
+
+
+def gain_torque_markdown(table: pd.DataFrame) -> str:
+    rows = [[GAIN_LABELS.get(r.gain, r.gain), fmt(r.spearman_rho, 2),
+             "< 1e-300" if r.p_value == 0 else fmt(r.p_value, 2)] for r in table.itertuples()]
+    return markdown_table(["gain", "Spearman ρ with ‖τ‖", "p"], rows)
+
+
 # --- Markdown ----------------------------------------------------------------------------------
 def markdown_table(header: list[str], rows: list[list[str]], align: list[str] | None = None) -> str:
     align = align or ["l"] + ["r"] * (len(header) - 1)
@@ -164,12 +211,16 @@ def best_objective_markdown(table: pd.DataFrame, objective: str) -> str:
     """The paper's layout: algorithms as columns, mean and std as rows, then min / median / max."""
     sub = table[table["objective"] == objective]
     header = [objective_label(objective).strip("$").replace("_", ""), *map(algorithm_label, sub["algorithm"])]
+    d = BEST_DIGITS
     rows = [
-        ["μ (mean of the runs' best)", *map(fmt, sub["mean"])],
-        ["σ (std, n − 1)", *map(fmt, sub["std"])],
-        ["min", *map(fmt, sub["min"])],
-        ["median", *map(fmt, sub["median"])],
-        ["max", *map(fmt, sub["max"])],
+        ["μ (mean of the runs' best)", *(fmt(v, d) for v in sub["mean"])],
+        ["σ (std, n − 1)", *(fmt(v, d) for v in sub["std"])],
+        ["min", *(fmt(v, d) for v in sub["min"])],
+        ["median", *(fmt(v, d) for v in sub["median"])],
+        ["max", *(fmt(v, d) for v in sub["max"])],
+        ["torque ‖τ‖ of the best, N·m (mean)", *(fmt(v) for v in sub["best_torque_mean_nm"])],
+        *([["p vs Random (Mann–Whitney U)", *(fmt(v, 2) for v in sub["p_vs_random"])]]
+          if "p_vs_random" in sub and sub["p_vs_random"].notna().any() else []),
         ["runs (complete)", *(f"{r} ({c})" for r, c in zip(sub["runs"], sub["complete_runs"]))],
     ]
     return markdown_table(header, rows)
@@ -217,6 +268,7 @@ def write_csv(frame: pd.DataFrame, path: Path) -> Path:
 
 
 __all__ = [
+    "BEST_DIGITS",
     "GAIN_LABELS",
     "STD_DDOF",
     "best_objective_markdown",
@@ -227,6 +279,8 @@ __all__ = [
     "gain_focus_markdown",
     "gain_focus_table",
     "gain_spread_table",
+    "gain_torque_markdown",
+    "gain_torque_table",
     "markdown_table",
     "runs_table",
     "write_csv",
