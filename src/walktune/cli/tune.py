@@ -102,6 +102,8 @@ def tune(
     preset: Optional[str] = typer.Option(None, help="paper (pop 100, 30k evaluations, 20 s, GA) or default."),
     out: Optional[Path] = typer.Option(None, "--out", help="Best gains file \\[default: <study>.best.yaml]."),
     export: bool = typer.Option(False, "--export", help="Also write <study>.csv and <study>.parquet at the end."),
+    robust: Optional[int] = typer.Option(None, "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal]."),
+    robust_perturb: Optional[str] = typer.Option(None, "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb \\[default: mass=0.1,friction=0.1,latency=0.02,noise=0.003,push=25]."),
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
@@ -119,6 +121,7 @@ def tune(
         k: v for k, v in {
             "algorithm": algo, "objective": objective, "budget": budget, "popsize": popsize, "seed": seed,
             "duration_s": duration, "robot": robot, "robot_model": robot_model, "trajectory": trajectory,
+            "robust_k": robust, "robust_perturb": robust_perturb,
         }.items() if v is not None
     }
     bounds = _parse_bounds(bound)

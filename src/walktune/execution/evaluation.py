@@ -22,6 +22,10 @@ from walktune.objectives import get_objective
 from walktune.simulation.result import EpisodeResult, Failure
 
 PROBLEMS = ("walk", "synthetic")
+# The robust objective's default perturbations: the errors a real robot brings, mild enough that the
+# default gains mostly survive them, so the optimiser gets a signal (under the harsher validation
+# spec nearly every gain set falls).
+ROBUST_PERTURB_DEFAULT = "mass=0.1,friction=0.1,latency=0.02,noise=0.003,push=25"
 SYNTHETIC_COSTS = ("sleep", "cpu")
 
 
@@ -40,6 +44,10 @@ class EvaluationSpec:
         synthetic_cost_s: wall time one *complete* synthetic walk costs, in [s]; a synthetic
             fall costs in proportion to its walked time, as a real falling walk returns early.
         synthetic_cost: ``sleep`` (frees the core) or ``cpu`` (busy loop, occupies the core).
+        robust_k: 0 scores the nominal walk; K > 0 scores the mean of K perturbed walks
+            (``walktune.simulation.perturbations.robust_episode``, the same K perturbations for
+            every gain set of the study).
+        robust_perturb: the perturbation sizes of the robust objective.
     """
 
     robot: str = "icub"
@@ -50,6 +58,8 @@ class EvaluationSpec:
     problem: str = "walk"
     synthetic_cost_s: float = 0.0
     synthetic_cost: str = "sleep"
+    robust_k: int = 0
+    robust_perturb: str = ROBUST_PERTURB_DEFAULT
 
     def __post_init__(self) -> None:
         if self.problem not in PROBLEMS:
@@ -61,6 +71,12 @@ class EvaluationSpec:
         if not self.synthetic_cost_s >= 0:
             raise ConfigurationError(f"synthetic_cost_s must be >= 0, got {self.synthetic_cost_s!r}")
         get_objective(self.objective)  # validates the name
+        if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or self.robust_k < 0:
+            raise ConfigurationError(f"--robust K must be an integer >= 0, got {self.robust_k!r}")
+        if self.robust_k:
+            from walktune.simulation.perturbations import PerturbationSpec
+
+            PerturbationSpec.parse(self.robust_perturb)  # a bad spec is a ConfigurationError here
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -197,6 +213,11 @@ class EvaluationContext:
     def episode(self, gains: Gains) -> EpisodeResult:
         if self.spec.problem == "synthetic":
             return _synthetic_episode(gains, self.spec)
+        if self.spec.robust_k:
+            from walktune.simulation.perturbations import robust_episode
+
+            return robust_episode(self.robot, gains, self.trajectory, self.spec.duration_s,
+                                  self.spec.robust_perturb, self.spec.robust_k, seed=0)
         return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s)
 
     def evaluate(self, eval_id: int, gains_vector: Any) -> EvaluationOutcome:

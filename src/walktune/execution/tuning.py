@@ -24,7 +24,7 @@ import numpy as np
 from walktune.errors import ConfigurationError, StudyError
 from walktune.execution import EXECUTORS, make_executor
 from walktune.execution.base import Executor, Job
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec
+from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationOutcome, EvaluationSpec
 from walktune.gains import GAIN_NAMES, LOWER_BOUNDS, UPPER_BOUNDS, Gains
 from walktune.optimisers import Candidate, Optimiser, OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
 from walktune.storage.study_store import GAIN_COLUMNS, UNIT_COLUMNS, StudyStore
@@ -63,6 +63,8 @@ class StudySettings:
     problem: str = "walk"
     synthetic_cost_s: float = 0.0
     synthetic_cost: str = "sleep"
+    robust_k: int = 0
+    robust_perturb: str = ROBUST_PERTURB_DEFAULT
 
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize."""
@@ -89,6 +91,7 @@ class StudySettings:
             robot=self.robot, robot_model=self.robot_model, trajectory=self.trajectory,
             duration_s=self.duration_s, objective=self.objective, problem=self.problem,
             synthetic_cost_s=self.synthetic_cost_s, synthetic_cost=self.synthetic_cost,
+            robust_k=self.robust_k, robust_perturb=self.robust_perturb,
         )
 
     def search_space(self) -> SearchSpace:
@@ -350,6 +353,7 @@ def _run(
     store.set_status("running")
     try:
         pool.start()
+        loop_started = time.perf_counter()  # the rate leaves out replay and worker start-up
         submit(rerun)
         while done < budget:
             if should_stop():
@@ -378,7 +382,7 @@ def _run(
                 if best is None or outcome.score > best["score"]:
                     best = store.best()
                 if on_progress is not None:
-                    elapsed = time.perf_counter() - started
+                    elapsed = time.perf_counter() - loop_started
                     on_progress(Progress(
                         done, budget,
                         None if best is None else best["score"],
@@ -387,8 +391,11 @@ def _run(
                         (done - done_at_start) / elapsed if elapsed > 0 else 0.0,
                         elapsed,
                     ))
-    except BaseException:
+    except KeyboardInterrupt:
         store.set_status("interrupted")
+        raise
+    except BaseException:
+        store.set_status("failed")
         raise
     finally:
         if not isinstance(executor, Executor):
