@@ -19,16 +19,23 @@ executor runs ``--repeat`` times and the fastest run is reported (the machine ma
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
-import json
-import platform
-import time
+import os
 
-import numpy as np
+# One BLAS/OpenMP thread here too, as in every worker: the serial reference must not borrow the
+# second core through a threaded BLAS. Set before numpy is imported.
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS"):
+    os.environ[_name] = "1"
 
-from walktune.execution import EvaluationSpec, Job, make_executor
-from walktune.gains import Gains
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
+from walktune.gains import Gains  # noqa: E402
 
 
 def real_simulate_available() -> bool:
@@ -86,7 +93,7 @@ def main() -> None:
     parser.add_argument("--burn", type=float, default=0.5, help="CPU seconds per complete synthetic walk")
     parser.add_argument("-n", type=int, default=24, help="gain sets in the batch")
     parser.add_argument("--round-trip-n", type=int, default=400)
-    parser.add_argument("--repeat", type=int, default=2, help="runs per executor; the fastest is reported")
+    parser.add_argument("--repeat", type=int, default=3, help="runs per executor; the fastest is reported")
     parser.add_argument("--no-ray", action="store_true")
     parser.add_argument("--json", help="also write the results to this file")
     args = parser.parse_args()

@@ -51,15 +51,20 @@ def test_process_executor_gives_the_serial_results(serial_results: dict[int, dic
 
 def test_ray_executor_on_two_cpus_gives_the_serial_results(serial_results: dict[int, dict]) -> None:
     ray = pytest.importorskip("ray")
+    from walktune.execution.ray_executor import RayExecutor
+
+    walktune = pytest.importorskip("walktune")
+    if hasattr(walktune, "load_robot"):  # a worker's setup error reaches the driver, type and message
+        with pytest.raises(WalktuneError, match="unknown robot 'no-such-robot'"):
+            RayExecutor(EvaluationSpec(robot="no-such-robot"), n_workers=1).start()
+        assert not ray.is_initialized()
     executor = make_executor("ray", SPEC, n_workers=2)  # starts a local Ray with num_cpus=2
     executor.start()
     try:
         assert ray.cluster_resources()["CPU"] == 2 and len(executor._actors) == 2
-        walktune = pytest.importorskip("walktune")
-        if hasattr(walktune, "load_robot"):  # a worker's setup error reaches the driver, type and message
-            broken = make_executor("ray", EvaluationSpec(robot="no-such-robot"), n_workers=1)
-            with pytest.raises(WalktuneError, match="unknown robot 'no-such-robot'"):
-                broken.start()
+        too_many = RayExecutor(SPEC, n_workers=1, setup_timeout_s=3.0)  # both CPUs are taken
+        with pytest.raises(WalktuneError, match=r"Ray did not start 1 workers within 3 s \(0 CPUs free"):
+            too_many.start()
         assert run_all(executor, jobs(12)) == serial_results
     finally:
         executor.close()
