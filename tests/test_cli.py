@@ -45,3 +45,12 @@ def test_out_of_bounds_gains_file(tmp_path):
     path.write_text(json.dumps(data))
     proc = _run("evaluate", "--gains", str(path))
     assert proc.returncode == 2 and "'k_zmp' = 2 is out of its bounds [0.5, 1]" in proc.stderr
+
+
+def test_version_and_bare_command():
+    from walktune import __version__
+
+    proc = _run("--version")
+    assert proc.returncode == 0 and proc.stdout.strip() == __version__
+    bare = _run()
+    assert bare.returncode == 2 and "evaluate" in bare.stdout

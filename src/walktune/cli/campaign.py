@@ -10,23 +10,9 @@ from typing import Any, Optional
 
 import typer
 
+from walktune.cli.main import StopFlag as _StopFlag
 from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
-
-
-class _StopFlag:
-    """First SIGINT/SIGTERM stops the campaign after its current write; a second one aborts."""
-
-    def __init__(self) -> None:
-        self.signal: int | None = None
-
-    def __call__(self) -> bool:
-        return self.signal is not None
-
-    def handle(self, signum: int, frame: Any) -> None:
-        if self.signal is not None:
-            raise KeyboardInterrupt
-        self.signal = signum
 
 
 def _split(text: Optional[str], name: str) -> Optional[tuple[str, ...]]:

@@ -25,9 +25,10 @@ app = typer.Typer(
 F = TypeVar("F", bound=Callable[..., Any])
 
 
-@app.callback()
+@app.callback(invoke_without_command=True)
 def _root(
-    version: bool = typer.Option(False, "--version", help="Print the version and exit.", is_eager=True),
+    context: typer.Context,
+    version: bool = typer.Option(False, "--version", help="Print the version and exit."),
 ) -> None:
     """Keeps `walktune` a command group even while only one subcommand is installed."""
     if version:
@@ -35,6 +36,9 @@ def _root(
 
         typer.echo(__version__)
         raise typer.Exit()
+    if context.invoked_subcommand is None:
+        typer.echo(context.get_help())
+        raise typer.Exit(code=2)
 
 
 def fail(message: str) -> None:
@@ -56,6 +60,22 @@ def handles_errors(func: F) -> F:
             fail(str(exc))
 
     return wrapper  # type: ignore[return-value]
+
+
+class StopFlag:
+    """Signal handler for long runs (tune, campaign): the first SIGINT/SIGTERM asks the loop to stop
+    after its current write; a second one aborts at once."""
+
+    def __init__(self) -> None:
+        self.signal: int | None = None
+
+    def __call__(self) -> bool:
+        return self.signal is not None
+
+    def handle(self, signum: int, frame: Any) -> None:
+        if self.signal is not None:
+            raise KeyboardInterrupt
+        self.signal = signum
 
 
 def _register() -> None:

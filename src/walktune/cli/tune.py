@@ -9,6 +9,7 @@ from typing import Any, Optional
 
 import typer
 
+from walktune.cli.main import StopFlag as _StopFlag
 from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
 from walktune.gains import GAIN_NAMES
@@ -58,21 +59,6 @@ def _parse_bounds(items: list[str]) -> tuple[tuple[float, ...], tuple[float, ...
         index = GAIN_NAMES.index(name)
         lower[index], upper[index] = low, high
     return tuple(map(float, lower)), tuple(map(float, upper))
-
-
-class _StopFlag:
-    """First SIGINT/SIGTERM asks the loop to stop after its current write; a second one aborts."""
-
-    def __init__(self) -> None:
-        self.signal: int | None = None
-
-    def __call__(self) -> bool:
-        return self.signal is not None
-
-    def handle(self, signum: int, frame: Any) -> None:
-        if self.signal is not None:
-            raise KeyboardInterrupt
-        self.signal = signum
 
 
 def _default_study_path(algorithm: str, objective: str, seed: int) -> Path:
