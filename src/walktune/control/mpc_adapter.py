@@ -24,9 +24,10 @@ from walktune.control.measurement import Measurement
 from walktune.control.zmp import zmp_from_point_forces
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
+from walktune.robot.builder import GRAVITY_MPS2
 from walktune.robot.model import Robot
 
-GRAVITY = np.array([0.0, 0.0, -9.81])
+GRAVITY = np.array([0.0, 0.0, -GRAVITY_MPS2])
 
 
 class MpcLayer:

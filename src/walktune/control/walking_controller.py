@@ -14,13 +14,10 @@ import numpy as np
 
 from walktune.control.measurement import Measurement
 from walktune.control.whole_body_qp import FootTarget, QpGains, WholeBodyQP, yaw_rotation
-from walktune.control.zmp import zmp_from_point_forces
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
 from walktune.robot.model import Robot
-
-GRAVITY = np.array([0.0, 0.0, -9.81])
 
 
 @dataclass(frozen=True)

@@ -73,7 +73,6 @@ class WholeBodyQP:
         nv = self.model.nv
         self.nv = nv
         self._jacp = np.zeros((3, nv))
-        self._jacr = np.zeros((3, nv))
         self._jac_com = np.zeros((3, nv))
         self._joint_dofs = np.asarray(robot.dof_indices)
         upper = np.full(nv, _BASE_VELOCITY_BOUND)

@@ -43,7 +43,6 @@ class WalkingPlan:
         self.feet_width_m = width
         self.footsteps: list[Footstep] = plan_footsteps(spec, width, origin)
         self.initial_feet_xy_m = np.array(initial_feet_xy_m, dtype=float)
-        self.initial_yaw_rad = np.zeros(2)
         self._steps_of_foot = [[s for s in self.footsteps if s.foot == f] for f in (0, 1)]
         self._lifts_of_foot = [[s.lift_s for s in steps] for steps in self._steps_of_foot]
         self.offsets_m = np.zeros((len(self.footsteps), 2))
@@ -140,10 +139,6 @@ class WalkingPlan:
     def zmp(self, t: float) -> np.ndarray:
         i, a = self._index(t)
         return (1 - a) * self.zmp_ref_m[i] + a * self.zmp_ref_m[i + 1]
-
-    def heading(self, t: float) -> float:
-        """Torso yaw reference: the mean of the feet yaws."""
-        return 0.5 * (self.foot(LEFT, t).yaw_rad + self.foot(1 - LEFT, t).yaw_rad)
 
     def arm_swing(self, t: float) -> tuple[float, float]:
         """Shoulder-pitch offsets (left, right), opposite to the legs, zero outside the walk."""

@@ -14,14 +14,6 @@ import numpy as np
 from walktune.control.measurement import Measurement
 from walktune.robot.model import Robot
 
-_FIELDS = {
-    "time_s": 1, "com_m": 3, "com_ref_m": 3, "zmp_m": 2, "zmp_ref_m": 2,
-    "angular_momentum": 3, "angular_momentum_ref": 3, "left_foot_m": 3, "right_foot_m": 3,
-    "left_foot_ref_m": 3, "right_foot_ref_m": 3, "foot_forces_n": 6, "base_m": 3, "joint_torques_nm": 0, "qpos": 0,
-    "com_sensed_m": 3, "zmp_sensed_m": 2,  # only under a perturbation
-}
-
-
 class SignalLog:
     def __init__(self, n_ticks: int) -> None:
         self._n = 0
@@ -69,4 +61,4 @@ class SignalLog:
         return out
 
 
-__all__ = ["SignalLog", "_FIELDS"]
+__all__ = ["SignalLog"]
