@@ -74,3 +74,22 @@ def test_infeasible_specs_are_refused(tmp_path):
     bad.write_text("name: t\nduration_s: 5\nwings: 2\n")
     with pytest.raises(TrajectoryError, match="unknown field"):
         load_trajectory(str(bad))
+
+
+@pytest.mark.parametrize("name", builtin_trajectory_names())
+def test_vectorised_lookups_match_the_scalar_ones(name):
+    """The MPC reads the plan at 13 times per solve through ``com_at`` and ``contacts``; they must say
+    exactly what ``com``, ``in_contact`` and ``contact_xy_yaw`` say, offsets included."""
+    plan = WalkingPlan(load_trajectory(name), FEET, Z0, G)
+    plan.offsets_m[:] = np.random.default_rng(0).normal(scale=0.01, size=plan.offsets_m.shape)
+    times = np.arange(-0.5, plan.spec.duration_s + 2.0, 0.05) + 0.0123
+    com, vel = plan.com_at(times)
+    for foot in (LEFT, RIGHT):
+        active, xy, yaw, _ = plan.contacts(foot, times)
+        for i, t in enumerate(times):
+            assert active[i] == plan.in_contact(foot, t)
+            xy_t, yaw_t = plan.contact_xy_yaw(foot, t)
+            assert np.array_equal(xy[i], xy_t) and yaw[i] == yaw_t
+    for i, t in enumerate(times):
+        c, v = plan.com(t)
+        assert np.array_equal(com[i], c) and np.array_equal(vel[i], v)

@@ -62,3 +62,17 @@ def test_an_impossible_demand_is_an_ik_failure(icub):
     qp = WholeBodyQP(icub, GAINS, icub.stance_qpos)
     with pytest.raises(IkFailure, match="daqp"):
         qp.step(DT, np.array([50.0, 0.0]), _targets(qp), 0.0, qp.posture_rad)  # 50 m/s CoM with feet fixed
+
+
+def test_stacked_rotation_errors_equal_the_single_ones():
+    from scipy.spatial.transform import Rotation
+
+    from walktune.control.whole_body_qp import rotation_errors
+
+    current = Rotation.random(4, random_state=1).as_matrix()
+    target = Rotation.random(4, random_state=2).as_matrix()
+    stacked = rotation_errors(current, target)
+    for i in range(4):
+        np.testing.assert_array_equal(stacked[i], rotation_error(current[i], target[i]))
+    # a small rotation about z of 0.01 rad reads as (0, 0, 0.01)
+    np.testing.assert_allclose(rotation_errors(np.eye(3)[None], yaw_rotation(0.01)[None])[0], [0, 0, 0.01], atol=1e-6)

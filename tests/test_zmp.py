@@ -63,3 +63,10 @@ def test_zmp_com_law():
     zmp_behind = zmp_com_velocity(gains, np.zeros(2), np.zeros(2), np.array([0.01, 0]), np.zeros(2), np.zeros(2))
     assert zmp_behind[0] == pytest.approx(-0.007)
     assert gains.satisfies_lipm(4.29) is False and ZmpComGains(0.7, 4.5).satisfies_lipm(4.29)
+
+
+def test_only_the_loaded_wrenches_count():
+    points = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    forces = np.array([[0, 0, 300.0], [0, 0, 100.0]])
+    np.testing.assert_allclose(zmp_from_wrenches(points, forces, None, np.array([False, True])), [1.0, 0.0])
+    assert zmp_from_wrenches(points, forces, None, np.array([False, False])) is None

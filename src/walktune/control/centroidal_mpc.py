@@ -201,6 +201,18 @@ class ContactSchedule:
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
+    @classmethod
+    def trusted(cls, active: np.ndarray, position_m: np.ndarray, yaw_rad: np.ndarray,
+                adjustable: np.ndarray) -> ContactSchedule:
+        """A schedule from arrays the caller built consistent (the MPC adapter, each solve): the checks
+        cost more than the rest of the schedule's assembly, so they are skipped."""
+        schedule = object.__new__(cls)
+        for name, value in (("active", active), ("position_m", position_m), ("yaw_rad", yaw_rad),
+                            ("adjustable", adjustable)):
+            value.setflags(write=False)
+            object.__setattr__(schedule, name, value)
+        return schedule
+
     @property
     def horizon_knots(self) -> int:
         return self.active.shape[0]
@@ -243,12 +255,19 @@ class MpcSolution:
 # ------------------------------------------------------------------------------------------------------------------
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    """(..., 3) -> (..., 3, 3) with skew(a) b = a x b."""
-    out = np.zeros(v.shape + (3,))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+def _skew_entries(v: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Entries (i, j) of skew(v) for each row of ``pairs`` (P, 2): (..., 3) -> (..., P), without the 3x3."""
+    source = np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])[pairs[:, 0], pairs[:, 1]]
+    sign = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])[pairs[:, 0], pairs[:, 1]]
+    return v[..., source] * sign
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for stacked (..., 3) vectors (np.cross costs tens of microseconds on small arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return out
 
 
@@ -365,8 +384,7 @@ class CentroidalQp:
         n_const = sum(len(r) for r in rows)
         # L rows x forces: off-diagonal skew entries, order (k, foot, corner, j, a) with a != j
         off = [(j, a) for j in range(3) for a in range(3) if a != j]
-        self._off_j = np.array([j for j, _ in off])
-        self._off_a = np.array([a for _, a in off])
+        self._off_pairs = np.array(off)
         for k in range(n):
             for f, c in corner_ids:
                 add([9 * k + 6 + j for j, _ in off], [self.u_index(k, f, c, a) for _, a in off], np.zeros(6))
@@ -460,6 +478,21 @@ class CentroidalQp:
             pos[..., :2] += (schedule.adjustable[:, :, None] * 1.0)[..., None] * offsets_m[None, :, None, :]
         return pos
 
+    def _friction_values(self, yaw_rad: np.ndarray) -> np.ndarray:
+        """Pyramid rows (knot, foot, corner, face, axis) for the soles' yaws; cached, yaws change only at steps."""
+        key = yaw_rad.tobytes()
+        if key != getattr(self, "_friction_key", None):
+            n, mu = self.n, self.mu_inner
+            cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
+            fr = np.empty((n, 2, 4, 4, 3))
+            t1 = np.stack([cy, sy], -1)[:, :, None, :]  # (N,2,1,2)
+            t2 = np.stack([-sy, cy], -1)[:, :, None, :]
+            fr[:, :, :, 0, :2], fr[:, :, :, 1, :2] = t1, -t1
+            fr[:, :, :, 2, :2], fr[:, :, :, 3, :2] = t2, -t2
+            fr[..., 2] = -mu
+            self._friction_key, self._friction = key, fr.reshape(-1)
+        return self._friction
+
     def build(self, x0: np.ndarray, c_ref: np.ndarray, v_ref: np.ndarray, L_ref: np.ndarray,
               schedule: ContactSchedule, u_prev: np.ndarray | None, c_bar: np.ndarray, f_bar: np.ndarray,
               delta_bar: np.ndarray) -> QpData:
@@ -471,23 +504,13 @@ class CentroidalQp:
         vals = self._A_values.copy()
         corner_pos = self.corner_positions(schedule, delta_bar)
         lever = corner_pos - c_bar[:, None, None, :]  # (N,2,4,3)
-        sk = _skew(lever)[..., self._off_j, self._off_a]  # (N,2,4,6)
-        vals[self._sl_lever] = (-dt * self.f_nom / self.L_nom) * sk.reshape(-1)
+        vals[self._sl_lever] = (-dt * self.f_nom / self.L_nom) * _skew_entries(lever, self._off_pairs).reshape(-1)
         f_sum = f_bar.sum(axis=(1, 2))  # (N,3)
-        sk_com = _skew(f_sum[1:])[..., self._off_j, self._off_a]
-        vals[self._sl_com] = (-dt * self.d_nom / self.L_nom) * sk_com.reshape(-1)
+        vals[self._sl_com] = (-dt * self.d_nom / self.L_nom) * _skew_entries(f_sum[1:], self._off_pairs).reshape(-1)
         f_foot_adj = f_bar.sum(axis=2) * adj[..., None]  # (N,2,3)
         vals[self._sl_delta] = ((dt * self.d_foot / self.L_nom)
-                                * _skew(f_foot_adj)[..., self._dl_pairs[:, 0], self._dl_pairs[:, 1]].reshape(-1))
-        cy, sy = np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad)
-        mu = self.mu_inner
-        fr = np.empty((n, 2, 4, 4, 3))  # knot, foot, corner, face, axis
-        t1 = np.stack([cy, sy], -1)[:, :, None, :]  # (N,2,1,2)
-        t2 = np.stack([-sy, cy], -1)[:, :, None, :]
-        fr[:, :, :, 0, :2], fr[:, :, :, 1, :2] = t1, -t1
-        fr[:, :, :, 2, :2], fr[:, :, :, 3, :2] = t2, -t2
-        fr[..., 2] = -mu
-        vals[self._sl_friction] = fr.reshape(-1)
+                                * _skew_entries(f_foot_adj, self._dl_pairs).reshape(-1))
+        vals[self._sl_friction] = self._friction_values(schedule.yaw_rad)
         A = self._A_pattern.with_values(vals)
 
         # rhs of the dynamics, in scaled units
@@ -496,8 +519,11 @@ class CentroidalQp:
         rhs = np.empty((n, 9))
         rhs[:, :3] = (c_ref[:-1] + dt * v_ref[:-1] + 0.5 * dt * dt * self.g - c_ref[1:]) / self.d_nom
         rhs[:, 3:6] = (v_ref[:-1] + dt * self.g - v_ref[1:]) / self.v_nom
-        corr = np.einsum("kij,kj->ki", _skew(f_sum), c_ref[:-1] - c_bar)
-        corr += np.einsum("kfij,fj->ki", _skew(f_foot_adj)[..., :, :2], delta_bar)
+        corr = _cross(f_sum, c_ref[:-1] - c_bar)
+        if adj.any():
+            delta = np.zeros((2, 3))
+            delta[:, :2] = delta_bar
+            corr += _cross(f_foot_adj, delta).sum(axis=1)
         rhs[:, 6:] = (L_ref[:-1] - L_ref[1:]) / self.L_nom + (dt / self.L_nom) * corr
         rhs[0, :3] += s0[:3] + (dt * self.v_nom / self.d_nom) * s0[3:6]
         rhs[0, 3:] += s0[3:]

@@ -49,9 +49,10 @@ class MpcLayer:
 
     def _schedule(self, t: float) -> ContactSchedule:
         plan, n, dt = self.plan, self.n, self.dt
-        active = np.zeros((n, 2), dtype=bool)
+        times = t + (np.arange(n) + 0.5) * dt
+        active = np.empty((n, 2), dtype=bool)
         position = np.zeros((n, 2, 3))
-        yaw = np.zeros((n, 2))
+        yaw = np.empty((n, 2))
         adjustable = np.zeros((n, 2), dtype=bool)
         next_steps = []
         for foot in (0, 1):
@@ -61,26 +62,24 @@ class MpcLayer:
                 if progress >= self.settings.foothold_freeze_fraction:
                     step = None
             next_steps.append(step)
-        for k in range(n):
-            tk = t + (k + 0.5) * dt
-            for foot in (0, 1):
-                active[k, foot] = plan.in_contact(foot, tk)
-                xy, heading = plan.contact_xy_yaw(foot, tk)
-                step = next_steps[foot]
-                if step is not None and active[k, foot] and tk > step.land_s and (k > 0 or not active[0, foot]):
-                    following = plan.next_step(foot, step.land_s + 1e-6)
-                    if following is None or tk < following.lift_s:
-                        adjustable[k, foot] = True
-                        xy = step.target_xy_m  # nominal: the MPC returns the offset from it
-                position[k, foot, :2] = xy
-                yaw[k, foot] = heading
-        # keep the adjustable run contiguous (the schedule checks it)
-        for foot in (0, 1):
-            knots = np.flatnonzero(adjustable[:, foot])
-            if knots.size:
-                adjustable[knots[0] :, foot] &= np.cumprod(adjustable[knots[0] :, foot]).astype(bool)
+            in_contact, xy, heading, _ = plan.contacts(foot, times)
+            active[:, foot] = in_contact
+            yaw[:, foot] = heading
+            if step is not None:
+                # The landing of the next step, until the foot lifts again (knot 0 is never adjustable).
+                following = plan.next_step(foot, step.land_s + 1e-6)
+                landed = in_contact & (times > step.land_s)
+                if following is not None:
+                    landed &= times < following.lift_s
+                landed[0] = False
+                if landed.any():  # keep the run contiguous (the schedule checks it)
+                    first = int(np.argmax(landed))
+                    landed[first:] = np.cumprod(landed[first:]).astype(bool)
+                    xy[landed] = step.target_xy_m  # nominal: the MPC returns the offset from it
+                adjustable[:, foot] = landed
+            position[:, foot, :2] = xy
         self._next_steps = next_steps
-        return ContactSchedule(active, position, yaw, adjustable)
+        return ContactSchedule.trusted(active, position, yaw, adjustable)
 
     def solve(self, t: float, measurement: Measurement) -> None:
         """Plan from the state at time t; raises MpcFailure."""
@@ -91,10 +90,7 @@ class MpcLayer:
         else:
             c, v = self._integrated(t)
             state = CentroidalState(c, v, self.last_solution.angular_momentum[1])
-        times = t + self.dt * np.arange(self.n + 1)
-        refs = [self.plan.com(tk) for tk in times]
-        com_ref = np.array([r[0] for r in refs])
-        vel_ref = np.array([r[1] for r in refs])
+        com_ref, vel_ref = self.plan.com_at(t + self.dt * np.arange(self.n + 1))
         schedule = self._schedule(t)
         solution = self.mpc.solve(state, com_ref, vel_ref, schedule)
         for foot in (0, 1):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from walktune.control.measurement import Measurement
-from walktune.control.whole_body_qp import FootTarget, QpGains, WholeBodyQP, yaw_rotation
+from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, yaw_rotation
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
@@ -87,14 +87,14 @@ class WalkingController:
             ang_mom = np.zeros(3)
         zmp = measurement.zmp_m if measurement.zmp_m is not None else zmp_ref
         command = zmp_com_velocity(self.zmp_com_gains, com_ref[:2], com_vel_ref[:2], zmp_ref, measurement.com_m[:2], zmp)
-        feet = []
-        yaws = []
-        for foot in (0, 1):
-            ref = self.plan.foot(foot, t + dt)
-            yaws.append(ref.yaw_rad)
-            feet.append(FootTarget(ref.position_m, yaw_rotation(ref.yaw_rad), ref.velocity_mps,
-                                   np.array([0.0, 0.0, ref.yaw_rate_radps])))
-        heading = 0.5 * (yaws[0] + yaws[1])  # the torso faces the mean of the feet yaws
+        left, right = self.plan.foot(0, t + dt), self.plan.foot(1, t + dt)
+        feet = FeetTargets(
+            np.array([left.position_m, right.position_m]),
+            np.array([yaw_rotation(left.yaw_rad), yaw_rotation(right.yaw_rad)]),
+            np.array([left.velocity_mps, right.velocity_mps]),
+            np.array([[0.0, 0.0, left.yaw_rate_radps], [0.0, 0.0, right.yaw_rate_radps]]),
+        )
+        heading = 0.5 * (left.yaw_rad + right.yaw_rad)  # the torso faces the mean of the feet yaws
         posture = self._posture
         if self._arm_pitch:
             swing = self.plan.arm_swing(t)
@@ -102,7 +102,7 @@ class WalkingController:
             for index, offset in zip(self._arm_pitch, swing):
                 posture[index] += offset
         start = time.perf_counter()
-        joints = self.qp.step(dt, command, (feet[0], feet[1]), heading, posture,
+        joints = self.qp.step(dt, command, feet, heading, posture,
                               measurement if self.settings.qp_measured_feedback else None)
         self.timings_s["qp"] += time.perf_counter() - start
         self.references = ControllerReferences(com_ref, com_vel_ref, zmp_ref, command, ang_mom)

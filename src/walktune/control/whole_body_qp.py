@@ -13,6 +13,7 @@ CoM and ZMP. Solved by daqp (dense active set; 37 us for this size, see design/c
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import daqp
@@ -22,7 +23,6 @@ import numpy as np
 from walktune.control.measurement import Measurement
 from walktune.errors import WalktuneError
 from walktune.robot.model import Robot
-from walktune.robot.stance import rotation_error
 
 _DAQP_OK = (1, 2)  # optimal, soft-optimal
 _BASE_VELOCITY_BOUND = 1e3
@@ -49,9 +49,24 @@ class QpGains:
     k_torso_angular_per_s: float
 
 
+@functools.lru_cache(maxsize=64)
 def yaw_rotation(yaw_rad: float) -> np.ndarray:
+    """Rotation about world z (read-only; cached: headings repeat tick after tick)."""
     c, s = np.cos(yaw_rad), np.sin(yaw_rad)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    out = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    out.setflags(write=False)
+    return out
+
+
+# rotation_error's vee of the antisymmetric part, for stacked matrices: e_i = M[a_i, b_i] - M[b_i, a_i]
+_VEE_A = np.array([2, 0, 1])
+_VEE_B = np.array([1, 2, 0])
+
+
+def rotation_errors(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``rotation_error`` for stacks (k, 3, 3) -> (k, 3)."""
+    m = target @ current.transpose(0, 2, 1)
+    return 0.5 * (m[:, _VEE_A, _VEE_B] - m[:, _VEE_B, _VEE_A])
 
 
 @dataclass
@@ -60,6 +75,23 @@ class FootTarget:
     rotation: np.ndarray
     velocity_mps: np.ndarray
     angular_velocity_radps: np.ndarray
+
+
+@dataclass
+class FeetTargets:
+    """Both soles' targets stacked (left, right): what ``WholeBodyQP.step`` reads."""
+
+    position_m: np.ndarray  # (2, 3)
+    rotation: np.ndarray  # (2, 3, 3)
+    velocity_mps: np.ndarray  # (2, 3)
+    angular_velocity_radps: np.ndarray  # (2, 3)
+
+    @classmethod
+    def of(cls, left: FootTarget, right: FootTarget) -> FeetTargets:
+        return cls(np.array([left.position_m, right.position_m], dtype=float),
+                   np.array([left.rotation, right.rotation], dtype=float),
+                   np.array([left.velocity_mps, right.velocity_mps], dtype=float),
+                   np.array([left.angular_velocity_radps, right.angular_velocity_radps], dtype=float))
 
 
 class WholeBodyQP:
@@ -86,10 +118,13 @@ class WholeBodyQP:
         self._a_task = np.zeros((9, nv))
         self._b_task = np.zeros(9)
         self._task_weight = TORSO_WEIGHT * np.array([0, 0, 1, 1, 1, 1, 1, 1, 1], dtype=float)
-        self._posture_velocity = np.zeros(nv)
-        self._diagonal = np.diag_indices(nv)
         self._posture_weight = np.zeros(nv)
         self._posture_weight[self._joint_dofs] = POSTURE_WEIGHT
+        self._posture_diagonal = self._posture_weight + REGULARISATION
+        self._joint_qpos = np.asarray(robot.qpos_indices)
+        self._b_feet = self._b_eq[2:14].reshape(2, 2, 3)
+        self._rotation_currents = np.zeros((4, 3, 3))
+        self._rotation_targets = np.zeros((4, 3, 3))
         self.reset(qpos)
 
     def reset(self, qpos: np.ndarray) -> None:
@@ -103,6 +138,7 @@ class WholeBodyQP:
         self._torso_rest = self.data.xmat[robot.torso_body_id].reshape(3, 3).copy()
         self._pelvis_rest = self.data.xmat[robot.pelvis_body_id].reshape(3, 3).copy()
         self.posture_rad = self.data.qpos[robot.qpos_indices].copy()
+        self._heading_rad = None  # no cached torso/pelvis references
 
     def _update_kinematics(self) -> None:
         mujoco.mj_kinematics(self.model, self.data)
@@ -120,11 +156,20 @@ class WholeBodyQP:
         site = self.robot.foot_site_ids[foot]
         return self.data.site_xpos[site].copy(), self.data.site_xmat[site].reshape(3, 3).copy()
 
+    def _heading_targets(self, heading_rad: float) -> np.ndarray:
+        """(2, 3, 3) torso and pelvis orientation references for a heading (cached: it rarely changes)."""
+        if heading_rad != self._heading_rad:
+            heading = yaw_rotation(heading_rad)
+            self._heading_rad = heading_rad
+            self._rotation_targets[2] = heading @ self._torso_rest
+            self._rotation_targets[3] = heading @ self._pelvis_rest
+        return self._rotation_targets[2:]
+
     def step(
         self,
         dt_s: float,
         com_velocity_xy_mps: np.ndarray,
-        feet: tuple[FootTarget, FootTarget],
+        feet: FeetTargets | tuple[FootTarget, FootTarget],
         heading_rad: float,
         posture_rad: np.ndarray,
         measured: Measurement | None = None,
@@ -134,52 +179,61 @@ class WholeBodyQP:
         With ``measured``, the CoM and torso errors are taken from the measured state (the paper's
         v*_CoM = xdot* - K_CoM (x - x*) with x the measured CoM); otherwise from the QP's own state.
         """
+        if not isinstance(feet, FeetTargets):
+            feet = FeetTargets.of(*feet)
         g = self.gains
         m, d, robot = self.model, self.data, self.robot
-        com_xy = self.com_m[:2] if measured is None else measured.com_m[:2]
-        torso_rotation = d.xmat[robot.torso_body_id].reshape(3, 3) if measured is None else measured.torso_rotation
-        pelvis_rotation = d.xmat[robot.pelvis_body_id].reshape(3, 3) if measured is None else measured.pelvis_rotation
-        torso_height = d.xpos[robot.torso_body_id][2] if measured is None else measured.torso_height_m
+        self._heading_targets(heading_rad)
+        currents, targets = self._rotation_currents, self._rotation_targets
+        sites = robot.foot_site_ids
+        currents[:2] = d.site_xmat[sites].reshape(2, 3, 3)
+        targets[:2] = feet.rotation
+        if measured is None:
+            com_xy = self.com_m[:2]
+            currents[2] = d.xmat[robot.torso_body_id].reshape(3, 3)
+            currents[3] = d.xmat[robot.pelvis_body_id].reshape(3, 3)
+            torso_height = d.xpos[robot.torso_body_id, 2]
+        else:
+            com_xy = measured.com_m[:2]
+            currents[2] = measured.torso_rotation
+            currents[3] = measured.pelvis_rotation
+            torso_height = measured.torso_height_m
+        rotation = rotation_errors(currents, targets)  # (4, 3): left, right, torso, pelvis
         # --- equality constraints: CoM xy and both feet ------------------------------------
         # Jacobians are written straight into preallocated rows (contiguous (3, nv) views).
         mujoco.mj_jacSubtreeCom(m, d, self._jac_com, 0)
         a_eq, b_eq = self._a_eq, self._b_eq
         a_eq[0:2] = self._jac_com[0:2]
         b_eq[0:2] = com_velocity_xy_mps - g.k_com_per_s * (com_xy - self.com_integral_xy_m)
-        for i, target in enumerate(feet):
-            site = robot.foot_site_ids[i]
-            row = 2 + 6 * i
-            mujoco.mj_jacSite(m, d, a_eq[row : row + 3], a_eq[row + 3 : row + 6], site)
-            b_eq[row : row + 3] = target.velocity_mps - g.k_foot_linear_per_s * (d.site_xpos[site] - target.position_m)
-            b_eq[row + 3 : row + 6] = target.angular_velocity_radps + g.k_foot_angular_per_s * rotation_error(
-                d.site_xmat[site].reshape(3, 3), target.rotation
-            )
+        mujoco.mj_jacSite(m, d, a_eq[2:5], a_eq[5:8], sites[0])
+        mujoco.mj_jacSite(m, d, a_eq[8:11], a_eq[11:14], sites[1])
+        feet_rows = self._b_feet  # view of b_eq[2:14] as (foot, linear|angular, xyz)
+        feet_rows[:, 0] = feet.velocity_mps - g.k_foot_linear_per_s * (d.site_xpos[sites] - feet.position_m)
+        feet_rows[:, 1] = feet.angular_velocity_radps + g.k_foot_angular_per_s * rotation[:2]
         # --- weighted tasks: torso height and orientation, pelvis orientation, posture -----
         # rows 0-2 torso position (only z weighted), 3-5 torso rotation, 6-8 pelvis rotation
-        heading = yaw_rotation(heading_rad)
         a_task, b_task = self._a_task, self._b_task
         mujoco.mj_jacBody(m, d, a_task[0:3], a_task[3:6], robot.torso_body_id)
         mujoco.mj_jacBody(m, d, self._jacp, a_task[6:9], robot.pelvis_body_id)
         b_task[2] = -g.k_torso_height_per_s * (torso_height - self.torso_height_m)
-        b_task[3:6] = g.k_torso_angular_per_s * rotation_error(torso_rotation, heading @ self._torso_rest)
-        b_task[6:9] = g.k_torso_angular_per_s * rotation_error(pelvis_rotation, heading @ self._pelvis_rest)
+        b_task[3:] = g.k_torso_angular_per_s * rotation[2:].reshape(-1)
         weighted = a_task.T * self._task_weight  # (nv, 9)
         hessian = weighted @ a_task
-        gradient = -(weighted @ b_task)
-        posture_velocity = self._posture_velocity
-        posture_velocity[self._joint_dofs] = -POSTURE_GAIN_PER_S * (self.joint_positions_rad - posture_rad)
-        hessian[self._diagonal] += self._posture_weight + REGULARISATION
-        gradient -= self._posture_weight * posture_velocity
+        gradient = weighted @ b_task
+        np.negative(gradient, out=gradient)
+        # posture task: velocity -K_s (q - q*) on the joints, weight POSTURE_WEIGHT
+        gradient[self._joint_dofs] += POSTURE_WEIGHT * (POSTURE_GAIN_PER_S * (d.qpos[self._joint_qpos] - posture_rad))
+        hessian.reshape(-1)[:: self.nv + 1] += self._posture_diagonal
         upper = self._upper
         upper[self.nv :] = b_eq
         lower = self._lower
         lower[self.nv :] = b_eq
         nu, _, exitflag, _ = daqp.solve(hessian, gradient, a_eq, upper, lower, self._sense)
-        if exitflag not in _DAQP_OK or not np.all(np.isfinite(nu)):
+        if exitflag not in _DAQP_OK or not np.isfinite(nu).all():
             raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)
         # --- integrate ------------------------------------------------------------------------
         self.com_integral_xy_m = self.com_integral_xy_m + dt_s * com_velocity_xy_mps
         mujoco.mj_integratePos(m, d.qpos, nu, dt_s)
         d.qvel[:] = nu
         self._update_kinematics()
-        return self.joint_positions_rad
+        return d.qpos[self._joint_qpos]

@@ -12,24 +12,30 @@ import numpy as np
 MIN_NORMAL_FORCE_N = 1.0
 
 
-def _cross_xy(p: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """x and y components of p x f for stacked vectors (np.cross is slow on small arrays)."""
-    return p[..., 1] * f[..., 2] - p[..., 2] * f[..., 1], p[..., 2] * f[..., 0] - p[..., 0] * f[..., 2]
+def zmp_from_wrenches(points_m: np.ndarray, forces_n: np.ndarray, torques_nm: np.ndarray | None = None,
+                      loaded: np.ndarray | None = None) -> np.ndarray | None:
+    """ZMP (2,) of wrenches at ``points_m`` (k, 3); None when the total normal force is too small.
 
-
-def zmp_from_wrenches(points_m: np.ndarray, forces_n: np.ndarray, torques_nm: np.ndarray | None = None) -> np.ndarray | None:
-    """ZMP (2,) of wrenches at ``points_m`` (k, 3); None when the total normal force is too small."""
-    fz = float(forces_n[..., 2].sum())
+    ``loaded`` (k,) bool keeps only some of the wrenches (e.g. the feet that carry load). Plain Python
+    arithmetic on the few rows: numpy's per-call overhead dominates at this size (it runs every tick)."""
+    points = np.asarray(points_m, dtype=float).reshape(-1, 3).tolist()
+    forces = np.asarray(forces_n, dtype=float).reshape(-1, 3).tolist()
+    torques = None if torques_nm is None else np.asarray(torques_nm, dtype=float).reshape(-1, 3).tolist()
+    keep = range(len(points)) if loaded is None else np.flatnonzero(loaded).tolist()
+    fz = mx = my = 0.0
+    for i in keep:
+        (px, py, pz), (fx, fy, fzi) = points[i], forces[i]
+        fz += fzi
+        mx += py * fzi - pz * fy
+        my += pz * fx - px * fzi
+        if torques is not None:
+            mx += torques[i][0]
+            my += torques[i][1]
     if fz < MIN_NORMAL_FORCE_N:
         return None
-    mx, my = _cross_xy(points_m, forces_n)
-    mx, my = float(mx.sum()), float(my.sum())
-    if torques_nm is not None:
-        mx += float(torques_nm[..., 0].sum())
-        my += float(torques_nm[..., 1].sum())
     return np.array([-my / fz, mx / fz])
 
 
 def zmp_from_point_forces(points_m: np.ndarray, forces_n: np.ndarray) -> np.ndarray | None:
     """ZMP of pure forces at points (e.g. the MPC's corner forces), shape (..., 3)."""
-    return zmp_from_wrenches(points_m.reshape(-1, 3), forces_n.reshape(-1, 3))
+    return zmp_from_wrenches(points_m, forces_n)

@@ -45,6 +45,12 @@ class WalkingPlan:
         self.initial_feet_xy_m = np.array(initial_feet_xy_m, dtype=float)
         self._steps_of_foot = [[s for s in self.footsteps if s.foot == f] for f in (0, 1)]
         self._lifts_of_foot = [[s.lift_s for s in steps] for steps in self._steps_of_foot]
+        # Contact segments of each foot, for vectorised lookups: [lift_1, land_1, lift_2, land_2, ...]
+        self._boundaries_of_foot = [np.array([t for s in steps for t in (s.lift_s, s.land_s)])
+                                    for steps in self._steps_of_foot]
+        self._step_ids_of_foot = [np.array([s.index for s in steps], dtype=int) for steps in self._steps_of_foot]
+        self._nominal_xy = np.array([s.target_xy_m for s in self.footsteps]).reshape(-1, 2)
+        self._target_yaw = np.array([s.target_yaw_rad for s in self.footsteps])
         self.offsets_m = np.zeros((len(self.footsteps), 2))
         self.horizon_end_s = spec.duration_s + PLAN_MARGIN_S
         self.times_s = np.arange(0.0, self.horizon_end_s + 1e-9, PLAN_DT_S)
@@ -98,6 +104,21 @@ class WalkingPlan:
             return xy, yaw
         return self.target_xy(swing), swing.target_yaw_rad
 
+    def contacts(self, foot: int, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Vectorised ``in_contact`` and ``contact_xy_yaw`` at sorted or unsorted times: in contact (n,) bool,
+        contact xy (n, 2), yaw (n,), and the index of the step that placed the contact (n,), -1 for the
+        initial stance. A swinging foot reports where it will land."""
+        seg = np.searchsorted(self._boundaries_of_foot[foot], times_s, side="right")
+        step_ids = self._step_ids_of_foot[foot]
+        if step_ids.size == 0:
+            return (np.ones(seg.size, bool), np.tile(self.initial_feet_xy_m[foot], (seg.size, 1)), np.zeros(seg.size),
+                    np.full(seg.size, -1))
+        ids = np.where(seg > 0, step_ids[np.maximum((seg - 1) // 2, 0)], -1)
+        placed = ids >= 0  # (ids = -1 picks the last step below; those entries are masked out)
+        xy = np.where(placed[:, None], (self._nominal_xy + self.offsets_m)[ids], self.initial_feet_xy_m[foot])
+        yaw = np.where(placed, self._target_yaw[ids], 0.0)
+        return seg % 2 == 0, xy, yaw, ids
+
     def _nominal_zmp(self, t: float) -> np.ndarray:
         """Piecewise linear: foot to foot in double support, stance-foot centre in single support."""
         feet = self.initial_feet_xy_m
@@ -135,6 +156,18 @@ class WalkingPlan:
         xy = (1 - a) * self.com_ref_m[i] + a * self.com_ref_m[i + 1]
         vxy = (1 - a) * self.com_vel_ref_mps[i] + a * self.com_vel_ref_mps[i + 1]
         return np.array([xy[0], xy[1], self.com_height_m]), np.array([vxy[0], vxy[1], 0.0])
+
+    def com_at(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``com`` at many times: positions (n, 3), velocities (n, 3)."""
+        x = np.minimum(np.maximum(times_s, 0.0), self.times_s[-1] - 1e-9) / PLAN_DT_S
+        i = x.astype(int)
+        a = (x - i)[:, None]
+        xy = (1 - a) * self.com_ref_m[i] + a * self.com_ref_m[i + 1]
+        vxy = (1 - a) * self.com_vel_ref_mps[i] + a * self.com_vel_ref_mps[i + 1]
+        c = np.empty((x.size, 3))
+        v = np.zeros((x.size, 3))
+        c[:, :2], c[:, 2], v[:, :2] = xy, self.com_height_m, vxy
+        return c, v
 
     def zmp(self, t: float) -> np.ndarray:
         i, a = self._index(t)

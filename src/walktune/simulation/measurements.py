@@ -22,10 +22,10 @@ def foot_wrenches(robot: Robot, data: mujoco.MjData) -> tuple[np.ndarray, np.nda
     """
     points = data.site_xpos[robot.ft_site_ids]
     rotations = data.site_xmat[robot.ft_site_ids].reshape(2, 3, 3)
-    sensed = data.sensordata[robot.ft_sensor_indices].reshape(2, 2, 3, 1)  # foot, (force, torque), xyz
-    forces = -(rotations @ sensed[:, 0])[..., 0]
-    torques = -(rotations @ sensed[:, 1])[..., 0]
-    return points, forces, torques
+    # one product for both: columns (force, torque) of each foot, sensor frame -> world
+    sensed = data.sensordata[robot.ft_sensor_indices].reshape(2, 2, 3).transpose(0, 2, 1)
+    world = -(rotations @ sensed)  # (foot, xyz, force|torque)
+    return points, world[:, :, 0], world[:, :, 1]
 
 
 def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measurement:
@@ -35,15 +35,16 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
         mujoco.mj_subtreeVel(robot.model, data)
     points, forces, torques = foot_wrenches(robot, data)
     loaded = forces[:, 2] > CONTACT_FORCE_THRESHOLD_N
-    zmp = zmp_from_wrenches(points[loaded], forces[loaded], torques[loaded]) if loaded.any() else None
+    zmp = zmp_from_wrenches(points, forces, torques, loaded) if loaded.any() else None
+    xmat = data.xmat
     return Measurement(
-        time_s=float(data.time),
+        time_s=data.time,
         com_m=data.subtree_com[0].copy(),
         com_velocity_mps=data.subtree_linvel[0].copy() if centroidal else _NAN3,
         angular_momentum=data.subtree_angmom[0].copy() if centroidal else _NAN3,
         zmp_m=zmp,
         foot_forces_n=forces,
-        torso_rotation=data.xmat[robot.torso_body_id].reshape(3, 3).copy(),
-        torso_height_m=float(data.xpos[robot.torso_body_id][2]),
-        pelvis_rotation=data.xmat[robot.pelvis_body_id].reshape(3, 3).copy(),
+        torso_rotation=xmat[robot.torso_body_id].reshape(3, 3).copy(),
+        torso_height_m=data.xpos[robot.torso_body_id, 2],
+        pelvis_rotation=xmat[robot.pelvis_body_id].reshape(3, 3).copy(),
     )
