@@ -290,7 +290,11 @@ class _Pattern:
 
 @dataclass
 class QpData:
-    """min 1/2 x'Px + q'x  s.t.  l <= A x <= u. Rows: [dynamics (eq), friction, variable bounds]. P upper triangle."""
+    """min 1/2 x'Px + q'x  s.t.  l <= A x <= u. Rows: [dynamics (eq), friction, variable bounds]. P upper triangle.
+
+    ``shift_x`` / ``shift_y`` turn the previous solve's primal / dual vector into a warm start for this one:
+    ``x_prev[shift_x]`` is the previous plan moved one knot earlier, its last knot repeated (what a solve one
+    sampling period later expects)."""
 
     P: sp.csc_matrix
     q: np.ndarray
@@ -300,6 +304,8 @@ class QpData:
     n_eq: int
     n_friction: int
     n_vars: int
+    shift_x: np.ndarray | None = None
+    shift_y: np.ndarray | None = None
 
 
 class CentroidalQp:
@@ -344,6 +350,7 @@ class CentroidalQp:
         self.n_rows = self.n_eq + self.n_friction + self.n_bounds
         self._build_constraint_pattern()
         self._build_cost()
+        self._build_shifts()
 
     # --- indices ---------------------------------------------------------------------------------------------------
     def u_index(self, k, foot, corner, axis):
@@ -419,6 +426,21 @@ class CentroidalQp:
         rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(const_vals)
         self._A_pattern = _Pattern((self.n_rows, self.n_vars), rows, cols)
         self._A_values = vals
+
+    def _build_shifts(self) -> None:
+        """Index maps for the one-knot shift of the variables and the constraint rows (see ``QpData``)."""
+        n = self.n
+
+        def knot_blocks(start: int, per_knot: int) -> np.ndarray:
+            source = np.minimum(np.arange(n) + 1, n - 1)  # knot k takes knot k + 1, the last keeps its own
+            return start + (source[:, None] * per_knot + np.arange(per_knot)).reshape(-1)
+
+        deltas = self.n_u + self.n_s + np.arange(2 * N_FEET)
+        self.shift_x = np.concatenate([knot_blocks(0, FORCES_PER_KNOT), knot_blocks(self.n_u, STATES_PER_KNOT), deltas])
+        b0 = self.n_eq + self.n_friction
+        self.shift_y = np.concatenate([
+            knot_blocks(0, STATES_PER_KNOT), knot_blocks(self.n_eq, 4 * N_FEET * N_CORNERS),
+            knot_blocks(b0, N_FEET * N_CORNERS), b0 + self.n_fz + np.arange(2 * N_FEET)])
 
     # --- P, constant part of q ---------------------------------------------------------------------------------------
     def _build_cost(self) -> None:
@@ -550,7 +572,7 @@ class CentroidalQp:
             self.P.data = self._P_link
         else:
             self.P.data = self._P_no_link
-        return QpData(self.P, q, A, lo, hi, self.n_eq, self.n_friction, self.n_vars)
+        return QpData(self.P, q, A, lo, hi, self.n_eq, self.n_friction, self.n_vars, self.shift_x, self.shift_y)
 
     def unpack(self, x: np.ndarray, x0: np.ndarray, c_ref, v_ref, L_ref, active: np.ndarray | None = None):
         """Solution vector -> forces [N] (N,2,4,3), states (N+1, 9) in SI, offsets [m] (2,2)."""

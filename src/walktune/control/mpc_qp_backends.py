@@ -43,8 +43,18 @@ class _Backend:
 
 
 class OsqpBackend(_Backend):
-    """One OSQP object; ``update`` of q, l, u, Ax (and Px only when the cost matrix changed: skipping an
-    unchanged Px saves about a fifth of the MPC time) + OSQP's own warm start.
+    """One OSQP object, values updated in place, warm-started from the previous solution shifted one knot.
+
+    Two things keep each solve cheap (``benchmarks/bench_mpc.py``, ``--osqp-variants``):
+
+    * **Constraint types never change.** OSQP gives equality rows (l == u) a 1000x larger penalty and
+      refactorises its KKT matrix whenever a row switches type; here the zero force of a foot in the air
+      (l = u = 0 on its bound row) would switch rows at every contact change, a second factorisation on
+      top of the one new lever arms already cost. So each variable-bound row gets a twin equality row
+      whose coefficient is 1 while the bound pins the variable and 0 otherwise, and the bound row itself
+      is widened by 1 around a pinned value. Same feasible set; the types stay put.
+    * **Shifted warm start** (``QpData.shift_x/shift_y``): about a quarter fewer iterations than
+      OSQP's own unshifted warm start. Px is passed only when the cost matrix changed.
 
     eps_rel = 0 on purpose: with a relative tolerance OSQP stops 30-70 N away from the optimum while reporting
     "solved" (cost-floors.md section 3).
@@ -53,31 +63,74 @@ class OsqpBackend(_Backend):
     def __init__(self, settings: MpcSettings) -> None:
         super().__init__(settings)
         self._solver = None
+        self._previous = None
 
     def reset(self) -> None:
         self._solver = None
+        self._previous = None
+
+    def _augment(self, data: QpData) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+        """A, l, u with the twin rows of the variable bounds (see the class docstring)."""
+        b0 = data.n_eq + data.n_friction
+        if self._solver is None:
+            bounds = data.A[b0:].tocsr()
+            if np.any(np.diff(bounds.indptr) != 1):
+                raise AssertionError("variable-bound rows must have one entry each")
+            twins = sp.csr_matrix((np.ones(bounds.nnz), bounds.indices, bounds.indptr), shape=bounds.shape)
+            augmented = sp.vstack([data.A, twins], format="csc")
+            augmented.sort_indices()
+            # where each entry of A and of the twin rows lands in the augmented CSC data
+            index = augmented.copy()
+            index.data = np.arange(index.nnz, dtype=float)
+            self._from_a = index[: data.A.shape[0]].tocsc()
+            self._from_a.sort_indices()
+            self._from_a = self._from_a.data.astype(np.int64)
+            twin_index = index[data.A.shape[0]:].tocsr()
+            self._twin_slots = twin_index.data.astype(np.int64)  # one per twin row, in row order
+            self._bound_coefficients = bounds.data.copy()
+            self._ax = np.empty(augmented.nnz)
+            self._augmented = augmented
+        lo, hi = data.l[b0:], data.u[b0:]
+        pinned = lo == hi
+        ax = self._ax
+        ax[self._from_a] = data.A.data
+        ax[self._twin_slots] = self._bound_coefficients * pinned
+        twin_value = np.where(pinned, lo, 0.0)
+        lower = np.concatenate([data.l[:b0], np.where(pinned, lo - 1.0, lo), twin_value])
+        upper = np.concatenate([data.u[:b0], np.where(pinned, hi + 1.0, hi), twin_value])
+        return self._augmented, lower, upper
 
     def solve(self, data: QpData) -> QpResult:
         import osqp
 
         t0 = time.perf_counter()
+        A, lower, upper = self._augment(data)
         if self._solver is None:
+            A.data = self._ax
             self._solver = osqp.OSQP()
-            self._solver.setup(P=data.P, q=data.q, A=data.A, l=data.l, u=data.u, eps_abs=self.settings.eps_abs,
+            self._solver.setup(P=data.P, q=data.q, A=A, l=lower, u=upper, eps_abs=self.settings.eps_abs,
                                eps_rel=0.0, max_iter=self.settings.max_iterations, polishing=False, verbose=False,
                                warm_starting=True, check_termination=10)
             self._px = data.P.data.copy()
-        elif np.array_equal(self._px, data.P.data):
-            self._solver.update(q=data.q, l=data.l, u=data.u, Ax=data.A.data)
         else:
-            self._px = data.P.data.copy()
-            self._solver.update(q=data.q, l=data.l, u=data.u, Px=data.P.data, Ax=data.A.data)
+            if np.array_equal(self._px, data.P.data):
+                self._solver.update(q=data.q, l=lower, u=upper, Ax=self._ax)
+            else:
+                self._px = data.P.data.copy()
+                self._solver.update(q=data.q, l=lower, u=upper, Px=data.P.data, Ax=self._ax)
+            if self._previous is not None and data.shift_x is not None and data.shift_y is not None:
+                x, y = self._previous
+                n_a = data.A.shape[0]
+                twin_shift = data.shift_y[data.n_eq + data.n_friction:] - (data.n_eq + data.n_friction) + n_a
+                self._solver.warm_start(x=x[data.shift_x], y=y[np.concatenate([data.shift_y, twin_shift])])
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         ok = status == "solved" or (self.settings.accept_inaccurate and status == "solved inaccurate")
         ok = ok and _finite(res.x)
-        if not ok:
-            self._solver = None  # do not warm start from a failed iterate
+        if ok:
+            self._previous = (np.array(res.x), np.array(res.y))
+        else:
+            self.reset()  # do not warm start from a failed iterate
         return QpResult(ok, np.array(res.x), status, int(res.info.iter), time.perf_counter() - t0,
                         float(res.info.obj_val))
 

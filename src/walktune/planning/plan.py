@@ -15,6 +15,8 @@ from walktune.planning.trajectory import TrajectorySpec
 
 PLAN_DT_S = 0.01
 PLAN_MARGIN_S = 3.0  # references beyond the duration, for the MPC horizon
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -87,7 +89,8 @@ class WalkingPlan:
     def foot(self, foot: int, t: float) -> FootReference:
         xy, yaw, swing = self._stance_before(foot, t)
         if swing is None:
-            return FootReference(np.array([xy[0], xy[1], 0.0]), yaw, np.zeros(3), 0.0, True)
+            x, y = xy.tolist()
+            return FootReference(np.array([x, y, 0.0]), yaw, _ZERO3, 0.0, True)
         tau = (t - swing.lift_s) / (swing.land_s - swing.lift_s)
         pos, yaw, vel, yaw_rate = swing_pose(
             tau, swing.land_s - swing.lift_s, xy, self.target_xy(swing), yaw, swing.target_yaw_rad, self.spec.swing_height_m

@@ -31,8 +31,9 @@ def swing_pose(
     ds /= (b - a) * duration_s
     if not a < tau < b:
         ds = 0.0
-    xy = start_xy + s * (target_xy - start_xy)
-    vxy = ds * (target_xy - start_xy)
+    # plain floats: this runs every control tick for the swinging foot
+    (x0, y0), (x1, y1) = np.asarray(start_xy, float).tolist(), np.asarray(target_xy, float).tolist()
+    dx, dy = x1 - x0, y1 - y0
     yaw = start_yaw + s * (target_yaw - start_yaw)
     yaw_rate = ds * (target_yaw - start_yaw)
     if tau < LIFT_FRACTION:
@@ -44,8 +45,8 @@ def swing_pose(
     if not 0.0 < tau < 1.0:
         dh = 0.0
     return (
-        np.array([xy[0], xy[1], height_m * h]),
+        np.array([x0 + s * dx, y0 + s * dy, height_m * h]),
         yaw,
-        np.array([vxy[0], vxy[1], height_m * dh]),
+        np.array([ds * dx, ds * dy, height_m * dh]),
         yaw_rate,
     )

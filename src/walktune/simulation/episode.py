@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 
@@ -94,6 +95,8 @@ def simulate(
     min_base_z = criteria.min_base_height_fraction * robot.stance_qpos[2]
     log = SignalLog(n_ticks) if log_signals else None
     act = robot.actuator_indices
+    if np.array_equal(act, np.arange(model.nu)):
+        act = slice(None)  # every actuator: a plain copy instead of a scatter
     com_start = data.subtree_com[0][:2].copy()
     torque_norm_sum = 0.0
     body_geoms = np.ones(model.ngeom, dtype=bool)  # geoms other than the floor and the foot boxes
@@ -124,7 +127,8 @@ def simulate(
         physics_start = time.perf_counter()
         mujoco.mj_step(model, data, nstep=n_sub)
         physics_s += time.perf_counter() - physics_start
-        torque_norm_sum += float(np.linalg.norm(data.actuator_force))
+        force = data.actuator_force
+        torque_norm_sum += math.sqrt(force @ force)
         ticks_done += 1
         if log is not None:
             log.record(tick, t, data, robot, measurement, controller,
