@@ -108,11 +108,15 @@ class MpcLayer:
         self.last_solution = solution
 
     def _integrated(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        # plain floats: this runs every control tick, where numpy's per-call cost dominates
         tau = t - self._t0
-        return self._c0 + self._v0 * tau + 0.5 * self._acc * tau * tau, self._v0 + self._acc * tau
+        c0, v0, acc = self._c0.tolist(), self._v0.tolist(), self._acc.tolist()
+        return (np.array([c0[i] + v0[i] * tau + 0.5 * acc[i] * tau * tau for i in range(3)]),
+                np.array([v0[i] + acc[i] * tau for i in range(3)]))
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """CoM (3,), CoM velocity (3,), desired ZMP (2,), angular momentum (3,) at time t."""
         c, v = self._integrated(t)
         a = min(max((t - self._t0) / self.dt, 0.0), 1.0)
-        return c, v, self._zmp, (1 - a) * self._angular[0] + a * self._angular[1]
+        (l0, l1) = self._angular.tolist()
+        return c, v, self._zmp, np.array([(1 - a) * l0[i] + a * l1[i] for i in range(3)])

@@ -87,14 +87,11 @@ class WalkingController:
             ang_mom = np.zeros(3)
         zmp = measurement.zmp_m if measurement.zmp_m is not None else zmp_ref
         command = zmp_com_velocity(self.zmp_com_gains, com_ref[:2], com_vel_ref[:2], zmp_ref, measurement.com_m[:2], zmp)
-        left, right = self.plan.foot(0, t + dt), self.plan.foot(1, t + dt)
-        feet = FeetTargets(
-            np.array([left.position_m, right.position_m]),
-            np.array([yaw_rotation(left.yaw_rad), yaw_rotation(right.yaw_rad)]),
-            np.array([left.velocity_mps, right.velocity_mps]),
-            np.array([[0.0, 0.0, left.yaw_rate_radps], [0.0, 0.0, right.yaw_rate_radps]]),
-        )
-        heading = 0.5 * (left.yaw_rad + right.yaw_rad)  # the torso faces the mean of the feet yaws
+        positions, yaws, velocities, yaw_rates = self.plan.feet(t + dt)
+        angular = np.zeros((2, 3))
+        angular[:, 2] = yaw_rates
+        feet = FeetTargets(positions, np.array([yaw_rotation(yaws[0]), yaw_rotation(yaws[1])]), velocities, angular)
+        heading = 0.5 * (yaws[0] + yaws[1])  # the torso faces the mean of the feet yaws
         posture = self._posture
         if self._arm_pitch:
             swing = self.plan.arm_swing(t)

@@ -222,7 +222,8 @@ class WholeBodyQP:
         gradient = weighted @ b_task
         np.negative(gradient, out=gradient)
         # posture task: velocity -K_s (q - q*) on the joints, weight POSTURE_WEIGHT
-        gradient[self._joint_dofs] += POSTURE_WEIGHT * (POSTURE_GAIN_PER_S * (d.qpos[self._joint_qpos] - posture_rad))
+        joint_error = d.qpos[self._joint_qpos] - posture_rad
+        gradient[self._joint_dofs] += POSTURE_WEIGHT * (POSTURE_GAIN_PER_S * joint_error)
         hessian.reshape(-1)[:: self.nv + 1] += self._posture_diagonal
         upper = self._upper
         upper[self.nv :] = b_eq

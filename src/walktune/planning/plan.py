@@ -10,13 +10,11 @@ import numpy as np
 
 from walktune.planning.com_reference import lipm_com_reference
 from walktune.planning.footsteps import LEFT, Footstep, plan_footsteps
-from walktune.planning.swing import swing_pose
+from walktune.planning.swing import swing_state
 from walktune.planning.trajectory import TrajectorySpec
 
 PLAN_DT_S = 0.01
 PLAN_MARGIN_S = 3.0  # references beyond the duration, for the MPC horizon
-_ZERO3 = np.zeros(3)
-_ZERO3.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -86,16 +84,27 @@ class WalkingPlan:
         return None
 
     # --- references ------------------------------------------------------------------------------
-    def foot(self, foot: int, t: float) -> FootReference:
+    def _foot_state(self, foot: int, t: float) -> tuple[float, float, float, float, float, float, float, float, bool]:
+        """x, y, z, yaw, vx, vy, vz, yaw rate, in contact: ``foot`` as plain floats."""
         xy, yaw, swing = self._stance_before(foot, t)
+        x, y = xy.tolist()
         if swing is None:
-            x, y = xy.tolist()
-            return FootReference(np.array([x, y, 0.0]), yaw, _ZERO3, 0.0, True)
+            return x, y, 0.0, float(yaw), 0.0, 0.0, 0.0, 0.0, True
         tau = (t - swing.lift_s) / (swing.land_s - swing.lift_s)
-        pos, yaw, vel, yaw_rate = swing_pose(
-            tau, swing.land_s - swing.lift_s, xy, self.target_xy(swing), yaw, swing.target_yaw_rad, self.spec.swing_height_m
-        )
-        return FootReference(pos, yaw, vel, yaw_rate, False)
+        state = swing_state(tau, swing.land_s - swing.lift_s, (x, y), tuple(self.target_xy(swing).tolist()), yaw,
+                            swing.target_yaw_rad, self.spec.swing_height_m)
+        return (*state, False)
+
+    def foot(self, foot: int, t: float) -> FootReference:
+        x, y, z, yaw, vx, vy, vz, yaw_rate, contact = self._foot_state(foot, t)
+        return FootReference(np.array([x, y, z]), yaw, np.array([vx, vy, vz]), yaw_rate, contact)
+
+    def feet(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Both feet (left, right) stacked: positions (2, 3), yaws (2,), velocities (2, 3), yaw rates (2,).
+        The controller reads this every tick; it equals two ``foot`` calls."""
+        left, right = self._foot_state(0, t), self._foot_state(1, t)
+        both = np.array([left[:8], right[:8]])
+        return both[:, 0:3], both[:, 3], both[:, 4:7], both[:, 7]
 
     def in_contact(self, foot: int, t: float) -> bool:
         return self._stance_before(foot, t)[2] is None

@@ -16,6 +16,36 @@ def min_jerk(u: float) -> tuple[float, float]:
     return u2 * u * (10.0 - 15.0 * u + 6.0 * u2), 30.0 * u2 * (1.0 - 2.0 * u + u2)
 
 
+def swing_state(
+    tau: float,
+    duration_s: float,
+    start_xy: tuple[float, float],
+    target_xy: tuple[float, float],
+    start_yaw: float,
+    target_yaw: float,
+    height_m: float,
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """x, y, z, yaw, vx, vy, vz, yaw rate at swing phase tau in [0, 1], as plain floats (this runs
+    every control tick for each swinging foot; numpy's per-call cost dominates at this size)."""
+    a, b = HORIZONTAL_WINDOW
+    s, ds = min_jerk((tau - a) / (b - a))
+    ds /= (b - a) * duration_s
+    if not a < tau < b:
+        ds = 0.0
+    (x0, y0), (x1, y1) = start_xy, target_xy
+    dx, dy = x1 - x0, y1 - y0
+    if tau < LIFT_FRACTION:
+        h, dh = min_jerk(tau / LIFT_FRACTION)
+        dh /= LIFT_FRACTION * duration_s
+    else:
+        h, dh = min_jerk((1.0 - tau) / (1.0 - LIFT_FRACTION))
+        h, dh = h, -dh / ((1.0 - LIFT_FRACTION) * duration_s)
+    if not 0.0 < tau < 1.0:
+        dh = 0.0
+    return (x0 + s * dx, y0 + s * dy, height_m * h, start_yaw + s * (target_yaw - start_yaw),
+            ds * dx, ds * dy, height_m * dh, ds * (target_yaw - start_yaw))
+
+
 def swing_pose(
     tau: float,
     duration_s: float,
@@ -26,27 +56,7 @@ def swing_pose(
     height_m: float,
 ) -> tuple[np.ndarray, float, np.ndarray, float]:
     """Position (3,), yaw, linear velocity (3,), yaw rate at swing phase tau in [0, 1]."""
-    a, b = HORIZONTAL_WINDOW
-    s, ds = min_jerk((tau - a) / (b - a))
-    ds /= (b - a) * duration_s
-    if not a < tau < b:
-        ds = 0.0
-    # plain floats: this runs every control tick for the swinging foot
-    (x0, y0), (x1, y1) = np.asarray(start_xy, float).tolist(), np.asarray(target_xy, float).tolist()
-    dx, dy = x1 - x0, y1 - y0
-    yaw = start_yaw + s * (target_yaw - start_yaw)
-    yaw_rate = ds * (target_yaw - start_yaw)
-    if tau < LIFT_FRACTION:
-        h, dh = min_jerk(tau / LIFT_FRACTION)
-        dh /= LIFT_FRACTION * duration_s
-    else:
-        h, dh = min_jerk((1.0 - tau) / (1.0 - LIFT_FRACTION))
-        h, dh = h, -dh / ((1.0 - LIFT_FRACTION) * duration_s)
-    if not 0.0 < tau < 1.0:
-        dh = 0.0
-    return (
-        np.array([x0 + s * dx, y0 + s * dy, height_m * h]),
-        yaw,
-        np.array([ds * dx, ds * dy, height_m * dh]),
-        yaw_rate,
-    )
+    x, y, z, yaw, vx, vy, vz, yaw_rate = swing_state(
+        tau, duration_s, tuple(np.asarray(start_xy, float).tolist()), tuple(np.asarray(target_xy, float).tolist()),
+        start_yaw, target_yaw, height_m)
+    return np.array([x, y, z]), yaw, np.array([vx, vy, vz]), yaw_rate
