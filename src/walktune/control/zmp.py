@@ -13,7 +13,7 @@ MIN_NORMAL_FORCE_N = 1.0
 
 
 def zmp_from_wrenches(points_m: np.ndarray, forces_n: np.ndarray, torques_nm: np.ndarray | None = None,
-                      loaded: np.ndarray | None = None) -> np.ndarray | None:
+                      loaded: np.ndarray | tuple[bool, ...] | None = None) -> np.ndarray | None:
     """ZMP (2,) of wrenches at ``points_m`` (k, 3); None when the total normal force is too small.
 
     ``loaded`` (k,) bool keeps only some of the wrenches (e.g. the feet that carry load). Plain Python
@@ -21,7 +21,7 @@ def zmp_from_wrenches(points_m: np.ndarray, forces_n: np.ndarray, torques_nm: np
     points = np.asarray(points_m, dtype=float).reshape(-1, 3).tolist()
     forces = np.asarray(forces_n, dtype=float).reshape(-1, 3).tolist()
     torques = None if torques_nm is None else np.asarray(torques_nm, dtype=float).reshape(-1, 3).tolist()
-    keep = range(len(points)) if loaded is None else np.flatnonzero(loaded).tolist()
+    keep = range(len(points)) if loaded is None else [i for i, flag in enumerate(loaded) if flag]
     fz = mx = my = 0.0
     for i in keep:
         (px, py, pz), (fx, fy, fzi) = points[i], forces[i]

@@ -32,24 +32,33 @@ class FallCriteria:
     max_tilt_rad: float = 0.6
 
 
+# MuJoCo's warnings for NaN or huge positions, velocities, accelerations (it then resets the state)
+_BAD_STATE_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                             mujoco.mjtWarning.mjWARN_BADQACC))
+
+
 def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_base_z: float,
-                body_geoms: np.ndarray) -> tuple[Failure, str]:
-    qpos = data.qpos
-    if not np.isfinite(qpos).all():
+                body_geoms: frozenset[int]) -> tuple[Failure, str]:
+    """Plain Python on a few scalars: this runs after every control tick."""
+    warnings = data.warning.number
+    if any(warnings[w] for w in _BAD_STATE_WARNINGS):
+        return Failure.NAN, "non-finite or diverging state (MuJoCo reset it)"
+    base_z = float(data.qpos[2])
+    if not math.isfinite(base_z):
         return Failure.NAN, "non-finite state"
-    if qpos[2] < min_base_z:
-        return Failure.BASE_TOO_LOW, f"base height {qpos[2]:.3f} m < {min_base_z:.3f} m"
+    if base_z < min_base_z:
+        return Failure.BASE_TOO_LOW, f"base height {base_z:.3f} m < {min_base_z:.3f} m"
     # Pelvis z axis against the vertical.
-    zz = data.xmat[robot.pelvis_body_id][8]
-    if zz < np.cos(criteria.max_tilt_rad):
-        return Failure.TORSO_TILTED, f"pelvis tilted {np.degrees(np.arccos(np.clip(zz, -1, 1))):.0f} deg"
+    zz = float(data.xmat[robot.pelvis_body_id, 8])
+    if zz < math.cos(criteria.max_tilt_rad):
+        return Failure.TORSO_TILTED, f"pelvis tilted {math.degrees(math.acos(min(max(zz, -1.0), 1.0))):.0f} deg"
     ncon = data.ncon
     if ncon:
-        geoms = data.contact.geom[:ncon]
-        touching = body_geoms[geoms]
-        if touching.any():
-            body = robot.model.geom_bodyid[geoms[touching][0]]
-            return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
+        for pair in data.contact.geom[:ncon].tolist():
+            for geom in pair:
+                if geom in body_geoms:
+                    body = robot.model.geom_bodyid[geom]
+                    return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
     return Failure.NONE, ""
 
 
@@ -99,15 +108,16 @@ def simulate(
         act = slice(None)  # every actuator: a plain copy instead of a scatter
     com_start = data.subtree_com[0][:2].copy()
     torque_norm_sum = 0.0
-    body_geoms = np.ones(model.ngeom, dtype=bool)  # geoms other than the floor and the foot boxes
-    body_geoms[[robot.floor_geom_id, *robot.foot_geom_ids]] = False
+    # geoms other than the floor and the foot boxes
+    body_geoms = frozenset(range(model.ngeom)) - {robot.floor_geom_id, *robot.foot_geom_ids}
     failure, detail = Failure.NONE, ""
     walked = duration_s
     ticks_done = 0
     physics_s = 0.0
     centroidal = log_signals or settings.mpc_measured_state
+    tick_times = [round(tick * dt_ctrl, 9) for tick in range(n_ticks)]
     for tick in range(n_ticks):
-        t = round(tick * dt_ctrl, 9)
+        t = tick_times[tick]
         measurement = measure(sensed_robot, data, centroidal)
         sensed = measurement
         if perturbation is not None:

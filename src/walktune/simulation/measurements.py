@@ -34,8 +34,9 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
     if centroidal:
         mujoco.mj_subtreeVel(robot.model, data)
     points, forces, torques = foot_wrenches(robot, data)
-    loaded = forces[:, 2] > CONTACT_FORCE_THRESHOLD_N
-    zmp = zmp_from_wrenches(points, forces, torques, loaded) if loaded.any() else None
+    left_fz, right_fz = forces[:, 2].tolist()
+    loaded = (left_fz > CONTACT_FORCE_THRESHOLD_N, right_fz > CONTACT_FORCE_THRESHOLD_N)
+    zmp = zmp_from_wrenches(points, forces, torques, loaded) if loaded[0] or loaded[1] else None
     xmat = data.xmat
     return Measurement(
         time_s=data.time,
