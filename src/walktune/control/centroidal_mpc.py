@@ -662,11 +662,11 @@ class CentroidalMPC:
         f_bar *= active[:, :, None, None]
         foot_fz = f_bar[..., 2].sum(axis=2)  # (N,2)
         weak = active & (foot_fz < 0.05 * self.qp.mass_kg * GRAVITY_MPS2)
-        n_active = np.maximum(active.sum(axis=1), 1)[:, None] * 4.0
-        even_fz = self.qp.mass_kg * GRAVITY_MPS2 / n_active  # (N,1)
-        fill = np.zeros((n, 2, 4, 3))
-        fill[..., 2] = np.broadcast_to(even_fz[:, :, None], (n, 2, 4))
-        f_bar = np.where(weak[:, :, None, None], fill, f_bar)
+        if weak.any():
+            knots, feet = np.nonzero(weak)
+            n_active = np.maximum(active.sum(axis=1), 1) * 4.0
+            f_bar[knots, feet] = 0.0
+            f_bar[knots, feet, :, 2] = (self.qp.mass_kg * GRAVITY_MPS2 / n_active)[knots, None]
         return c_bar, f_bar, delta_bar
 
     def solve(self, state: CentroidalState, com_reference_m: np.ndarray, com_velocity_reference_mps: np.ndarray,

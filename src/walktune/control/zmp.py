@@ -17,10 +17,11 @@ def zmp_from_wrenches(points_m: np.ndarray, forces_n: np.ndarray, torques_nm: np
     """ZMP (2,) of wrenches at ``points_m`` (k, 3); None when the total normal force is too small.
 
     ``loaded`` (k,) bool keeps only some of the wrenches (e.g. the feet that carry load). Plain Python
-    arithmetic on the few rows: numpy's per-call overhead dominates at this size (it runs every tick)."""
-    points = np.asarray(points_m, dtype=float).reshape(-1, 3).tolist()
-    forces = np.asarray(forces_n, dtype=float).reshape(-1, 3).tolist()
-    torques = None if torques_nm is None else np.asarray(torques_nm, dtype=float).reshape(-1, 3).tolist()
+    arithmetic on the few rows: numpy's per-call overhead dominates at this size (it runs every tick);
+    nested lists of rows are taken as they are."""
+    points, forces, torques = (None if v is None else v if isinstance(v, list) else
+                               np.asarray(v, dtype=float).reshape(-1, 3).tolist()
+                               for v in (points_m, forces_n, torques_nm))
     keep = range(len(points)) if loaded is None else [i for i, flag in enumerate(loaded) if flag]
     fz = mx = my = 0.0
     for i in keep:

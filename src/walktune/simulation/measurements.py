@@ -34,10 +34,11 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
     if centroidal:
         mujoco.mj_subtreeVel(robot.model, data)
     points, forces, torques = foot_wrenches(robot, data)
-    left_fz, right_fz = forces[:, 2].tolist()
-    loaded = (left_fz > CONTACT_FORCE_THRESHOLD_N, right_fz > CONTACT_FORCE_THRESHOLD_N)
-    zmp = zmp_from_wrenches(points, forces, torques, loaded) if loaded[0] or loaded[1] else None
-    xmat = data.xmat
+    rows = forces.tolist()
+    loaded = (rows[0][2] > CONTACT_FORCE_THRESHOLD_N, rows[1][2] > CONTACT_FORCE_THRESHOLD_N)
+    zmp = (zmp_from_wrenches(points.tolist(), rows, torques.tolist(), loaded) if loaded[0] or loaded[1]
+           else None)
+    torso_and_pelvis = data.xmat[[robot.torso_body_id, robot.pelvis_body_id]].reshape(2, 3, 3)  # a copy
     return Measurement(
         time_s=data.time,
         com_m=data.subtree_com[0].copy(),
@@ -45,7 +46,7 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
         angular_momentum=data.subtree_angmom[0].copy() if centroidal else _NAN3,
         zmp_m=zmp,
         foot_forces_n=forces,
-        torso_rotation=xmat[robot.torso_body_id].reshape(3, 3).copy(),
+        torso_rotation=torso_and_pelvis[0],
         torso_height_m=data.xpos[robot.torso_body_id, 2],
-        pelvis_rotation=xmat[robot.pelvis_body_id].reshape(3, 3).copy(),
+        pelvis_rotation=torso_and_pelvis[1],
     )
