@@ -99,8 +99,9 @@ def test_stacked_feet_equal_two_single_lookups():
     plan = WalkingPlan(load_trajectory("curved"), FEET, Z0, G)
     plan.offsets_m[:] = np.random.default_rng(1).normal(scale=0.01, size=plan.offsets_m.shape)
     for t in np.arange(0.0, plan.spec.duration_s, 0.013):
-        positions, yaws, velocities, yaw_rates = plan.feet(t)
+        positions, yaws, velocities, angular = plan.feet(t)
         for foot in (LEFT, RIGHT):
             ref = plan.foot(foot, t)
             assert np.array_equal(positions[foot], ref.position_m) and yaws[foot] == ref.yaw_rad
-            assert np.array_equal(velocities[foot], ref.velocity_mps) and yaw_rates[foot] == ref.yaw_rate_radps
+            assert np.array_equal(velocities[foot], ref.velocity_mps)
+            assert np.array_equal(angular[foot], [0.0, 0.0, ref.yaw_rate_radps])

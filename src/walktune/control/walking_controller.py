@@ -87,17 +87,17 @@ class WalkingController:
             ang_mom = np.zeros(3)
         zmp = measurement.zmp_m if measurement.zmp_m is not None else zmp_ref
         command = zmp_com_velocity(self.zmp_com_gains, com_ref[:2], com_vel_ref[:2], zmp_ref, measurement.com_m[:2], zmp)
-        positions, yaws, velocities, yaw_rates = self.plan.feet(t + dt)
-        angular = np.zeros((2, 3))
-        angular[:, 2] = yaw_rates
-        feet = FeetTargets(positions, np.array([yaw_rotation(yaws[0]), yaw_rotation(yaws[1])]), velocities, angular)
-        heading = 0.5 * (yaws[0] + yaws[1])  # the torso faces the mean of the feet yaws
+        positions, yaws, velocities, angular = self.plan.feet(t + dt)
+        left_yaw, right_yaw = yaws.tolist()
+        feet = FeetTargets(positions, np.array([yaw_rotation(left_yaw), yaw_rotation(right_yaw)]), velocities, angular)
+        heading = 0.5 * (left_yaw + right_yaw)  # the torso faces the mean of the feet yaws
         posture = self._posture
         if self._arm_pitch:
             swing = self.plan.arm_swing(t)
-            posture = posture.copy()
-            for index, offset in zip(self._arm_pitch, swing):
-                posture[index] += offset
+            if swing[0] or swing[1]:
+                posture = posture.copy()
+                for index, offset in zip(self._arm_pitch, swing):
+                    posture[index] += offset
         start = time.perf_counter()
         joints = self.qp.step(dt, command, feet, heading, posture,
                               measurement if self.settings.qp_measured_feedback else None)

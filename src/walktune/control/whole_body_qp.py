@@ -125,6 +125,15 @@ class WholeBodyQP:
         self._b_feet = self._b_eq[2:14].reshape(2, 2, 3)
         self._rotation_currents = np.zeros((4, 3, 3))
         self._rotation_targets = np.zeros((4, 3, 3))
+        # Views made once: each slice costs a Python-level call per tick otherwise.
+        self._feet_currents_flat = self._rotation_currents[:2].reshape(2, 9)
+        a_eq, a_task = self._a_eq, self._a_task
+        self._jac_rows = ((a_eq[2:5], a_eq[5:8]), (a_eq[8:11], a_eq[11:14]), (a_task[0:3], a_task[3:6]),
+                          (self._jacp, a_task[6:9]))
+        self._com_rows, self._com_b = a_eq[0:2], self._b_eq[0:2]
+        self._feet_sites = np.asarray(robot.foot_site_ids)
+        self._eq_upper, self._eq_lower = self._upper[nv:], self._lower[nv:]
+        self._posture_coefficient = POSTURE_WEIGHT * POSTURE_GAIN_PER_S
         self.reset(qpos)
 
     def reset(self, qpos: np.ndarray) -> None:
@@ -185,8 +194,8 @@ class WholeBodyQP:
         m, d, robot = self.model, self.data, self.robot
         self._heading_targets(heading_rad)
         currents, targets = self._rotation_currents, self._rotation_targets
-        sites = robot.foot_site_ids
-        currents[:2] = d.site_xmat[sites].reshape(2, 3, 3)
+        sites = self._feet_sites
+        np.take(d.site_xmat, sites, axis=0, out=self._feet_currents_flat)
         targets[:2] = feet.rotation
         if measured is None:
             com_xy = self.com_m[:2]
@@ -201,35 +210,32 @@ class WholeBodyQP:
         rotation = rotation_errors(currents, targets)  # (4, 3): left, right, torso, pelvis
         # --- equality constraints: CoM xy and both feet ------------------------------------
         # Jacobians are written straight into preallocated rows (contiguous (3, nv) views).
+        (left_p, left_r), (right_p, right_r), (torso_p, torso_r), (pelvis_p, pelvis_r) = self._jac_rows
         mujoco.mj_jacSubtreeCom(m, d, self._jac_com, 0)
-        a_eq, b_eq = self._a_eq, self._b_eq
-        a_eq[0:2] = self._jac_com[0:2]
-        b_eq[0:2] = com_velocity_xy_mps - g.k_com_per_s * (com_xy - self.com_integral_xy_m)
-        mujoco.mj_jacSite(m, d, a_eq[2:5], a_eq[5:8], sites[0])
-        mujoco.mj_jacSite(m, d, a_eq[8:11], a_eq[11:14], sites[1])
+        self._com_rows[:] = self._jac_com[0:2]
+        self._com_b[:] = com_velocity_xy_mps - g.k_com_per_s * (com_xy - self.com_integral_xy_m)
+        mujoco.mj_jacSite(m, d, left_p, left_r, sites[0])
+        mujoco.mj_jacSite(m, d, right_p, right_r, sites[1])
         feet_rows = self._b_feet  # view of b_eq[2:14] as (foot, linear|angular, xyz)
         feet_rows[:, 0] = feet.velocity_mps - g.k_foot_linear_per_s * (d.site_xpos[sites] - feet.position_m)
         feet_rows[:, 1] = feet.angular_velocity_radps + g.k_foot_angular_per_s * rotation[:2]
         # --- weighted tasks: torso height and orientation, pelvis orientation, posture -----
-        # rows 0-2 torso position (only z weighted), 3-5 torso rotation, 6-8 pelvis rotation
-        a_task, b_task = self._a_task, self._b_task
-        mujoco.mj_jacBody(m, d, a_task[0:3], a_task[3:6], robot.torso_body_id)
-        mujoco.mj_jacBody(m, d, self._jacp, a_task[6:9], robot.pelvis_body_id)
-        b_task[2] = -g.k_torso_height_per_s * (torso_height - self.torso_height_m)
-        b_task[3:] = g.k_torso_angular_per_s * rotation[2:].reshape(-1)
-        weighted = a_task.T * self._task_weight  # (nv, 9)
-        hessian = weighted @ a_task
+        # rows 0-2 torso position (only z weighted), 3-5 torso rotation, 6-8 pelvis rotation; b_task holds
+        # minus the task velocities, so the gradient needs no extra negation
+        mujoco.mj_jacBody(m, d, torso_p, torso_r, robot.torso_body_id)
+        mujoco.mj_jacBody(m, d, pelvis_p, pelvis_r, robot.pelvis_body_id)
+        b_task = self._b_task
+        b_task[2] = g.k_torso_height_per_s * (torso_height - self.torso_height_m)
+        b_task[3:] = (-g.k_torso_angular_per_s) * rotation[2:].reshape(-1)
+        weighted = self._a_task.T * self._task_weight  # (nv, 9)
+        hessian = weighted @ self._a_task
         gradient = weighted @ b_task
-        np.negative(gradient, out=gradient)
         # posture task: velocity -K_s (q - q*) on the joints, weight POSTURE_WEIGHT
-        joint_error = d.qpos[self._joint_qpos] - posture_rad
-        gradient[self._joint_dofs] += POSTURE_WEIGHT * (POSTURE_GAIN_PER_S * joint_error)
+        gradient[self._joint_dofs] += self._posture_coefficient * (d.qpos[self._joint_qpos] - posture_rad)
         hessian.reshape(-1)[:: self.nv + 1] += self._posture_diagonal
-        upper = self._upper
-        upper[self.nv :] = b_eq
-        lower = self._lower
-        lower[self.nv :] = b_eq
-        nu, _, exitflag, _ = daqp.solve(hessian, gradient, a_eq, upper, lower, self._sense)
+        self._eq_upper[:] = self._b_eq
+        self._eq_lower[:] = self._b_eq
+        nu, _, exitflag, _ = daqp.solve(hessian, gradient, self._a_eq, self._upper, self._lower, self._sense)
         if exitflag not in _DAQP_OK or not np.isfinite(nu).all():
             raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)
         # --- integrate ------------------------------------------------------------------------

@@ -100,11 +100,12 @@ class WalkingPlan:
         return FootReference(np.array([x, y, z]), yaw, np.array([vx, vy, vz]), yaw_rate, contact)
 
     def feet(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Both feet (left, right) stacked: positions (2, 3), yaws (2,), velocities (2, 3), yaw rates (2,).
-        The controller reads this every tick; it equals two ``foot`` calls."""
+        """Both feet (left, right) stacked: positions (2, 3), yaws (2,), linear velocities (2, 3) and angular
+        velocities (2, 3) (the yaw rate about world z). The controller reads this every tick; it equals two
+        ``foot`` calls."""
         left, right = self._foot_state(0, t), self._foot_state(1, t)
-        both = np.array([left[:8], right[:8]])
-        return both[:, 0:3], both[:, 3], both[:, 4:7], both[:, 7]
+        both = np.array([(*left[:7], 0.0, 0.0, left[7]), (*right[:7], 0.0, 0.0, right[7])])
+        return both[:, 0:3], both[:, 3], both[:, 4:7], both[:, 7:10]
 
     def in_contact(self, foot: int, t: float) -> bool:
         return self._stance_before(foot, t)[2] is None
