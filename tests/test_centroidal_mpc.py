@@ -201,3 +201,37 @@ def test_qp_agrees_with_the_exact_nonlinear_problem_in_double_support():
     # tolerance: the linearisation error of the lever arm, measured 1.7 N here and 0.5-1.5 N on the benchmark walk
     np.testing.assert_allclose(qp.foot_forces_n, nlp.foot_forces_n, atol=3.0)
     np.testing.assert_allclose(qp.com_m, nlp.com_m, atol=1e-3)
+
+
+def test_osqp_speed_ups_keep_the_solutions(icub):
+    """The product back-end (fixed constraint types + shifted warm start) against plain OSQP updates on
+    the QPs of a real 4 s walk: the first lift-off and landing switch constraint types, the forces agree."""
+    import copy
+
+    import walktune as w
+    from walktune.control import mpc_qp_backends
+
+    recorded = []
+    original = mpc_qp_backends.OsqpBackend.solve
+
+    def recording(self, data):
+        recorded.append(copy.deepcopy(data))
+        return original(self, data)
+
+    mpc_qp_backends.OsqpBackend.solve = recording
+    try:
+        assert w.simulate(icub, Gains.default(), "forward", 4.0).success
+    finally:
+        mpc_qp_backends.OsqpBackend.solve = original
+    b0 = recorded[0].n_eq + recorded[0].n_friction
+    pinned = [tuple(d.l[b0:] == d.u[b0:]) for d in recorded]
+    assert len(set(pinned)) > 2  # the contact pattern changes within the horizon
+    product = mpc_qp_backends.OsqpBackend(MpcSettings())
+    plain = mpc_qp_backends.OsqpBackend(MpcSettings(), fixed_types=False, shifted_warm_start=False)
+    for data in recorded:
+        a, b = product.solve(copy.deepcopy(data)), plain.solve(copy.deepcopy(data))
+        assert a.ok and b.ok
+        np.testing.assert_allclose(a.x[:24].reshape(2, 4, 3).sum(axis=1), b.x[:24].reshape(2, 4, 3).sum(axis=1),
+                                   atol=0.05)  # in units of the nominal corner force (about 2 N)
+        in_air = data.u[b0:b0 + 8].reshape(2, 4) == 0  # knot 0's corners with a zero normal-force bound
+        np.testing.assert_allclose(a.x[:24].reshape(2, 4, 3)[in_air], 0.0, atol=1e-3)

@@ -70,3 +70,22 @@ def test_bad_duration_is_refused(icub):
 
     with pytest.raises(ConfigurationError, match="duration"):
         simulate(icub, Gains.default(), "forward", duration=-1.0)
+
+
+def test_a_diverging_state_is_a_nan_failure_even_after_mujocos_reset(icub):
+    """MuJoCo resets mjData when qpos, qvel or qacc go bad, so the state itself looks finite afterwards;
+    the fall check reads MuJoCo's bad-state warnings instead, and still catches a NaN base height."""
+    import mujoco
+
+    from walktune.simulation.episode import FallCriteria, _check_fall
+
+    body_geoms = frozenset(range(icub.model.ngeom)) - {icub.floor_geom_id, *icub.foot_geom_ids}
+    data = icub.new_data()
+    data.qpos[:] = icub.stance_qpos
+    mujoco.mj_forward(icub.model, data)
+    assert _check_fall(icub, data, FallCriteria(), 0.3, body_geoms) == (Failure.NONE, "")
+    data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 1
+    assert _check_fall(icub, data, FallCriteria(), 0.3, body_geoms)[0] is Failure.NAN
+    data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 0
+    data.qpos[2] = np.nan
+    assert _check_fall(icub, data, FallCriteria(), 0.3, body_geoms)[0] is Failure.NAN

@@ -45,7 +45,8 @@ class _Backend:
 class OsqpBackend(_Backend):
     """One OSQP object, values updated in place, warm-started from the previous solution shifted one knot.
 
-    Two things keep each solve cheap (``benchmarks/bench_mpc.py``, ``--osqp-variants``):
+    Two things keep each solve cheap (``benchmarks/bench_mpc_osqp.py`` replays a walk's QPs through
+    both, each alone and neither: together about 25 % less time per solve, same forces to 0.01 N):
 
     * **Constraint types never change.** OSQP gives equality rows (l == u) a 1000x larger penalty and
       refactorises its KKT matrix whenever a row switches type; here the zero force of a foot in the air
@@ -60,8 +61,11 @@ class OsqpBackend(_Backend):
     "solved" (cost-floors.md section 3).
     """
 
-    def __init__(self, settings: MpcSettings) -> None:
+    def __init__(self, settings: MpcSettings, fixed_types: bool = True, shifted_warm_start: bool = True) -> None:
+        """The two flags exist for ``benchmarks/bench_mpc_osqp.py``; both on is the product."""
         super().__init__(settings)
+        self.fixed_types = fixed_types
+        self.shifted_warm_start = shifted_warm_start
         self._solver = None
         self._previous = None
 
@@ -71,6 +75,9 @@ class OsqpBackend(_Backend):
 
     def _augment(self, data: QpData) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
         """A, l, u with the twin rows of the variable bounds (see the class docstring)."""
+        if not self.fixed_types:
+            self._ax = data.A.data
+            return data.A, data.l, data.u
         b0 = data.n_eq + data.n_friction
         if self._solver is None:
             bounds = data.A[b0:].tocsr()
@@ -118,11 +125,14 @@ class OsqpBackend(_Backend):
             else:
                 self._px = data.P.data.copy()
                 self._solver.update(q=data.q, l=lower, u=upper, Px=data.P.data, Ax=self._ax)
-            if self._previous is not None and data.shift_x is not None and data.shift_y is not None:
+            if (self.shifted_warm_start and self._previous is not None and data.shift_x is not None
+                    and data.shift_y is not None):
                 x, y = self._previous
-                n_a = data.A.shape[0]
-                twin_shift = data.shift_y[data.n_eq + data.n_friction:] - (data.n_eq + data.n_friction) + n_a
-                self._solver.warm_start(x=x[data.shift_x], y=y[np.concatenate([data.shift_y, twin_shift])])
+                shift_y = data.shift_y
+                if self.fixed_types:
+                    b0 = data.n_eq + data.n_friction
+                    shift_y = np.concatenate([shift_y, shift_y[b0:] - b0 + data.A.shape[0]])
+                self._solver.warm_start(x=x[data.shift_x], y=y[shift_y])
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         ok = status == "solved" or (self.settings.accept_inaccurate and status == "solved inaccurate")
