@@ -3,8 +3,9 @@
     python benchmarks/bench_episode.py [--robot icub] [--robot-model PATH] [--repeats 3]
 
 The physics-alone run uses the same model, timestep, duration and 10 ms control loop, with the
-robot held in its stance by its servos. Figures are medians over the repeats; the machine is
-printed with them. Peak memory is the resident set of a fresh process that builds the robot and
+robot held in its stance by its servos. Figures are medians over the repeats; the ratio is the
+median over back-to-back (physics, episode) pairs, with its range, because the speed of a shared
+machine drifts by tens of percent between runs. The machine is printed with them. Peak memory is the resident set of a fresh process that builds the robot and
 runs one evaluation.
 """
 
@@ -68,6 +69,8 @@ def main() -> None:
     result = min(episodes, key=lambda r: abs(r.wall_time_s - statistics.median(e.wall_time_s for e in episodes)))
     episode_s = statistics.median(e.wall_time_s for e in episodes)
     physics_s = statistics.median(physics)
+    # each episode against the physics run just before it: the machine's speed drifts between runs
+    pair_ratios = sorted(e.wall_time_s / p for e, p in zip(episodes, physics))
     parts = result.timings_s
     cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
                platform.processor()) if os.path.exists("/proc/cpuinfo") else platform.processor()
@@ -76,7 +79,8 @@ def main() -> None:
           f"success={result.success}, walked {result.walked_time_s:g} s")
     print(f"episode (default gains)   : {episode_s:.3f} s wall  ({args.duration / episode_s:.1f}x real time)")
     print(f"physics alone (held pose) : {physics_s:.3f} s wall")
-    print(f"ratio episode / physics   : {episode_s / physics_s:.2f}")
+    print(f"ratio episode / physics   : {statistics.median(pair_ratios):.2f}  (median of {len(pair_ratios)} "
+          f"back-to-back pairs; range {pair_ratios[0]:.2f}-{pair_ratios[-1]:.2f})")
     for name in ("physics", "mpc", "qp"):
         print(f"  share {name:<8}: {parts.get(name, 0.0):.3f} s  ({100 * parts.get(name, 0.0) / result.wall_time_s:.0f} %)")
     rest = result.wall_time_s - sum(parts.values())
