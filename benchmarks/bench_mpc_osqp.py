@@ -3,9 +3,10 @@
     python benchmarks/bench_mpc_osqp.py [--robot icub] [--repeats 3]
 
 Records the 200 QPs that the MPC solves during a 20 s forward walk with the default gains, then
-replays them, in order, through four variants of ``OsqpBackend``: with or without the twin equality
-rows that keep OSQP's constraint types fixed (one KKT factorisation per solve instead of two when a
-foot lifts or lands), and with OSQP's own warm start or the previous solution shifted one knot. Each
+replays them, in order, through variants of ``OsqpBackend``: with or without the twin equality rows
+that keep OSQP's constraint types fixed (one KKT factorisation per solve instead of two when a foot
+lifts or lands), with OSQP's own warm start or the previous solution shifted one knot, and with
+OSQP's default 10 passes of Ruiz equilibration (redone at every matrix update) or 2. Each
 variant reports ms per solve (median over the repeats, update + solve), OSQP iterations, and how far
 its knot-0 foot forces are from a tight solve (eps 1e-7) of the same QP. Run on one core.
 """
@@ -76,22 +77,23 @@ def main() -> None:
     settings = MpcSettings()
     f_nom = w.load_robot(args.robot).mass_kg * 9.81 / 8.0  # the QP's force unit
     _, _, tight = replay(problems, replace(settings, eps_abs=1e-7, max_iterations=100000), shifted_warm_start=False)
-    variants = {
-        "plain (OSQP warm start, types switch)": dict(fixed_types=False, shifted_warm_start=False),
-        "fixed constraint types": dict(fixed_types=True, shifted_warm_start=False),
-        "shifted warm start": dict(fixed_types=False, shifted_warm_start=True),
-        "both (the product)": dict(fixed_types=True, shifted_warm_start=True),
-    }
+    default_scaling = replace(settings, osqp_scaling_iterations=10)  # OSQP's own default
+    variants = [
+        ("plain (OSQP warm start, types switch)", default_scaling, dict(fixed_types=False, shifted_warm_start=False)),
+        ("fixed constraint types", default_scaling, dict(fixed_types=True, shifted_warm_start=False)),
+        ("shifted warm start", default_scaling, dict(fixed_types=False, shifted_warm_start=True)),
+        ("both", default_scaling, {}),
+        ("both + 2 Ruiz passes (the product)", settings, {}),
+    ]
     print(f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, 1 core; "
           f"{len(problems)} QPs of a 20 s walk on {args.robot}")
     print(f"{'variant':40s} {'ms/solve':>9s} {'iter':>5s}  knot-0 foot force vs tight solve: median / 99th pct / max N")
-    for name, flags in variants.items():
-        runs = [replay(problems, settings, **flags) for _ in range(args.repeats)]
+    for name, variant_settings, flags in variants:
+        runs = [replay(problems, variant_settings, **flags) for _ in range(args.repeats)]
         ms = statistics.median(r[0] for r in runs) * 1e3
         error = np.abs(runs[0][2] - tight).max(axis=(1, 2)) * f_nom
         print(f"{name:40s} {ms:9.2f} {runs[0][1]:5.0f}  {np.median(error):.3f} / {np.percentile(error, 99):.2f} / "
               f"{error.max():.2f} (solve {int(error.argmax())})")
-
 
 if __name__ == "__main__":
     main()

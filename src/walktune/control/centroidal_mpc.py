@@ -91,6 +91,9 @@ class MpcSettings:
     velocity_tracking_ratio: float = 1.0
     terminal_weight_factor: float = 5.0
     eps_abs: float = 1e-3  # OSQP; eps_rel is always 0 (cost-floors.md section 3); see the benchmark for 1e-4
+    # OSQP recomputes its Ruiz equilibration at every matrix update; 2 passes (default 10) suffice for these
+    # already normalised variables and save about a tenth of each solve (benchmarks/bench_mpc_osqp.py)
+    osqp_scaling_iterations: int = 2
     max_iterations: int = 4000
     accept_inaccurate: bool = True  # OSQP "solved inaccurate" / PIQP "max iter" with a finite answer is kept
 
@@ -115,6 +118,9 @@ class MpcSettings:
         if not self.terminal_weight_factor >= 1:
             raise ConfigurationError(
                 f"MpcSettings.terminal_weight_factor must be >= 1, got {self.terminal_weight_factor!r}")
+        if int(self.osqp_scaling_iterations) != self.osqp_scaling_iterations or self.osqp_scaling_iterations < 0:
+            raise ConfigurationError(
+                f"MpcSettings.osqp_scaling_iterations must be an integer >= 0, got {self.osqp_scaling_iterations!r}")
         if self.max_iterations < 1:
             raise ConfigurationError(f"MpcSettings.max_iterations must be >= 1, got {self.max_iterations!r}")
 

@@ -117,7 +117,8 @@ class OsqpBackend(_Backend):
             self._solver = osqp.OSQP()
             self._solver.setup(P=data.P, q=data.q, A=A, l=lower, u=upper, eps_abs=self.settings.eps_abs,
                                eps_rel=0.0, max_iter=self.settings.max_iterations, polishing=False, verbose=False,
-                               warm_starting=True, check_termination=10)
+                               warm_starting=True, check_termination=10,
+                               scaling=int(self.settings.osqp_scaling_iterations))
             self._px = data.P.data.copy()
         else:
             if np.array_equal(self._px, data.P.data):
