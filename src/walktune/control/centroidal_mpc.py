@@ -495,14 +495,23 @@ class CentroidalQp:
 
     # --- per-solve values ------------------------------------------------------------------------------------------
     def corner_positions(self, schedule: ContactSchedule, offsets_m: np.ndarray | None = None) -> np.ndarray:
-        """(N, 2, 4, 3) world corner positions; ``offsets_m`` (2, 2) shifts the adjustable knots."""
-        cy, sy = np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad)  # (N, 2)
-        ox, oy = self.corners[:, 0], self.corners[:, 1]
-        pos = np.empty((schedule.horizon_knots, 2, 4, 3))
-        pos[..., 0] = schedule.position_m[:, :, None, 0] + cy[..., None] * ox - sy[..., None] * oy
-        pos[..., 1] = schedule.position_m[:, :, None, 1] + sy[..., None] * ox + cy[..., None] * oy
-        pos[..., 2] = schedule.position_m[:, :, None, 2]
-        if offsets_m is not None:
+        """(N, 2, 4, 3) world corner positions; ``offsets_m`` (2, 2) shifts the adjustable knots.
+
+        The nominal corners of the last schedule are kept (a schedule is immutable; a solve asks twice)."""
+        cached = getattr(self, "_corners_of", None)
+        if cached is not None and cached[0] is schedule:
+            nominal = cached[1]
+        else:
+            cy, sy = np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad)  # (N, 2)
+            ox, oy = self.corners[:, 0], self.corners[:, 1]
+            nominal = np.empty((schedule.horizon_knots, 2, 4, 3))
+            nominal[..., 0] = schedule.position_m[:, :, None, 0] + cy[..., None] * ox - sy[..., None] * oy
+            nominal[..., 1] = schedule.position_m[:, :, None, 1] + sy[..., None] * ox + cy[..., None] * oy
+            nominal[..., 2] = schedule.position_m[:, :, None, 2]
+            nominal.setflags(write=False)
+            self._corners_of = (schedule, nominal)
+        pos = nominal.copy()
+        if offsets_m is not None and schedule.adjustable.any():
             pos[..., :2] += (schedule.adjustable[:, :, None] * 1.0)[..., None] * offsets_m[None, :, None, :]
         return pos
 
