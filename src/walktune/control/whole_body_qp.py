@@ -120,7 +120,7 @@ class WholeBodyQP:
         self._task_weight = TORSO_WEIGHT * np.array([0, 0, 1, 1, 1, 1, 1, 1, 1], dtype=float)
         self._posture_weight = np.zeros(nv)
         self._posture_weight[self._joint_dofs] = POSTURE_WEIGHT
-        self._posture_diagonal = self._posture_weight + REGULARISATION
+        self._posture_matrix = np.diag(self._posture_weight + REGULARISATION)  # posture weights + regulariser
         self._joint_qpos = np.asarray(robot.qpos_indices)
         self._b_feet = self._b_eq[2:14].reshape(2, 2, 3)
         self._rotation_currents = np.zeros((4, 3, 3))
@@ -232,7 +232,7 @@ class WholeBodyQP:
         gradient = weighted @ b_task
         # posture task: velocity -K_s (q - q*) on the joints, weight POSTURE_WEIGHT
         gradient[self._joint_dofs] += self._posture_coefficient * (d.qpos[self._joint_qpos] - posture_rad)
-        hessian.reshape(-1)[:: self.nv + 1] += self._posture_diagonal
+        hessian += self._posture_matrix
         self._eq_upper[:] = self._b_eq
         self._eq_lower[:] = self._b_eq
         nu, _, exitflag, _ = daqp.solve(hessian, gradient, self._a_eq, self._upper, self._lower, self._sense)
