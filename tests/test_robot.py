@@ -56,3 +56,27 @@ def test_standing_foot_sensors_carry_the_weight(icub):
 def test_unknown_robot_is_a_clear_error():
     with pytest.raises(RobotModelError, match="unknown robot 'nao'"):
         load_robot("nao")
+
+
+def test_the_body_collides_with_the_floor_but_not_with_itself(icub):
+    """Only the foot boxes stand on the floor while walking, but a falling knee, hip or hand must meet
+    the floor (and end the episode) rather than pass through it."""
+    import mujoco
+
+    m = icub.model
+    body = [g for g in range(m.ngeom) if m.geom_contype[g] and g not in (icub.floor_geom_id, *icub.foot_geom_ids)]
+    assert body, "no collidable body geoms"
+
+    def collide(a: int, b: int) -> bool:
+        return bool(m.geom_contype[a] & m.geom_conaffinity[b]) or bool(m.geom_contype[b] & m.geom_conaffinity[a])
+
+    assert all(collide(g, icub.floor_geom_id) for g in body)
+    assert not any(collide(a, b) for a in body for b in body)
+    assert not any(collide(f, g) for f in icub.foot_geom_ids for g in body)
+    # the robot lowered 0.3 m into the floor: its legs, not only its feet, touch it
+    data = icub.new_data()
+    data.qpos[:] = icub.stance_qpos
+    data.qpos[2] -= 0.3
+    mujoco.mj_forward(m, data)
+    touching = {int(g) for pair in data.contact.geom[: data.ncon] for g in pair}
+    assert touching & set(body)

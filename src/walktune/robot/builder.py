@@ -73,7 +73,7 @@ def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visu
     spec.worldbody.add_geom(
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
         friction=[profile.floor_friction, 0.005, 1e-4], contype=_FEET_CLASS | _BODY_CLASS,
-        conaffinity=_FEET_CLASS, condim=3, rgba=[0.75, 0.78, 0.8, 1],
+        conaffinity=_FEET_CLASS | _BODY_CLASS, condim=3, rgba=[0.75, 0.78, 0.8, 1],
     )
     spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     for side, foot, sole in zip(("left", "right"), profile.feet, foot_bodies):
