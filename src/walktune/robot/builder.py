@@ -54,15 +54,13 @@ def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visu
         if sole is None:
             raise RobotModelError(f"model has no sole frame {foot.sole_frame!r}")
         foot_bodies.append(sole)
+    # The feet touch the floor only through their boxes: every body rigidly attached to a foot (the
+    # sole's chain up to its last joint, and that body's whole subtree: ergoCub's front and rear plates)
     no_collide = set()
     for sole in foot_bodies:
-        body = sole
         top = _movable_ancestor(sole)
-        while body is not None:
-            no_collide.add(body.name)
-            if body.name == top.name:
-                break
-            body = body.parent
+        no_collide.add(top.name)
+        no_collide.update(b.name for b in top.find_all(mujoco.mjtObj.mjOBJ_BODY))
     for geom in spec.geoms:
         is_collision = geom.contype != 0 or geom.conaffinity != 0
         if not is_collision or geom.parent.name in no_collide:
