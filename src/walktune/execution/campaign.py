@@ -50,7 +50,7 @@ from walktune.errors import ConfigurationError, StudyError
 from walktune.execution import EXECUTORS, make_executor
 from walktune.execution.base import Executor, Job
 from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec
-from walktune.execution.tuning import StudySettings, _record, open_study, replay, walktune_version
+from walktune.execution.tuning import StudySettings, evaluation_record, open_study, replay, walktune_version
 from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.optimisers import Candidate, Optimiser, make_optimiser, optimiser_class
@@ -590,7 +590,7 @@ def _drive(
                 score = outcome.score if objective == executor_objective else rescore(outcome, objective)
                 outcome = dataclasses.replace(outcome, score=score)
                 candidate = run.optimiser.pending[eval_id]
-                run.store.add_evaluation(_record(outcome, candidate, run.in_flight.pop(eval_id), run.optimiser.n_told))
+                run.store.add_evaluation(evaluation_record(outcome, candidate, run.in_flight.pop(eval_id), run.optimiser.n_told))
                 run.optimiser.tell(candidate, score)
                 run.done += 1
                 done += 1

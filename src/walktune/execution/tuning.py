@@ -220,7 +220,8 @@ def save_snapshot(optimiser: Optimiser, store: StudyStore) -> bool:
     return True
 
 
-def _record(outcome: EvaluationOutcome, candidate: Candidate, gains: Gains, tell_index: int) -> dict[str, Any]:
+def evaluation_record(outcome: EvaluationOutcome, candidate: Candidate, gains: Gains, tell_index: int) -> dict[str, Any]:
+    """The stored row of one finished evaluation (a study and a campaign write the same rows)."""
     record: dict[str, Any] = {
         "eval_id": candidate.id,
         "tell_index": tell_index,
@@ -374,7 +375,7 @@ def _run(
                 if outcome.error is not None:
                     raise _evaluation_error(store.path, outcome)
                 candidate = optimiser.pending[outcome.eval_id]
-                store.add_evaluation(_record(outcome, candidate, gains_of.pop(candidate.id), optimiser.n_told))
+                store.add_evaluation(evaluation_record(outcome, candidate, gains_of.pop(candidate.id), optimiser.n_told))
                 optimiser.tell(candidate, outcome.score)
                 done += 1
                 if snapshot_every and done % snapshot_every == 0:
