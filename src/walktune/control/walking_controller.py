@@ -86,7 +86,7 @@ class WalkingController:
             zmp_ref = self.plan.zmp(t)
             ang_mom = np.zeros(3)
         zmp = measurement.zmp_m if measurement.zmp_m is not None else zmp_ref
-        command = zmp_com_velocity(self.zmp_com_gains, com_ref[:2], com_vel_ref[:2], zmp_ref, measurement.com_m[:2], zmp)
+        command = zmp_com_velocity(self.zmp_com_gains, com_ref, com_vel_ref, zmp_ref, measurement.com_m, zmp)
         positions, yaws, velocities, angular = self.plan.feet(t + dt)
         left_yaw, right_yaw = yaws.tolist()
         feet = FeetTargets(positions, np.array([yaw_rotation(left_yaw), yaw_rotation(right_yaw)]), velocities, angular)

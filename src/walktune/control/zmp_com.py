@@ -31,9 +31,10 @@ def zmp_com_velocity(
     com_xy_m: np.ndarray,
     zmp_xy_m: np.ndarray,
 ) -> np.ndarray:
-    """Reference CoM velocity (2,) in m/s."""
-    return (
-        com_vel_ref_xy_mps
-        - gains.k_zmp_per_s * (zmp_ref_xy_m - zmp_xy_m)
-        + gains.k_com_per_s * (com_ref_xy_m - com_xy_m)
-    )
+    """Reference CoM velocity (2,) in m/s. Each argument's first two entries are x and y (a 3-D CoM
+    may be passed as it is); plain floats inside, as this runs every control tick."""
+    (rx, ry), (vx, vy), (zrx, zry), (cx, cy), (zx, zy) = (
+        np.asarray(v, dtype=float)[:2].tolist()
+        for v in (com_ref_xy_m, com_vel_ref_xy_mps, zmp_ref_xy_m, com_xy_m, zmp_xy_m))
+    k_zmp, k_com = gains.k_zmp_per_s, gains.k_com_per_s
+    return np.array([vx - k_zmp * (zrx - zx) + k_com * (rx - cx), vy - k_zmp * (zry - zy) + k_com * (ry - cy)])

@@ -50,6 +50,8 @@ class WalkingPlan:
                                     for steps in self._steps_of_foot]
         self._step_ids_of_foot = [np.array([s.index for s in steps], dtype=int) for steps in self._steps_of_foot]
         self._nominal_xy = np.array([s.target_xy_m for s in self.footsteps]).reshape(-1, 2)
+        self._nominal_xy_list = [tuple(xy) for xy in self._nominal_xy.tolist()]
+        self._initial_xy = [tuple(xy) for xy in self.initial_feet_xy_m.tolist()]
         self._target_yaw = np.array([s.target_yaw_rad for s in self.footsteps])
         self.offsets_m = np.zeros((len(self.footsteps), 2))
         self.horizon_end_s = spec.duration_s + PLAN_MARGIN_S
@@ -59,19 +61,24 @@ class WalkingPlan:
         self.com_vel_ref_mps = np.gradient(self.com_ref_m, PLAN_DT_S, axis=0)
 
     # --- footholds ------------------------------------------------------------------------------
-    def _stance_before(self, foot: int, t: float) -> tuple[np.ndarray, float, Footstep | None]:
-        """Where ``foot`` stands (or last stood) at time t, and its current swing if any."""
+    def _stance_before(self, foot: int, t: float) -> tuple[tuple[float, float], float, Footstep | None]:
+        """Where ``foot`` stands (or last stood) at time t, as plain floats, and its current swing if any."""
         steps = self._steps_of_foot[foot]
         i = bisect.bisect_right(self._lifts_of_foot[foot], t)  # steps[:i] have lifted by t
         if i == 0:
-            return self.initial_feet_xy_m[foot], 0.0, None
+            return self._initial_xy[foot], 0.0, None
         last = steps[i - 1]
         if t < last.land_s:
             if i == 1:
-                return self.initial_feet_xy_m[foot], 0.0, last
+                return self._initial_xy[foot], 0.0, last
             previous = steps[i - 2]
-            return self.target_xy(previous), previous.target_yaw_rad, last
-        return self.target_xy(last), last.target_yaw_rad, None
+            return self._target(previous), previous.target_yaw_rad, last
+        return self._target(last), last.target_yaw_rad, None
+
+    def _target(self, step: Footstep) -> tuple[float, float]:
+        """``target_xy`` as plain floats (it runs every control tick)."""
+        (nx, ny), (ox, oy) = self._nominal_xy_list[step.index], self.offsets_m[step.index].tolist()
+        return nx + ox, ny + oy
 
     def target_xy(self, step: Footstep) -> np.ndarray:
         return step.target_xy_m + self.offsets_m[step.index]
@@ -86,12 +93,11 @@ class WalkingPlan:
     # --- references ------------------------------------------------------------------------------
     def _foot_state(self, foot: int, t: float) -> tuple[float, float, float, float, float, float, float, float, bool]:
         """x, y, z, yaw, vx, vy, vz, yaw rate, in contact: ``foot`` as plain floats."""
-        xy, yaw, swing = self._stance_before(foot, t)
-        x, y = xy.tolist()
+        (x, y), yaw, swing = self._stance_before(foot, t)
         if swing is None:
             return x, y, 0.0, float(yaw), 0.0, 0.0, 0.0, 0.0, True
         tau = (t - swing.lift_s) / (swing.land_s - swing.lift_s)
-        state = swing_state(tau, swing.land_s - swing.lift_s, (x, y), tuple(self.target_xy(swing).tolist()), yaw,
+        state = swing_state(tau, swing.land_s - swing.lift_s, (x, y), self._target(swing), yaw,
                             swing.target_yaw_rad, self.spec.swing_height_m)
         return (*state, False)
 
@@ -114,7 +120,7 @@ class WalkingPlan:
         """Nominal contact location of ``foot`` at t: where it stands, or where it will land."""
         xy, yaw, swing = self._stance_before(foot, t)
         if swing is None:
-            return xy, yaw
+            return np.array(xy), yaw
         return self.target_xy(swing), swing.target_yaw_rad
 
     def contacts(self, foot: int, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
