@@ -67,12 +67,14 @@ def test_an_impossible_demand_is_an_ik_failure(icub):
 def test_stacked_rotation_errors_equal_the_single_ones():
     from scipy.spatial.transform import Rotation
 
-    from walktune.control.whole_body_qp import rotation_errors
+    from walktune.robot.stance import rotation_errors
 
     current = Rotation.random(4, random_state=1).as_matrix()
     target = Rotation.random(4, random_state=2).as_matrix()
     stacked = rotation_errors(current, target)
     for i in range(4):
-        np.testing.assert_array_equal(stacked[i], rotation_error(current[i], target[i]))
+        m = target[i] @ current[i].T  # the vee of the antisymmetric part, one pair at a time
+        np.testing.assert_array_equal(stacked[i], 0.5 * np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]]))
+        np.testing.assert_array_equal(rotation_error(current[i], target[i]), stacked[i])
     # a small rotation about z of 0.01 rad reads as (0, 0, 0.01)
     np.testing.assert_allclose(rotation_errors(np.eye(3)[None], yaw_rotation(0.01)[None])[0], [0, 0, 0.01], atol=1e-6)

@@ -203,7 +203,11 @@ class ContactSchedule:
                 raise MpcFailure(
                     f"ContactSchedule.adjustable for foot {foot} must be one contiguous landing that starts after "
                     "knot 0", "invalid input")
-        for name, value in (("active", active), ("position_m", position), ("yaw_rad", yaw), ("adjustable", adjustable)):
+        self._freeze(active, position, yaw, adjustable)
+
+    def _freeze(self, active: np.ndarray, position_m: np.ndarray, yaw_rad: np.ndarray, adjustable: np.ndarray) -> None:
+        for name, value in (("active", active), ("position_m", position_m), ("yaw_rad", yaw_rad),
+                            ("adjustable", adjustable)):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
 
@@ -213,10 +217,7 @@ class ContactSchedule:
         """A schedule from arrays the caller built consistent (the MPC adapter, each solve): the checks
         cost more than the rest of the schedule's assembly, so they are skipped."""
         schedule = object.__new__(cls)
-        for name, value in (("active", active), ("position_m", position_m), ("yaw_rad", yaw_rad),
-                            ("adjustable", adjustable)):
-            value.setflags(write=False)
-            object.__setattr__(schedule, name, value)
+        schedule._freeze(active, position_m, yaw_rad, adjustable)
         return schedule
 
     @property
@@ -357,6 +358,8 @@ class CentroidalQp:
         self._build_constraint_pattern()
         self._build_cost()
         self._build_shifts()
+        self._corners_of: tuple[ContactSchedule, np.ndarray] | None = None  # last schedule, its nominal corners
+        self._friction_key: bytes | None = None  # the yaws of the cached friction rows
 
     # --- indices ---------------------------------------------------------------------------------------------------
     def u_index(self, k, foot, corner, axis):
@@ -498,9 +501,8 @@ class CentroidalQp:
         """(N, 2, 4, 3) world corner positions; ``offsets_m`` (2, 2) shifts the adjustable knots.
 
         The nominal corners of the last schedule are kept (a schedule is immutable; a solve asks twice)."""
-        cached = getattr(self, "_corners_of", None)
-        if cached is not None and cached[0] is schedule:
-            nominal = cached[1]
+        if self._corners_of is not None and self._corners_of[0] is schedule:
+            nominal = self._corners_of[1]
         else:
             cy, sy = np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad)  # (N, 2)
             ox, oy = self.corners[:, 0], self.corners[:, 1]
@@ -518,7 +520,7 @@ class CentroidalQp:
     def _friction_values(self, yaw_rad: np.ndarray) -> np.ndarray:
         """Pyramid rows (knot, foot, corner, face, axis) for the soles' yaws; cached, yaws change only at steps."""
         key = yaw_rad.tobytes()
-        if key != getattr(self, "_friction_key", None):
+        if key != self._friction_key:
             n, mu = self.n, self.mu_inner
             cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
             fr = np.empty((n, 2, 4, 4, 3))

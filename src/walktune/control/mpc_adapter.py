@@ -40,11 +40,12 @@ class MpcLayer:
         self.n = self.mpc_settings.horizon_knots
         self.dt = self.mpc_settings.sampling_time_s
         self._t0 = 0.0
-        self._c0 = np.zeros(3)
-        self._v0 = np.zeros(3)
-        self._acc = np.zeros(3)
+        # the state the reference is integrated from, as plain floats: reference() runs every tick
+        self._c0 = [0.0, 0.0, 0.0]
+        self._v0 = [0.0, 0.0, 0.0]
+        self._acc = [0.0, 0.0, 0.0]
         self._zmp = np.zeros(2)
-        self._angular = np.zeros((2, 3))
+        self._angular = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
         self.last_solution = None
 
     def _schedule(self, t: float) -> ContactSchedule:
@@ -99,18 +100,18 @@ class MpcLayer:
                 self.plan.offsets_m[step.index] = solution.foothold_offset_m[foot]
         forces = solution.forces_n[0]
         self._t0 = t
-        self._c0 = state.com_m.copy()
-        self._v0 = state.com_velocity_mps.copy()
-        self._acc = GRAVITY + forces.reshape(-1, 3).sum(axis=0) / self.mass_kg
+        self._c0 = state.com_m.tolist()
+        self._v0 = state.com_velocity_mps.tolist()
+        self._acc = (GRAVITY + forces.reshape(-1, 3).sum(axis=0) / self.mass_kg).tolist()
         zmp = zmp_from_point_forces(solution.corner_positions_m[0], forces)
         self._zmp = zmp if zmp is not None else self.plan.zmp(t)
-        self._angular = solution.angular_momentum[:2].copy()
+        self._angular = solution.angular_momentum[:2].tolist()
         self.last_solution = solution
 
     def _integrated(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         # plain floats: this runs every control tick, where numpy's per-call cost dominates
         tau = t - self._t0
-        c0, v0, acc = self._c0.tolist(), self._v0.tolist(), self._acc.tolist()
+        c0, v0, acc = self._c0, self._v0, self._acc
         return (np.array([c0[i] + v0[i] * tau + 0.5 * acc[i] * tau * tau for i in range(3)]),
                 np.array([v0[i] + acc[i] * tau for i in range(3)]))
 
@@ -118,5 +119,5 @@ class MpcLayer:
         """CoM (3,), CoM velocity (3,), desired ZMP (2,), angular momentum (3,) at time t."""
         c, v = self._integrated(t)
         a = min(max((t - self._t0) / self.dt, 0.0), 1.0)
-        (l0, l1) = self._angular.tolist()
+        l0, l1 = self._angular
         return c, v, self._zmp, np.array([(1 - a) * l0[i] + a * l1[i] for i in range(3)])

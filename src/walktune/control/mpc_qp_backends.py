@@ -97,6 +97,9 @@ class OsqpBackend(_Backend):
             self._bound_coefficients = bounds.data.copy()
             self._ax = np.empty(augmented.nnz)
             self._augmented = augmented
+            # a twin row's dual shifts with its bound row
+            self._twin_shift_y = (None if data.shift_y is None else
+                                  np.concatenate([data.shift_y, data.shift_y[b0:] - b0 + data.A.shape[0]]))
         lo, hi = data.l[b0:], data.u[b0:]
         pinned = lo == hi
         ax = self._ax
@@ -129,10 +132,7 @@ class OsqpBackend(_Backend):
             if (self.shifted_warm_start and self._previous is not None and data.shift_x is not None
                     and data.shift_y is not None):
                 x, y = self._previous
-                shift_y = data.shift_y
-                if self.fixed_types:
-                    b0 = data.n_eq + data.n_friction
-                    shift_y = np.concatenate([shift_y, shift_y[b0:] - b0 + data.A.shape[0]])
+                shift_y = self._twin_shift_y if self.fixed_types else data.shift_y
                 self._solver.warm_start(x=x[data.shift_x], y=y[shift_y])
         res = self._solver.solve(raise_error=False)
         status = str(res.info.status)

@@ -23,6 +23,7 @@ import numpy as np
 from walktune.control.measurement import Measurement
 from walktune.errors import WalktuneError
 from walktune.robot.model import Robot
+from walktune.robot.stance import rotation_errors
 
 _DAQP_OK = (1, 2)  # optimal, soft-optimal
 _BASE_VELOCITY_BOUND = 1e3
@@ -56,17 +57,6 @@ def yaw_rotation(yaw_rad: float) -> np.ndarray:
     out = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     out.setflags(write=False)
     return out
-
-
-# rotation_error's vee of the antisymmetric part, for stacked matrices: e_i = M[a_i, b_i] - M[b_i, a_i]
-_VEE_A = np.array([2, 0, 1])
-_VEE_B = np.array([1, 2, 0])
-
-
-def rotation_errors(current: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``rotation_error`` for stacks (k, 3, 3) -> (k, 3)."""
-    m = target @ current.transpose(0, 2, 1)
-    return 0.5 * (m[:, _VEE_A, _VEE_B] - m[:, _VEE_B, _VEE_A])
 
 
 @dataclass
@@ -165,14 +155,13 @@ class WholeBodyQP:
         site = self.robot.foot_site_ids[foot]
         return self.data.site_xpos[site].copy(), self.data.site_xmat[site].reshape(3, 3).copy()
 
-    def _heading_targets(self, heading_rad: float) -> np.ndarray:
-        """(2, 3, 3) torso and pelvis orientation references for a heading (cached: it rarely changes)."""
+    def _set_heading_targets(self, heading_rad: float) -> None:
+        """Torso and pelvis orientation references for a heading (kept until the heading changes)."""
         if heading_rad != self._heading_rad:
             heading = yaw_rotation(heading_rad)
             self._heading_rad = heading_rad
             self._rotation_targets[2] = heading @ self._torso_rest
             self._rotation_targets[3] = heading @ self._pelvis_rest
-        return self._rotation_targets[2:]
 
     def step(
         self,
@@ -192,7 +181,7 @@ class WholeBodyQP:
             feet = FeetTargets.of(*feet)
         g = self.gains
         m, d, robot = self.model, self.data, self.robot
-        self._heading_targets(heading_rad)
+        self._set_heading_targets(heading_rad)
         currents, targets = self._rotation_currents, self._rotation_targets
         sites = self._feet_sites
         np.take(d.site_xmat, sites, axis=0, out=self._feet_currents_flat)

@@ -81,7 +81,7 @@ class WalkingPlan:
         return nx + ox, ny + oy
 
     def target_xy(self, step: Footstep) -> np.ndarray:
-        return step.target_xy_m + self.offsets_m[step.index]
+        return np.array(self._target(step))
 
     def next_step(self, foot: int, t: float) -> Footstep | None:
         """The first swing of ``foot`` that has not landed by time t."""

@@ -3,7 +3,6 @@ foot leaves and lands vertically (a foot that lands while still moving forward p
 
 from __future__ import annotations
 
-import numpy as np
 
 LIFT_FRACTION = 0.45
 HORIZONTAL_WINDOW = (0.15, 0.80)
@@ -44,19 +43,3 @@ def swing_state(
         dh = 0.0
     return (x0 + s * dx, y0 + s * dy, height_m * h, start_yaw + s * (target_yaw - start_yaw),
             ds * dx, ds * dy, height_m * dh, ds * (target_yaw - start_yaw))
-
-
-def swing_pose(
-    tau: float,
-    duration_s: float,
-    start_xy: np.ndarray,
-    target_xy: np.ndarray,
-    start_yaw: float,
-    target_yaw: float,
-    height_m: float,
-) -> tuple[np.ndarray, float, np.ndarray, float]:
-    """Position (3,), yaw, linear velocity (3,), yaw rate at swing phase tau in [0, 1]."""
-    x, y, z, yaw, vx, vy, vz, yaw_rate = swing_state(
-        tau, duration_s, tuple(np.asarray(start_xy, float).tolist()), tuple(np.asarray(target_xy, float).tolist()),
-        start_yaw, target_yaw, height_m)
-    return np.array([x, y, z]), yaw, np.array([vx, vy, vz]), yaw_rate

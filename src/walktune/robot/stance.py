@@ -16,10 +16,21 @@ def yaw_quaternion(yaw_rad: float) -> np.ndarray:
     return np.array([np.cos(yaw_rad / 2), 0.0, 0.0, np.sin(yaw_rad / 2)])
 
 
+# vee of the antisymmetric part: e_i = M[a_i, b_i] - M[b_i, a_i]
+_VEE_A = np.array([2, 0, 1])
+_VEE_B = np.array([1, 2, 0])
+
+
+def rotation_errors(current: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Small-angle vectors e with target ~= exp(e) current (world frame), for stacks (k, 3, 3) -> (k, 3);
+    one batched product (the whole-body QP needs four per tick), no np.cross."""
+    m = target @ current.transpose(0, 2, 1)
+    return 0.5 * (m[:, _VEE_A, _VEE_B] - m[:, _VEE_B, _VEE_A])
+
+
 def rotation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Small-angle vector e with target ~= exp(e) current (world frame), without np.cross."""
-    m = target @ current.T
-    return 0.5 * np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]])
+    """``rotation_errors`` of one pair of rotation matrices (3, 3) -> (3,)."""
+    return rotation_errors(current[None], target[None])[0]
 
 
 def solve_stance(
