@@ -27,6 +27,9 @@ def _movable_ancestor(spec_body: mujoco.MjsBody) -> mujoco.MjsBody:
     return body if body is not None else spec_body
 
 
+CONTACT_DAMPING_RATIO = 1.5
+
+
 def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visual: bool = False) -> mujoco.MjSpec:
     urdf, roots = resolve_urdf_path(profile, model_path)
     text = preprocess_urdf(profile, urdf, roots, visual)
@@ -37,7 +40,16 @@ def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visu
 
     spec.option.timestep = profile.timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+    # Elliptic friction cones: with MuJoCo's pyramidal cones each pyramid edge's regularisation grows
+    # with 1 + mu^2, so a higher floor friction also *softens* the normal contact (at mu = 2 the soles
+    # sank 3.4 mm instead of 0.5 mm and the robot rolled over a foot edge in its first weight shift).
+    cones = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+    if profile.friction_cone not in cones:
+        raise RobotModelError(f"simulation.friction_cone must be one of {sorted(cones)}, got {profile.friction_cone!r}")
+    spec.option.cone = cones[profile.friction_cone]
+    if not 2 * profile.timestep_s <= profile.contact_time_constant_s <= 0.1:
+        raise RobotModelError("simulation.contact_time_constant_s must be in [2 x timestep, 0.1] s, got "
+                              f"{profile.contact_time_constant_s}")
     spec.option.gravity = [0.0, 0.0, -GRAVITY_MPS2]
     spec.visual.global_.offwidth = 1280
     spec.visual.global_.offheight = 720
@@ -47,6 +59,11 @@ def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visu
         raise RobotModelError(f"model has no base link {profile.base_link!r}")
     base.add_freejoint(name="floating_base")
 
+    # Contact stiffness (solref time constant, critically damped) of floor and soles: MuJoCo's default
+    # 0.02 s makes the contact a soft spring under which the stiff-legged robot rocks on its soles (a
+    # lateral mode that fell every gait faster than the paper's). 7 ms (3.5 physics steps), damping ratio
+    # 1.5, is a hard floor under hard soles, 0.1 mm sinkage standing; 5 ms critically damped chattered under
+    # the stiff leg servos (the standing foot force swung 120-440 N at 2 ms steps).
     # Feet: URDF foot collisions off, one box per sole.
     foot_bodies = []
     for foot in profile.feet:
@@ -72,6 +89,7 @@ def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visu
         name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
         friction=[profile.floor_friction, 0.005, 1e-4], contype=_FEET_CLASS | _BODY_CLASS,
         conaffinity=_FEET_CLASS | _BODY_CLASS, condim=3, rgba=[0.75, 0.78, 0.8, 1],
+        solref=[profile.contact_time_constant_s, CONTACT_DAMPING_RATIO],
     )
     spec.worldbody.add_light(pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
     for side, foot, sole in zip(("left", "right"), profile.feet, foot_bodies):
@@ -80,6 +98,7 @@ def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visu
             name=f"{side}_foot_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=half, pos=list(foot.box_center_m),
             density=0.0, contype=_FEET_CLASS, conaffinity=_FEET_CLASS, condim=3,
             friction=[profile.floor_friction, 0.005, 1e-4], rgba=[0.2, 0.3, 0.8, 1], group=0,
+            solref=[profile.contact_time_constant_s, CONTACT_DAMPING_RATIO],
         )
         sole.add_site(name=f"{side}_contact_center", pos=list(foot.contact_center_m), size=[0.005, 0.005, 0.005])
         ft_body = spec.body(foot.ft_frame)

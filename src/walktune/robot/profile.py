@@ -57,6 +57,10 @@ class RobotProfile:
     leg_seed_rad: dict[str, float]
     timestep_s: float = 0.002
     floor_friction: float = 1.0
+    # Contact stiffness of the foot boxes and floor: MuJoCo's solref time constant (its default 0.02 s
+    # lets a 33 kg robot rock on its soles as on a mattress; see the builder).
+    contact_time_constant_s: float = 0.007
+    friction_cone: str = "elliptic"
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -101,6 +105,8 @@ class RobotProfile:
                 leg_seed_rad={k: float(v) for k, v in stance.get("leg_seed_rad", {}).items()},
                 timestep_s=float(sim.get("timestep_s", 0.002)),
                 floor_friction=float(sim.get("floor_friction", 1.0)),
+                contact_time_constant_s=float(sim.get("contact_time_constant_s", 0.007)),
+                friction_cone=str(sim.get("friction_cone", "elliptic")),
                 extra=dict(data.get("extra", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
