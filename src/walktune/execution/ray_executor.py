@@ -1,19 +1,32 @@
 """Ray executor: one actor per CPU, each keeping a warm evaluation context.
 
-``address=None`` starts a local Ray instance with ``n_workers`` CPUs (no dashboard);
-``address="auto"`` or ``"ray://host:10001"`` joins a cluster, where walktune must be installed on
-every node. Ray is imported only here, with an install hint when it is missing.
+``address=None`` starts a local Ray instance with ``n_workers`` CPUs that listens on 127.0.0.1
+only, with the dashboard off (see ``start_local_ray``); ``address="auto"``, ``"HOST:PORT"`` or
+``"ray://host:10001"`` joins a cluster, where walktune must be installed on every node. Ray has
+no access control of its own worth the name: any process that reaches a cluster's ports can run
+code on it, so Ray's advice is to run a cluster on a private network only. Ray is imported only
+here, with an install hint when it is missing.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
+import socket
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from walktune.errors import ConfigurationError
 from walktune.errors import WalktuneError
-from walktune.execution.base import Executor, Job, WorkerSetupError, build_worker_context, single_thread_env
+from walktune.execution.base import (
+    Executor,
+    Job,
+    WorkerSetupError,
+    build_worker_context,
+    environment,
+    single_thread_env,
+)
 from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec
 
 
@@ -53,6 +66,79 @@ def _local_runtime_env() -> dict[str, Any]:
     return {"env_vars": {**single_thread_env(), "PYTHONPATH": python_path}}
 
 
+LOOPBACK = "127.0.0.1"
+_CONNECT_TIMEOUT_S = 5.0
+# Ray turns a node address of 127.0.0.1 into the machine's routable IP, and binds its servers to
+# that address, unless multi-node clusters are disabled (its single-machine mode, the default on
+# Windows and macOS). The variable reaches the processes ray.init starts; the constant is what the
+# driver itself read when Ray was first imported.
+_SINGLE_MACHINE_ENV = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "RAY_USAGE_STATS_ENABLED": "0"}
+
+
+@contextlib.contextmanager
+def _single_machine(ray: Any) -> Iterator[None]:
+    constants = ray._private.ray_constants
+    saved = constants.ENABLE_RAY_CLUSTER
+    constants.ENABLE_RAY_CLUSTER = False
+    try:
+        with environment(_SINGLE_MACHINE_ENV):
+            yield
+    finally:
+        constants.ENABLE_RAY_CLUSTER = saved
+
+
+def start_local_ray(ray: Any, n_cpus: int) -> None:
+    """Start a Ray instance on this machine that listens on 127.0.0.1 only, with no dashboard.
+
+    Raises ConfigurationError (after shutting it down) if Ray placed the node on another address:
+    a Ray version where the single-machine switch no longer works is refused, not exposed.
+    """
+    with _single_machine(ray):
+        ray.init(num_cpus=n_cpus, include_dashboard=False, dashboard_host=LOOPBACK, _node_ip_address=LOOPBACK,
+                 runtime_env=_local_runtime_env(), log_to_driver=False, configure_logging=False)
+    node_address = ray.util.get_node_ip_address()
+    if node_address != LOOPBACK:
+        ray.shutdown()
+        raise ConfigurationError(
+            f"the local Ray instance bound to {node_address}, not {LOOPBACK} (Ray {ray.__version__}); "
+            "refusing to run it: use --executor process, or --address of a cluster on a private network"
+        )
+
+
+def _gcs_host(address: str) -> str | None:
+    """The host of a ``HOST:PORT`` address (None for ``auto`` and ``ray://``), checked reachable:
+    Ray itself retries an unreachable address for minutes."""
+    if address == "auto" or address.startswith("ray://"):
+        return None
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ConfigurationError(f"--address must be auto, HOST:PORT or ray://HOST:PORT, got {address!r}")
+    host = host.strip("[]")
+    try:
+        socket.create_connection((host, int(port)), timeout=_CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        raise ConfigurationError(f"cannot reach a Ray cluster at --address {address!r}: {exc.strerror or exc}") from None
+    return host
+
+
+def join_ray(ray: Any, address: str) -> None:
+    """Connect to a running cluster (``auto``, ``HOST:PORT`` or ``ray://HOST:PORT``).
+
+    A cluster on this machine's loopback address (``ray start --head --node-ip-address 127.0.0.1``,
+    with RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0) is joined in Ray's single-machine mode, else Ray
+    would rewrite 127.0.0.1 into the machine's routable IP, where that cluster does not listen.
+    """
+    host = _gcs_host(address)
+    local = host in ("localhost", "::1", LOOPBACK)
+    try:
+        with _single_machine(ray) if local else contextlib.nullcontext():
+            ray.init(address=address, runtime_env={"env_vars": single_thread_env()},
+                     log_to_driver=False, configure_logging=False)
+    except (ConnectionError, RuntimeError, ValueError) as exc:
+        message = " ".join(str(exc).split())[:300]
+        raise ConfigurationError(f"cannot join the Ray cluster at --address {address!r}: {message}") from None
+
+
 class RayExecutor(Executor):
     name = "ray"
 
@@ -72,11 +158,9 @@ class RayExecutor(Executor):
         ray = import_ray()
         if not ray.is_initialized():
             if self.address:
-                ray.init(address=self.address, runtime_env={"env_vars": single_thread_env()},
-                         log_to_driver=False, configure_logging=False)
+                join_ray(ray, self.address)
             else:
-                ray.init(num_cpus=self.n_workers or os.cpu_count() or 1, include_dashboard=False,
-                         runtime_env=_local_runtime_env(), log_to_driver=False, configure_logging=False)
+                start_local_ray(ray, self.n_workers or os.cpu_count() or 1)
             self._owns_ray = True
         if not self.n_workers:
             self.n_workers = max(1, int(ray.cluster_resources().get("CPU", 1)))
