@@ -10,7 +10,7 @@ import numpy as np
 @dataclass(frozen=True)
 class Measurement:
     time_s: float
-    com_m: np.ndarray  # (3,) world
+    com_m: np.ndarray  # (3,) world, from leg odometry (encoders, the loaded foot assumed flat)
     com_velocity_mps: np.ndarray  # (3,)
     angular_momentum: np.ndarray  # (3,) about the CoM, kg m^2/s
     zmp_m: np.ndarray | None  # (2,) from the foot FT sensors; None when no foot carries load

@@ -13,10 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from walktune.control.measurement import Measurement
+from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
 from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, yaw_rotation
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
+from walktune.robot.builder import GRAVITY_MPS2
 from walktune.robot.model import Robot
 
 
@@ -31,6 +33,8 @@ class ControllerSettings:
     qp_measured_feedback: bool = True
     # Footholds the MPC moves stop moving once the swing is this far along.
     foothold_freeze_fraction: float = 0.6
+    # The LIPM Kalman filter between the sensors and every feedback layer: None feeds the raw readings.
+    estimator: EstimatorSettings | None = EstimatorSettings()
 
 
 @dataclass
@@ -68,6 +72,8 @@ class WalkingController:
             from walktune.control.mpc_adapter import MpcLayer
 
             self.mpc = MpcLayer(robot, gains, plan, self.settings)
+        self.estimator = (LipmEstimator(plan.com_height_m, GRAVITY_MPS2, self.settings.control_period_s, self.settings.estimator)
+                          if self.settings.estimator is not None else None)
         self.references: ControllerReferences | None = None
         self.timings_s = {"mpc": 0.0, "qp": 0.0}
 
@@ -75,6 +81,8 @@ class WalkingController:
         """One control tick: joint position references (n_joints,) in rad."""
         t = measurement.time_s
         dt = self.settings.control_period_s
+        if self.estimator is not None:
+            measurement = self.estimator.update(measurement)
         if self.mpc is not None:
             if self._tick % self._ticks_per_mpc == 0:
                 start = time.perf_counter()

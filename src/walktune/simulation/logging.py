@@ -1,6 +1,7 @@
 """Per-tick signals of an episode (references and measurements), recorded on request only.
 
-``com_m``, ``zmp_m``, ``angular_momentum`` and ``foot_forces_n`` are the true (ideal-sensor) values
+``com_m`` is the true CoM and ``com_measured_m`` the leg-odometry CoM the controller reads (see
+``simulation.measurements``); ``zmp_m``, ``angular_momentum`` and ``foot_forces_n`` are ideal-sensor values
 at the start of the tick; under a perturbation, ``com_sensed_m`` and ``zmp_sensed_m`` add what the
 controller read (delayed, noisy). ``qpos`` (and ``base_m``, the feet, the torques) are the state
 after the tick's physics steps, i.e. at ``time_s + 10 ms``: renderers replay ``qpos``.
@@ -30,7 +31,8 @@ class SignalLog:
         refs = controller.references
         values = {
             "time_s": [t],
-            "com_m": measurement.com_m,
+            "com_m": data.subtree_com[0],
+            "com_measured_m": measurement.com_m,
             "com_ref_m": refs.com_m,
             "zmp_m": measurement.zmp_m if measurement.zmp_m is not None else [np.nan, np.nan],
             "zmp_ref_m": refs.zmp_m,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -28,6 +30,33 @@ def foot_wrenches(robot: Robot, data: mujoco.MjData) -> tuple[np.ndarray, np.nda
     return points, world[:, :, 0], world[:, :, 1]
 
 
+def leg_odometry_com(robot: Robot, data: mujoco.MjData, normal_forces_n: list[float]) -> np.ndarray:
+    """The CoM a real robot computes from its joint encoders, with the base placed so that the loaded foot
+    lies flat on the floor where it stands (no foot tilt, sole at z = 0): the whole-body CoM moved by the
+    rigid motion that flattens that foot. Two loaded feet are blended by their normal forces.
+
+    A foot rolling on its edge tilts the whole robot; leg odometry does not see that tilt, the true CoM
+    does. Feedback on the true CoM then moves the body against a rotation it cannot undo, and rolls
+    the foot further (see the Envelope notes in the README)."""
+    com = data.subtree_com[0]
+    weights = [max(f, 0.0) for f in normal_forces_n]
+    total = weights[0] + weights[1]
+    if total < 2 * CONTACT_FORCE_THRESHOLD_N:
+        return com.copy()
+    out = np.zeros(3)
+    for foot, weight in enumerate(weights):
+        if weight <= 0.0:
+            continue
+        site = robot.foot_site_ids[foot]
+        position, rotation = data.site_xpos[site], data.site_xmat[site].reshape(3, 3)
+        yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+        flat = np.array([[math.cos(yaw), -math.sin(yaw), 0.0], [math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+        # T_flat * T_foot^-1 applied to the CoM
+        corrected = flat @ (rotation.T @ (com - position)) + np.array([position[0], position[1], 0.0])
+        out += (weight / total) * corrected
+    return out
+
+
 def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measurement:
     """``centroidal=False`` skips the CoM velocity and angular momentum (left as NaN): only the
     MPC in measured-state mode and the signal log read them."""
@@ -41,7 +70,7 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
     torso_and_pelvis = data.xmat[[robot.torso_body_id, robot.pelvis_body_id]].reshape(2, 3, 3)  # a copy
     return Measurement(
         time_s=data.time,
-        com_m=data.subtree_com[0].copy(),
+        com_m=leg_odometry_com(robot, data, [rows[0][2], rows[1][2]]),
         com_velocity_mps=data.subtree_linvel[0].copy() if centroidal else _NAN3,
         angular_momentum=data.subtree_angmom[0].copy() if centroidal else _NAN3,
         zmp_m=zmp,

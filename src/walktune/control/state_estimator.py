@@ -1,0 +1,121 @@
+"""Centroidal state estimator: a Kalman filter on the linear inverted pendulum (LIPM), per horizontal axis.
+
+The raw CoM and the foot-sensor ZMP are what the feedback layers would otherwise read directly. Both
+carry what the feedback must not act on: sensor noise, and the robot's fast modes (the ZMP follows the
+CoM acceleration, p = c - c''/omega^2, so a 5 Hz rocking of the stiff body on its soles enters the
+ZMP 50x amplified). The filter keeps what the LIPM explains:
+
+    state   s = (c, c', p)        CoM position (m), velocity (m/s), ZMP (m)
+    model   c'' = omega^2 (c - p) + w_a,      p' = w_p       (the ZMP is a random walk)
+    sensed  c (kinematics), p (foot FT sensors, when a foot carries load)
+
+discretised exactly for the constant-ZMP interval of one control period. The two axes are identical
+and decoupled, so one 3x3 filter serves both. When no foot is loaded (a flight phase or a fall) only
+the CoM is fused. The stationary Kalman gains are computed once (discrete Riccati equation); the
+filter therefore costs a few multiply-adds per tick.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from walktune.control.measurement import Measurement
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """Noise levels (one standard deviation): what the sensors and the LIPM get wrong."""
+
+    com_noise_m: float = 0.003
+    zmp_noise_m: float = 0.02
+    acceleration_noise_mps2: float = 1.0  # unmodelled CoM acceleration (angular momentum, swing leg)
+    zmp_rate_noise_mps: float = 1.5  # how fast the ZMP may move (foot to foot in a short double support)
+
+
+@dataclass(frozen=True)
+class CentroidalEstimate:
+    com_xy_m: tuple[float, float]
+    com_velocity_xy_mps: tuple[float, float]
+    zmp_xy_m: tuple[float, float]
+
+
+def _lipm_transition(omega: float, dt: float) -> np.ndarray:
+    """Exact transition of (c, c', p) over dt with p held constant."""
+    ch, sh = math.cosh(omega * dt), math.sinh(omega * dt)
+    return np.array([[ch, sh / omega, 1.0 - ch],
+                     [omega * sh, ch, -omega * sh],
+                     [0.0, 0.0, 1.0]])
+
+
+def _process_noise(settings: EstimatorSettings, dt: float) -> np.ndarray:
+    """Discrete process noise of a white acceleration (on c) and a white ZMP rate (on p)."""
+    qa = settings.acceleration_noise_mps2 ** 2
+    qp = settings.zmp_rate_noise_mps ** 2
+    return np.array([[qa * dt ** 3 / 3, qa * dt ** 2 / 2, 0.0],
+                     [qa * dt ** 2 / 2, qa * dt, 0.0],
+                     [0.0, 0.0, qp * dt]])
+
+
+class LipmEstimator:
+    """Filters the measured CoM and ZMP; ``update`` returns the measurement with the estimates in it."""
+
+    def __init__(self, com_height_m: float, gravity_mps2: float, dt_s: float,
+                 settings: EstimatorSettings | None = None) -> None:
+        self.settings = settings or EstimatorSettings()
+        self.omega_per_s = math.sqrt(gravity_mps2 / com_height_m)
+        self.dt_s = dt_s
+        self.transition = _lipm_transition(self.omega_per_s, dt_s)
+        q = _process_noise(self.settings, dt_s)
+        # two sensor sets: CoM and ZMP (a foot loaded), CoM only
+        self._gains = {}
+        self.posterior_covariance: dict[str, np.ndarray] = {}  # stationary, per sensor set
+        for name, rows, noise in (("both", [0, 2], [self.settings.com_noise_m, self.settings.zmp_noise_m]),
+                                  ("com", [0], [self.settings.com_noise_m])):
+            h = np.eye(3)[rows]
+            r = np.diag(np.square(noise))
+            p = solve_discrete_are(self.transition.T, h.T, q, r)  # prior covariance
+            gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + r)
+            self._gains[name] = (h, gain)
+            self.posterior_covariance[name] = (np.eye(3) - gain @ h) @ p
+        self._a = self.transition.tolist()
+        self.state: np.ndarray | None = None  # (3, 2): rows c, c', p; columns x, y
+
+    @property
+    def gains(self) -> dict[str, np.ndarray]:
+        return {name: gain for name, (_, gain) in self._gains.items()}
+
+    def reset(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None = None) -> None:
+        state = np.zeros((3, 2))
+        state[0] = com_xy_m[:2]
+        state[2] = com_xy_m[:2] if zmp_xy_m is None else zmp_xy_m[:2]
+        self.state = state
+
+    def step(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None) -> CentroidalEstimate:
+        """Predict over one period, then correct with this tick's sensors."""
+        if self.state is None:
+            self.reset(com_xy_m, zmp_xy_m)
+        predicted = self.transition @ self.state
+        if zmp_xy_m is not None and np.all(np.isfinite(zmp_xy_m[:2])):
+            h, gain = self._gains["both"]
+            sensed = np.array([com_xy_m[:2], zmp_xy_m[:2]])
+        else:
+            h, gain = self._gains["com"]
+            sensed = np.asarray(com_xy_m[:2], dtype=float).reshape(1, 2)
+        self.state = predicted + gain @ (sensed - h @ predicted)
+        (cx, cy), (vx, vy), (px, py) = self.state.tolist()
+        return CentroidalEstimate((cx, cy), (vx, vy), (px, py))
+
+    def update(self, measurement: Measurement) -> Measurement:
+        """The measurement with the filtered CoM (x, y), CoM velocity (x, y) and ZMP in place of the raw ones."""
+        estimate = self.step(measurement.com_m, measurement.zmp_m)
+        com = np.array([*estimate.com_xy_m, measurement.com_m[2]])
+        vz = float(measurement.com_velocity_mps[2]) if measurement.com_velocity_mps is not None else 0.0
+        velocity = np.array([*estimate.com_velocity_xy_mps, vz if math.isfinite(vz) else 0.0])
+        return replace(measurement, com_m=com, com_velocity_mps=velocity, zmp_m=np.array(estimate.zmp_xy_m))
+
+
+__all__ = ["CentroidalEstimate", "EstimatorSettings", "LipmEstimator"]
