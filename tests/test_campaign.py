@@ -49,7 +49,7 @@ def small(**changes) -> CampaignSettings:
     values = dict(algorithms=("ga", "cmaes", "random"), objectives=("g1", "g2"), runs=2, budget=12, popsize=4,
                   seed=5, problem="synthetic")
     values.update(changes)
-    return CampaignSettings(**values)
+    return CampaignSettings.build(**values)
 
 
 def study_counts(directory: Path) -> dict[str, int]:
@@ -78,9 +78,10 @@ def test_run_seeds_are_deterministic_distinct_and_32_bit() -> None:
 
 
 def test_presets() -> None:
-    from walktune.cli.tune import PAPER_OPTIONS
+    from walktune.execution.presets import study_preset
 
-    assert PAPER_ALGORITHM_OPTIONS == PAPER_OPTIONS  # the same paper settings as `walktune tune --preset paper`
+    # the same paper settings as `walktune tune --preset paper`
+    assert study_preset("paper", {"algorithm": "cmaes"})["options"] == PAPER_ALGORITHM_OPTIONS["cmaes"]
     paper = CampaignSettings.from_preset("paper").resolved()
     assert (paper.budget, paper.popsize, paper.runs, paper.duration_s) == (30000, 100, 10, 20.0)
     assert paper.options == {"cmaes": {"sigma0": 0.5}}
@@ -99,8 +100,10 @@ def test_rescore_equals_what_a_worker_of_that_objective_computes() -> None:
     for objective in ("g1", "g2"):
         worker = evaluate(EvaluationSpec(problem="synthetic", objective=objective), 0, vector)
         assert rescore(outcome, objective) == worker.score
-    lost = EvaluationOutcome.lost(3, spec, "w", "worker_lost", "died")  # a worker died: the worst score
-    assert rescore(lost, "g2") == get_objective("g2")(EpisodeResult(False, 0.0, 20.0, Failure.NAN, 0.0, 0.0, 0.0))
+    lost = EvaluationOutcome.lost(3, spec, "w", "worker_lost", "died")  # a worker died: no walk to score
+    assert lost.is_lost and not outcome.is_lost
+    with pytest.raises(ValueError):
+        rescore(lost, "g2")
 
 
 @pytest.fixture(scope="module")
@@ -213,7 +216,7 @@ def test_sigint_then_sigkill_then_resume_gives_exact_budgets_and_no_repeats(tmp_
     assert [s["status"] for s in manifest["sessions"]] == ["interrupted", "killed", "finished"]
     assert manifest["sessions"][-1]["evaluations"] == total
     reference = tmp_path / "reference"
-    run_campaign(reference, CampaignSettings(algorithms=("ga", "de", "random"), runs=2, budget=20, popsize=5, seed=3,
+    run_campaign(reference, CampaignSettings.build(algorithms=("ga", "de", "random"), runs=2, budget=20, popsize=5, seed=3,
                                              problem="synthetic"), executor="serial")
     for entry in manifest["studies"]:
         frame = load_evaluations(directory / entry["path"])

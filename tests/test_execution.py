@@ -211,32 +211,22 @@ def test_resume_replays_to_the_uninterrupted_points(tmp_path: Path, algorithm: s
     assert (resumed.status, resumed.done, resumed.new_evaluations) == ("finished", 45, 28)
     columns = ["eval_id", "score", *UNIT_COLUMNS]
     assert load_evaluations(tmp_path / "s.sqlite")[columns].equals(load_evaluations(tmp_path / "reference.sqlite")[columns])
-    assert resumed.best["score"] == reference.best["score"]
+    assert resumed.best.score == reference.best.score
 
 
-def test_resume_falls_back_on_the_snapshot_when_the_replay_diverges(tmp_path: Path) -> None:
+def test_an_edited_history_is_refused_and_the_file_stays_readable(tmp_path: Path) -> None:
     import sqlite3
 
     settings = StudySettings(algorithm="cmaes", budget=50, popsize=8, seed=2, problem="synthetic")
-    run_study(tmp_path / "reference.sqlite", settings, executor="serial")
     on_progress, should_stop = _stop_after(20)
-    run_study(tmp_path / "s.sqlite", settings, executor="serial", on_progress=on_progress, should_stop=should_stop,
-              snapshot_every=7)
+    run_study(tmp_path / "s.sqlite", settings, executor="serial", on_progress=on_progress, should_stop=should_stop)
     db = sqlite3.connect(tmp_path / "s.sqlite")
-    with db:  # as if the libraries had changed: the history no longer replays
+    with db:  # as if the libraries had changed, or someone edited the file: the history no longer replays
         db.execute("UPDATE asks SET u_00 = 0.123 WHERE eval_id = 3")
     db.close()
-    resumed = run_study(tmp_path / "s.sqlite", resume=True, executor="serial")
-    assert resumed.done == 50
-    columns = ["eval_id", "score", *UNIT_COLUMNS]
-    assert load_evaluations(tmp_path / "s.sqlite")[columns].equals(load_evaluations(tmp_path / "reference.sqlite")[columns])
-
-    db = sqlite3.connect(tmp_path / "s.sqlite")
-    with db:
-        db.execute("DELETE FROM snapshots")
-    db.close()
-    with pytest.raises(WalktuneError, match="replaying its history does not reproduce evaluation 3"):
+    with pytest.raises(WalktuneError, match="replaying its history does not reproduce evaluation 3: the file was edited"):
         run_study(tmp_path / "s.sqlite", resume=True, executor="serial")
+    assert len(load_evaluations(tmp_path / "s.sqlite")) == 20
 
 
 @pytest.mark.parametrize("algorithm", __import__("walktune.optimisers", fromlist=["ALGORITHMS"]).ALGORITHMS)
@@ -246,5 +236,5 @@ def test_every_algorithm_runs_a_study_to_its_budget(tmp_path: Path, algorithm: s
     frame = load_evaluations(tmp_path / "s.sqlite")
     assert (result.status, result.done, len(frame)) == ("finished", 25, 25)
     assert sorted(frame.eval_id) == list(range(25))
-    assert result.best["score"] == frame.score.max()
+    assert result.best.score == frame.score.max()
     assert result.best_gains == Gains.from_normalised(frame.loc[frame.score.idxmax(), list(UNIT_COLUMNS)].to_numpy(dtype=float))

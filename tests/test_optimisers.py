@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -89,7 +90,7 @@ def test_same_seed_same_points_across_processes(algorithm: str) -> None:
 def test_pickled_state_continues_like_the_original(algorithm: str) -> None:
     original = make_optimiser(OptimiserSettings(algorithm, budget=60, popsize=10, seed=5))
     drive(original, 25)
-    restored = Optimiser.from_state(original.state())
+    restored = pickle.loads(pickle.dumps(original))  # bytes this test just wrote
     assert (restored.n_asked, restored.n_told) == (original.n_asked, original.n_told)
     # Same future: the restored copy asks exactly what the original asks next.
     assert np.array_equal(np.array(drive(restored, 60)), np.array(drive(original, 60)))

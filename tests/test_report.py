@@ -32,7 +32,7 @@ runner = CliRunner()
 def real_campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """GA and random search on G1 and G2, 2 runs of 4 real 2 s walks each, over 2 worker processes."""
     directory = tmp_path_factory.mktemp("real") / "campaign"
-    settings = CampaignSettings(algorithms=("ga", "random"), objectives=("g1", "g2"), runs=2, budget=4, popsize=3,
+    settings = CampaignSettings.build(algorithms=("ga", "random"), objectives=("g1", "g2"), runs=2, budget=4, popsize=3,
                                 seed=1, duration_s=2.0)
     result = run_campaign(directory, settings, executor="process", workers=2)
     assert result.status == "finished"
@@ -51,7 +51,7 @@ def real_report(real_campaign: Path, tmp_path_factory: pytest.TempPathFactory) -
 def synthetic_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     """A campaign in which no run ever walks (the synthetic problem's walk region is small)."""
     directory = tmp_path_factory.mktemp("synthetic") / "campaign"
-    run_campaign(directory, CampaignSettings(algorithms=("cmaes", "de"), runs=3, budget=6, popsize=3,
+    run_campaign(directory, CampaignSettings.build(algorithms=("cmaes", "de"), runs=3, budget=6, popsize=3,
                                              problem="synthetic"), executor="serial")
     out = directory / "report"
     build_report(directory)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sqlite3
 from pathlib import Path
 
@@ -13,7 +14,14 @@ pytest.importorskip("walktune.storage")
 
 from walktune.errors import StudyError  # noqa: E402
 from walktune.gains import GAIN_NAMES, Gains  # noqa: E402
-from walktune.storage import EVALUATION_COLUMNS, StudyStore, best_evaluation, export_study, load_evaluations  # noqa: E402
+from walktune.storage import (  # noqa: E402
+    EVALUATION_COLUMNS,
+    EvaluationRecord,
+    StudyStore,
+    best_evaluation,
+    export_study,
+    load_evaluations,
+)
 from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
 
 SETTINGS = {
@@ -23,7 +31,7 @@ SETTINGS = {
 }
 
 
-def record(eval_id: int, tell_index: int, score: float, u: np.ndarray) -> dict:
+def record(eval_id: int, tell_index: int, score: float, u: np.ndarray) -> EvaluationRecord:
     gains = Gains.from_normalised(u)
     row = {
         "eval_id": eval_id, "tell_index": tell_index, "generation": eval_id // 4, "score": score,
@@ -34,11 +42,11 @@ def record(eval_id: int, tell_index: int, score: float, u: np.ndarray) -> dict:
     }
     row.update(zip(UNIT_COLUMNS, u.tolist()))
     row.update(gains.to_dict())
-    return row
+    return EvaluationRecord.from_row([row[c] for c in EVALUATION_COLUMNS])
 
 
 @pytest.fixture
-def filled(tmp_path: Path) -> tuple[Path, list[dict]]:
+def filled(tmp_path: Path) -> tuple[Path, list[EvaluationRecord]]:
     path = tmp_path / "study.sqlite"
     rng = np.random.default_rng(0)
     rows = []
@@ -61,9 +69,10 @@ def test_round_trip(filled: tuple[Path, list[dict]]) -> None:
         assert row["lower"] == [0.0] * 14 and row["options"] == {"k_tournament": 4}
         assert store.count() == 5
         assert [a.eval_id for a in store.asks()] == [0, 1, 2, 3, 4, 5]
-        assert store.scores_in_tell_order() == [(r["eval_id"], r["score"]) for r in rows]
+        assert store.scores_in_tell_order() == [(r.eval_id, r.score) for r in rows]
+        assert store.records() == rows
         frame = store.evaluations()
-    expected = pd.DataFrame(sorted(rows, key=lambda r: r["eval_id"]))[list(EVALUATION_COLUMNS)]
+    expected = pd.DataFrame([r.as_dict() for r in sorted(rows, key=lambda r: r.eval_id)])[list(EVALUATION_COLUMNS)]
     expected["success"] = expected["success"].astype(bool)
     pd.testing.assert_frame_equal(frame, expected, check_exact=True)
     assert list(frame.columns[-14:]) == list(GAIN_NAMES)
@@ -72,8 +81,8 @@ def test_round_trip(filled: tuple[Path, list[dict]]) -> None:
 def test_best_is_the_highest_score(filled: tuple[Path, list[dict]]) -> None:
     path, rows = filled
     best = best_evaluation(path)
-    assert best["eval_id"] == max(rows, key=lambda r: r["score"])["eval_id"]
-    assert Gains.from_dict({n: best[n] for n in GAIN_NAMES}) == Gains.from_dict({n: rows[2][n] for n in GAIN_NAMES})
+    assert best == max(rows, key=lambda r: r.score) == rows[2]
+    assert Gains.from_vector(best.gains) == Gains.from_vector(rows[2].gains)
 
 
 def test_csv_and_parquet_exports_equal_the_database(filled: tuple[Path, list[dict]], tmp_path: Path) -> None:
@@ -125,11 +134,11 @@ def test_schema_version_is_checked(filled: tuple[Path, list[dict]]) -> None:
     with db:
         db.execute("UPDATE meta SET value = '99' WHERE key = 'schema_version'")
     db.close()
-    with pytest.raises(StudyError, match="has schema version 99, this walktune reads version 1"):
+    with pytest.raises(StudyError, match="has schema version 99, this walktune reads versions 1, 2"):
         StudyStore.open(path)
 
 
 def test_duplicate_evaluation_ids_are_impossible(filled: tuple[Path, list[dict]]) -> None:
     path, rows = filled
     with StudyStore.open(path) as store, pytest.raises(sqlite3.IntegrityError):
-        store.add_evaluation({**rows[0], "tell_index": 99})
+        store.add_evaluation(dataclasses.replace(rows[0], tell_index=99))

@@ -85,6 +85,10 @@ def campaign(
         f"{result.new_evaluations} in {result.elapsed_s:.0f} s this session; {walked}/{len(result.studies)} runs "
         f"found a full walk)"
     )
+    if result.status == "failed":
+        typer.echo("stopped: an evaluation lost its worker on every attempt (recorded as an infrastructure failure, "
+                   f"not a fall); check the machine and continue with: walktune campaign --resume --out {out}", err=True)
+        raise typer.Exit(code=1)
     if result.status == "interrupted":
         typer.echo(f"interrupted: every finished evaluation is saved; continue with: walktune campaign --resume --out {out}",
                    err=True)

@@ -14,10 +14,6 @@ from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
 from walktune.gains import GAIN_NAMES
 
-# --preset paper: the paper's experiment (population 100, 30k evaluations, 20 s walks, GA).
-PAPER_PRESET: dict[str, Any] = {"algorithm": "ga", "popsize": 100, "budget": 30000, "duration_s": 20.0}
-PAPER_OPTIONS: dict[str, dict[str, Any]] = {"cmaes": {"sigma0": 0.5}}  # scale=10 in nevergrad 1.0.12
-PRESETS = ("default", "paper")
 
 
 def _parse_value(text: str) -> Any:
@@ -85,7 +81,7 @@ def tune(
     bound: list[str] = typer.Option([], "--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable)."),
     option: list[str] = typer.Option([], "--option", help="Algorithm option KEY=VALUE, e.g. sigma0=0.3 (repeatable)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the study to its full budget."),
-    preset: Optional[str] = typer.Option(None, help="paper (pop 100, 30k evaluations, 20 s, GA) or default."),
+    preset: Optional[str] = typer.Option(None, help="paper (pop 100, 30k evaluations, 20 s, GA), laptop (pop 10, 40 evaluations) or default."),
     out: Optional[Path] = typer.Option(None, "--out", help="Best gains file \\[default: <study>.best.yaml]."),
     export: bool = typer.Option(False, "--export", help="Also write <study>.csv and <study>.parquet at the end."),
     robust: Optional[int] = typer.Option(None, "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal]."),
@@ -94,13 +90,15 @@ def tune(
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
     """Tune the 14 gains: run (or --resume) a study, then write the best gains file."""
+    from walktune.execution.presets import preset as check_preset
+    from walktune.execution.presets import study_preset
     from walktune.execution.tuning import StudySettings, run_study
 
     if study_argument is not None and study is not None and study_argument != study:
         raise ConfigurationError(f"two study files given: {study_argument} and --study {study}")
     path = study_argument or study
-    if preset is not None and preset not in PRESETS:
-        raise ConfigurationError(f"unknown preset {preset!r}; choose one of {', '.join(PRESETS)}")
+    if preset is not None:
+        check_preset(preset)
 
     # Only what was given explicitly; the preset fills what was not.
     explicit: dict[str, Any] = {
@@ -114,11 +112,9 @@ def tune(
     if bounds is not None:
         explicit["lower"], explicit["upper"] = bounds
     options = _parse_options(option)
-    if preset == "paper":
-        explicit = {**PAPER_PRESET, **explicit}
-        options = {**PAPER_OPTIONS.get(explicit["algorithm"], {}), **options}
     if options:
         explicit["options"] = options
+    explicit = study_preset(preset, explicit)
     if problem != "walk":
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
 
@@ -153,9 +149,15 @@ def tune(
     if result.best is not None:
         b = result.best
         typer.echo(
-            f"best: evaluation {b['eval_id']}, score {b['score']:.6g}, walked {b['walked_time_s']:.2f}/"
-            f"{b['duration_s']:.0f} s ({'complete walk' if b['success'] else b['failure']})"
+            f"best: evaluation {b.eval_id}, score {b.score:.6g}, walked {b.walked_time_s:.2f}/"
+            f"{b.duration_s:.0f} s ({'complete walk' if b.success else b.failure})"
         )
+    if result.lost_attempts:
+        typer.echo(f"{result.lost_attempts} evaluation(s) lost their worker and were run again", err=True)
+    if result.status == "failed":
+        typer.echo(f"stopped: an evaluation lost its worker on every attempt (recorded as an infrastructure failure, "
+                   f"not a fall); check the machine and continue with: walktune tune --resume {result.path}", err=True)
+        raise typer.Exit(code=1)
     if result.status == "interrupted":
         typer.echo(f"interrupted: every finished evaluation is saved; continue with: walktune tune --resume {result.path}", err=True)
         raise typer.Exit(code=130 if flag.signal in (None, signal.SIGINT) else 128 + int(flag.signal))
@@ -207,8 +209,9 @@ class _ProgressDisplay:
         if self._progress is None:
             return
         best = "-"
-        if progress.best_score is not None:
-            best = f"{progress.best_score:.4g} (walked {progress.best_walked_time_s:.1f} s{', complete' if progress.best_success else ''})"
+        if progress.best is not None:
+            b = progress.best
+            best = f"{b.score:.4g} (walked {b.walked_time_s:.1f} s{', complete' if b.success else ''})"
         rate = f"{progress.evaluations_per_s:.2f} eval/s"
         self._progress.update(self._task, completed=progress.done, best=best, rate=rate)
         if self._plain_every and (progress.done % self._plain_every == 0 or progress.done == progress.budget):

@@ -6,25 +6,11 @@ Every (algorithm, objective, run) is an ordinary study - one SQLite file written
     DIR/campaign.json                        the manifest: settings, the list of studies, sessions
     DIR/studies/<algo>-<objective>-run<k>.sqlite
 
-All studies are driven together over **one** executor: whenever a worker is free, the study that
-is least far through its budget (evaluations done or running / budget) and can be asked a point
-supplies the next job, so a generational study waiting for the last members of its generation
-never idles a core while the others have work, and many runs at once keep a cluster full.
-
-Scheduling several studies over one executor, composed from the engine's public parts
-(``open_study``, ``replay``, ``make_optimiser``, ``StudyStore``) without changing them:
-
-* **One executor for every objective.** An executor is bound to one ``EvaluationSpec``, which names
-  the objective. A simulated walk does not depend on the objective, so the executor runs with the
-  first objective's spec and the driver re-scores each outcome with its study's objective from the
-  outcome's walked time, duration, success and torque (exactly the fields ``g1``/``g2`` read; for
-  studies of the executor's own objective the worker's score is used as is). Every other field of
-  the spec (robot, model, trajectory, duration, problem) must be the same in all studies.
-* **Global job ids.** Jobs carry a campaign-wide id, mapped back to (study, evaluation id).
-* **Resume** is the engine's, per study: ``open_study(resume=True)`` then ``replay`` rebuilds each
-  optimiser from its file, asked-but-unfinished points are evaluated again under their original
-  ids, so a killed campaign continued with ``resume=True`` ends with exactly ``budget`` evaluations
-  per study and none repeated.
+The studies are ``execution.study.Study`` objects driven by the one ``execution.scheduler``
+loop, as ``tune`` drives one: each study scores outcomes with its own objective, so one executor
+serves them all (every other part of the walk - robot, model, trajectory, duration, problem - is
+the campaign's, shared). Resume is the study's own: a killed campaign continued with
+``resume=True`` ends with exactly ``budget`` evaluations per study and none repeated.
 
 Per-run seeds are derived from the campaign seed with ``run_seed`` (numpy ``SeedSequence`` keyed by
 run index, algorithm and objective): deterministic, and different for every study, so runs are
@@ -34,7 +20,6 @@ independent (random search on G1 and on G2 does not evaluate the same points).
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import socket
 import time
@@ -47,46 +32,36 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError, StudyError
-from walktune.execution import EXECUTORS, make_executor
-from walktune.execution.base import Executor, Job
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec
-from walktune.execution.tuning import StudySettings, evaluation_record, open_study, replay, walktune_version
-from walktune.gains import Gains
+from walktune.execution import make_executor
+from walktune.execution.base import Executor
+from walktune.execution.evaluation import EvaluationOutcome, score_outcome
+from walktune.execution.manifest import (
+    CAMPAIGN_FILE,
+    MANIFEST_KIND,
+    MANIFEST_VERSION,
+    campaign_wall_time_s,
+    confined,
+    manifest_path,
+    read_manifest,
+    write_manifest,
+)
+from walktune.execution.presets import CAMPAIGN_PRESET, PAPER_ALGORITHM_OPTIONS, PRESETS, preset
+from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
+from walktune.execution.settings import StudySettings, walktune_version
+from walktune.execution.study import Study
+from walktune.execution.tuning import check_executor
 from walktune.objectives import get_objective
-from walktune.optimisers import Candidate, Optimiser, make_optimiser, optimiser_class
-from walktune.simulation.result import EpisodeResult, Failure
-from walktune.storage.study_store import StudyStore
+from walktune.optimisers import optimiser_class
+from walktune.storage import EvaluationRecord, Lease, StudyStatus
 
-CAMPAIGN_FILE = "campaign.json"
 STUDIES_DIR = "studies"
-MANIFEST_KIND = "walktune-campaign"
-MANIFEST_VERSION = 1
-
 DEFAULT_ALGORITHMS: tuple[str, ...] = ("ga", "cmaes", "de", "es", "random")
 DEFAULT_OBJECTIVES: tuple[str, ...] = ("g1", "g2")
-
-# The paper's algorithm settings that differ from the engine's defaults; the same as
-# `walktune tune --preset paper` (cli/tune.py PAPER_OPTIONS): CMA-ES sigma^2 = 10 of the paper's
-# code is sigma0 = 0.5 box widths in nevergrad 1.0.12.
-PAPER_ALGORITHM_OPTIONS: dict[str, dict[str, Any]] = {"cmaes": {"sigma0": 0.5}}
-
-# Presets: what a campaign uses for every setting not given explicitly.
-#   paper:  the paper's experiment - 10 runs of 30 000 evaluations, population 100, 20 s walks.
-#   laptop: the same experiment scaled to finish on a 2-core laptop within an hour: 5 algorithms x
-#           2 objectives x 5 runs x 40 evaluations = 2 000 twenty-second walks. On an idle 2-core
-#           machine a full walk costs ~2.3 s on one core and two workers give ~1.6x, so with ~80 %
-#           of the evaluations walking the full 20 s (the rest fall early and return early) that is
-#           ~1.2 s per evaluation, ~40 min in all. The population shrinks with the budget (10: four
-#           generations) so that the generational methods still make generations; the walk keeps
-#           its 20 s so that "a full walk" and the objectives mean what they mean in the paper;
-#           5 runs is the fewest for which median and quartiles are order statistics of real runs.
-PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {"budget": 30000, "popsize": 100, "runs": 10, "duration_s": 20.0,
-              "options": PAPER_ALGORITHM_OPTIONS},
-    "laptop": {"budget": 40, "popsize": 10, "runs": 5, "duration_s": 20.0,
-               "options": PAPER_ALGORITHM_OPTIONS},
-}
-DEFAULT_PRESET = "laptop"
+DEFAULT_PRESET = CAMPAIGN_PRESET
+# Set per study from the grid; every other StudySettings field is shared through the template.
+_PER_STUDY = ("algorithm", "objective", "seed", "options")
+_SHARED = tuple(f.name for f in dataclasses.fields(StudySettings) if f.name not in _PER_STUDY)
+_DEFAULT_TEMPLATE = StudySettings(**{k: v for k, v in PRESETS[CAMPAIGN_PRESET].items() if k in _SHARED})
 
 
 def run_seed(campaign_seed: int, algorithm: str, objective: str, run: int) -> int:
@@ -115,36 +90,54 @@ class StudyEntry:
 
 @dataclass(frozen=True)
 class CampaignSettings:
-    """Everything that defines a campaign. ``options`` maps an algorithm to its optimiser options."""
+    """A grid of studies: algorithms x objectives x runs, each made from the ``study`` template.
+
+    ``study`` holds what the studies share (budget, popsize, the walk, bounds, robust scoring); its
+    algorithm, objective, seed and options are set per study: the seed derived from the campaign
+    ``seed`` (``run_seed``), the options from ``options`` (algorithm -> optimiser options).
+    """
 
     algorithms: tuple[str, ...] = DEFAULT_ALGORITHMS
     objectives: tuple[str, ...] = DEFAULT_OBJECTIVES
-    runs: int = PRESETS[DEFAULT_PRESET]["runs"]
-    budget: int = PRESETS[DEFAULT_PRESET]["budget"]
-    popsize: int | None = PRESETS[DEFAULT_PRESET]["popsize"]
+    runs: int = PRESETS[CAMPAIGN_PRESET]["runs"]
     seed: int = 0
-    duration_s: float = PRESETS[DEFAULT_PRESET]["duration_s"]
-    robot: str = "icub"
-    robot_model: str | None = None
-    trajectory: str = "forward"
     options: dict[str, dict[str, Any]] = field(default_factory=dict)
     preset: str | None = None
-    problem: str = "walk"
-    synthetic_cost_s: float = 0.0
-    synthetic_cost: str = "sleep"
+    study: StudySettings = _DEFAULT_TEMPLATE
 
     @classmethod
-    def from_preset(cls, preset: str | None, **explicit: Any) -> CampaignSettings:
+    def build(cls, **values: Any) -> CampaignSettings:
+        """From flat settings: grid fields, and shared study fields (budget, popsize, duration_s...)."""
+        shared = {k: values.pop(k) for k in list(values) if k in _SHARED}
+        unknown = sorted(set(values) - {f.name for f in dataclasses.fields(cls)} - {"study"})
+        if unknown:
+            raise ConfigurationError(f"unknown campaign setting(s): {', '.join(unknown)}")
+        template = dataclasses.replace(values.pop("study", _DEFAULT_TEMPLATE), **shared)
+        return cls(**values, study=template)
+
+    @classmethod
+    def from_preset(cls, name: str | None, **explicit: Any) -> CampaignSettings:
         """The preset's values (default ``laptop``) overridden by every explicit, non-None value."""
-        name = DEFAULT_PRESET if preset is None else preset
-        if name not in PRESETS:
-            raise ConfigurationError(f"unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
-        values = {k: v for k, v in PRESETS[name].items()}
+        name = DEFAULT_PRESET if name is None else name
+        values = preset(name, campaign=True)
+        values.pop("algorithm", None)  # a campaign compares algorithms: its grid names them
         values.update({k: v for k, v in explicit.items() if v is not None})
         if "options" not in explicit:  # the preset's options of the algorithms in the campaign
             chosen = {str(a).strip().lower() for a in _as_tuple(values.get("algorithms", DEFAULT_ALGORITHMS), "algorithms")}
             values["options"] = {a: dict(o) for a, o in values.get("options", {}).items() if a in chosen}
-        return cls(preset=name, **values)
+        return cls.build(preset=name, **values)
+
+    @property
+    def budget(self) -> int:
+        return self.study.budget
+
+    @property
+    def popsize(self) -> int | None:
+        return self.study.popsize
+
+    @property
+    def duration_s(self) -> float:
+        return self.study.duration_s
 
     def resolved(self) -> CampaignSettings:
         """Validate every setting; algorithm names become the registry's canonical ones."""
@@ -160,13 +153,15 @@ class CampaignSettings:
             raise ConfigurationError(f"runs must be an integer >= 1, got {self.runs!r}")
         if not isinstance(self.seed, (int, np.integer)) or isinstance(self.seed, bool) or not 0 <= self.seed < 2**32:
             raise ConfigurationError(f"seed must be an integer in [0, 2**32), got {self.seed!r}")
+        if not isinstance(self.options, dict) or not all(isinstance(o, dict) for o in self.options.values()):
+            raise ConfigurationError("options must map an algorithm to its options")
         unknown = sorted(set(self.options) - set(algorithms))
         if unknown:
             raise ConfigurationError(f"options given for algorithms not in the campaign: {', '.join(unknown)}")
         resolved = dataclasses.replace(
             self, algorithms=algorithms, objectives=objectives, runs=int(self.runs), seed=int(self.seed),
-            duration_s=float(self.duration_s),
             options={a: dict(o) for a, o in self.options.items() if o},
+            study=dataclasses.replace(self.study, duration_s=float(self.study.duration_s)),
         )
         for entry in resolved.studies():  # budget, popsize, duration, robot name, options...
             resolved.study_settings(entry).resolved()
@@ -180,34 +175,37 @@ class CampaignSettings:
         ]
 
     def study_settings(self, entry: StudyEntry) -> StudySettings:
-        return StudySettings(
-            algorithm=entry.algorithm, objective=entry.objective, budget=self.budget, popsize=self.popsize,
-            seed=entry.seed, robot=self.robot, robot_model=self.robot_model, trajectory=self.trajectory,
-            duration_s=self.duration_s, options=dict(self.options.get(entry.algorithm, {})),
-            problem=self.problem, synthetic_cost_s=self.synthetic_cost_s, synthetic_cost=self.synthetic_cost,
-        )
+        return dataclasses.replace(self.study, algorithm=entry.algorithm, objective=entry.objective,
+                                   seed=entry.seed, options=dict(self.options.get(entry.algorithm, {})))
 
     @property
     def total_budget(self) -> int:
         return len(self.algorithms) * len(self.objectives) * self.runs * self.budget
 
     def to_dict(self) -> dict[str, Any]:
-        data = dataclasses.asdict(self)
-        data["algorithms"], data["objectives"] = list(self.algorithms), list(self.objectives)
-        return data
+        """Flat, as in the manifest: the grid's fields and the shared study fields."""
+        shared = {k: v for k, v in self.study.to_dict().items() if k in _SHARED}
+        return {"algorithms": list(self.algorithms), "objectives": list(self.objectives), "runs": self.runs,
+                "seed": self.seed, "options": self.options, "preset": self.preset, **shared}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CampaignSettings:
-        known = {f.name for f in dataclasses.fields(cls)}
-        values = {k: v for k, v in data.items() if k in known}
-        values["algorithms"], values["objectives"] = tuple(values["algorithms"]), tuple(values["objectives"])
-        return cls(**values)
+        """From a manifest's settings; each value is type-checked (ConfigurationError)."""
+        template = StudySettings.from_dict({k: v for k, v in data.items() if k in _SHARED})
+        grid = {k: data[k] for k in ("algorithms", "objectives", "runs", "seed", "options", "preset") if k in data}
+        for name in ("algorithms", "objectives"):
+            if not isinstance(grid.get(name), list) or not all(isinstance(v, str) for v in grid[name]):
+                raise ConfigurationError(f"setting {name!r} must be a list of names")
+            grid[name] = tuple(grid[name])
+        if grid.get("preset") is not None and not isinstance(grid["preset"], str):
+            raise ConfigurationError("setting 'preset' must be a text")
+        return cls(**grid, study=template)
 
     def mismatches(self, requested: dict[str, Any]) -> list[str]:
         """Requested settings that differ from this (stored) campaign's, as readable phrases."""
         out = []
         for name, value in requested.items():
-            stored = getattr(self, name)
+            stored = getattr(self.study if name in _SHARED else self, name)
             if name == "algorithms":
                 value = tuple(optimiser_class(a).name for a in _as_tuple(value, name))
             elif name == "objectives":
@@ -236,58 +234,21 @@ def _show(value: Any) -> str:
     return repr(value)
 
 
-# --- the manifest ------------------------------------------------------------------------------
-def manifest_path(directory: str | Path) -> Path:
-    return Path(directory) / CAMPAIGN_FILE
-
-
-def read_manifest(directory: str | Path) -> dict[str, Any]:
-    """The campaign manifest of ``directory`` (StudyError if missing or unreadable)."""
-    path = manifest_path(directory)
-    if not path.is_file():
-        raise StudyError(f"{str(directory)!r} is not a campaign folder: {CAMPAIGN_FILE} is missing")
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise StudyError(f"cannot read {str(path)!r}: {exc}") from None
-    if not isinstance(data, dict) or data.get("kind") != MANIFEST_KIND:
-        raise StudyError(f"{str(path)!r} is not a walktune campaign manifest")
-    if data.get("version") != MANIFEST_VERSION:
-        raise StudyError(f"{str(path)!r} has manifest version {data.get('version')}, this walktune reads {MANIFEST_VERSION}")
-    return data
-
-
-def _write_manifest(directory: Path, data: dict[str, Any]) -> None:
-    path = manifest_path(directory)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
-    os.replace(tmp, path)
-
-
 def campaign_settings(directory: str | Path) -> CampaignSettings:
+    """A campaign folder's settings, checked like new ones (StudyError if unusable)."""
     data = read_manifest(directory)
     try:
-        return CampaignSettings.from_dict(data["settings"])
-    except (KeyError, TypeError) as exc:
+        return CampaignSettings.from_dict(data["settings"]).resolved()
+    except (ConfigurationError, KeyError, TypeError, ValueError) as exc:
         raise StudyError(f"campaign {str(directory)!r} has unusable settings: {exc}") from None
 
 
-# --- scoring -----------------------------------------------------------------------------------
 def rescore(outcome: EvaluationOutcome, objective: str) -> float:
-    """``objective``'s score of an evaluated walk, from the outcome's fields (objective-independent)."""
-    try:
-        failure = Failure(outcome.failure)
-    except ValueError:  # worker_lost, error: not an episode failure
-        failure = Failure.NAN
-    episode = EpisodeResult(
-        success=outcome.success, walked_time_s=outcome.walked_time_s, duration_s=outcome.duration_s,
-        failure=failure, distance_m=outcome.distance_m, mean_torque_norm_nm=outcome.mean_torque_norm_nm,
-        wall_time_s=outcome.sim_wall_time_s, failure_detail=outcome.failure_detail,
-    )
-    return float(get_objective(objective)(episode))
+    """``objective``'s score of an evaluated walk (what each study of a campaign records)."""
+    return score_outcome(outcome, objective)
 
 
-# --- progress ----------------------------------------------------------------------------------
+# --- results -----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class CampaignProgress:
     done: int
@@ -300,120 +261,106 @@ class CampaignProgress:
 
 
 @dataclass(frozen=True)
-class StudyStatus:
+class StudySummary:
     entry: StudyEntry
     done: int
     budget: int
     best_score: float | None
     best_success: bool
+    status: StudyStatus
 
 
 @dataclass(frozen=True)
 class CampaignResult:
     directory: Path
-    status: str  # "finished" | "interrupted"
+    status: StudyStatus
     done: int
     total: int
     new_evaluations: int
     elapsed_s: float
-    studies: list[StudyStatus]
+    studies: list[StudySummary]
 
 
-class _StudyRun:
-    """One study of a running campaign: its store, optimiser and the points it has to evaluate."""
-
-    def __init__(self, index: int, entry: StudyEntry, store: StudyStore, settings: StudySettings,
-                 optimiser: Optimiser, rerun: list[Candidate]) -> None:
-        self.index = index
-        self.entry = entry
-        self.store = store
-        self.settings = settings
-        self.optimiser = optimiser
-        self.space = settings.search_space()
-        self.budget = settings.budget
-        self.queue: list[Candidate] = list(reversed(rerun))  # pop() takes the lowest id first
-        self.in_flight: dict[int, Gains] = {}
-        self.done = store.count()
-        best = store.best()
-        self.best_score: float | None = None if best is None else float(best["score"])
-        self.walked = bool(self.done and store.evaluations()["success"].any())
-
-    @property
-    def finished(self) -> bool:
-        return self.done >= self.budget
-
-    def load(self) -> float:
-        return (self.done + len(self.in_flight)) / self.budget
-
-    def can_supply(self) -> bool:
-        if self.queue:
-            return True
-        if self.optimiser.n_asked >= self.budget:
-            return False
-        limit = self.optimiser.ask_limit()
-        return limit is None or limit > 0
-
-    def next_candidate(self) -> Candidate:
-        if self.queue:
-            return self.queue.pop()
-        (candidate,) = self.optimiser.ask(1)
-        self.store.record_asks([(candidate.id, candidate.generation, self.optimiser.n_told, candidate.unit_vector)])
-        return candidate
-
-    def status(self) -> StudyStatus:
-        return StudyStatus(self.entry, self.done, self.budget, self.best_score, self.walked)
-
-
-def _open_runs(directory: Path, settings: CampaignSettings, entries: list[StudyEntry]) -> list[_StudyRun]:
-    runs: list[_StudyRun] = []
-    try:
-        for index, entry in enumerate(entries):
-            path = directory / entry.path
-            expected = settings.study_settings(entry).resolved()
-            if path.exists():
-                store, stored = open_study(path, None, resume=True)
-                mismatches = stored.mismatches({k: v for k, v in expected.to_dict().items() if k in _CHECKED})
-                if mismatches:
-                    store.close()
-                    raise StudyError(f"study {str(path)!r} does not belong to this campaign: {'; '.join(mismatches)}")
-            else:
-                store, stored = open_study(path, expected, resume=False)
-            optimiser = make_optimiser(stored.optimiser_settings())
-            rerun = replay(optimiser, store)
-            runs.append(_StudyRun(index, entry, store, stored, optimiser, rerun))
-    except BaseException:
-        for run in runs:
-            run.store.close()
-        raise
-    return runs
-
-
-_CHECKED = ("algorithm", "objective", "budget", "popsize", "seed", "robot", "robot_model", "trajectory",
-            "duration_s", "lower", "upper", "options", "problem")
-
-
-def _settings_spec(settings: CampaignSettings) -> EvaluationSpec:
-    """The executor's spec: the campaign's walk, scored with its first objective."""
-    specs = {settings.study_settings(e).evaluation_spec() for e in settings.studies()}
-    if len({dataclasses.replace(s, objective="g1") for s in specs}) != 1:
-        raise ConfigurationError("the studies of a campaign must share robot, trajectory, duration and problem")
-    return settings.study_settings(settings.studies()[0]).evaluation_spec()
-
-
-def _check_spec(pool: Executor, runs: list[_StudyRun]) -> None:
-    for run in runs:
-        if dataclasses.replace(run.settings.evaluation_spec(), objective=pool.spec.objective) != pool.spec:
-            raise ConfigurationError(
-                f"the executor evaluates {pool.spec}, which study {run.entry.path} does not use (only the "
-                "objective may differ)"
-            )
-
-
+# --- running -----------------------------------------------------------------------------------
 def _load_average() -> float | None:
     try:
         return float(os.getloadavg()[0])
     except (OSError, AttributeError):
         return None
+
+
+class _Session:
+    """This run's record in the manifest (``sessions``), refreshed as the campaign goes."""
+
+    def __init__(self, directory: Path, manifest: dict[str, Any], executor: str, done: int) -> None:
+        self.directory = directory
+        self.manifest = manifest
+        for session in manifest["sessions"]:  # a killed session has no end: its last refresh is its end
+            if session.get("status") == "running":
+                session["status"] = "killed"
+        self.record: dict[str, Any] = {
+            "started_at": time.time(), "updated_at": time.time(), "wall_s": 0.0, "status": "running",
+            "executor": executor, "workers": None, "host": socket.gethostname(), "cpu_count": os.cpu_count(),
+            "evaluations_at_start": done, "evaluations": done, "load_average_1min": [],
+        }
+        manifest["sessions"].append(self.record)
+        self._last = time.perf_counter()
+
+    def refresh(self, done: int, status: StudyStatus | None = None, every_s: float = 0.0) -> None:
+        if status is None and time.perf_counter() - self._last < every_s:
+            return
+        self._last = time.perf_counter()
+        now = time.time()
+        self.record.update(updated_at=now, wall_s=round(now - self.record["started_at"], 3), evaluations=done)
+        load = _load_average()
+        if load is not None:
+            self.record["load_average_1min"].append(round(load, 2))
+        if status is not None:
+            self.record["status"] = self.manifest["status"] = str(status)
+        write_manifest(self.directory, self.manifest)
+
+
+def _new_manifest(directory: Path, settings: CampaignSettings) -> dict[str, Any]:
+    if manifest_path(directory).exists():
+        raise StudyError(f"{str(directory)!r} already holds a campaign; continue it with --resume or choose another --out")
+    if (directory / STUDIES_DIR).exists() and any((directory / STUDIES_DIR).iterdir()):
+        raise StudyError(f"{str(directory / STUDIES_DIR)!r} is not empty; choose another --out")
+    return {
+        "kind": MANIFEST_KIND, "version": MANIFEST_VERSION, "walktune_version": walktune_version(),
+        "created_at": time.time(), "status": str(StudyStatus.CREATED), "settings": settings.to_dict(),
+        "studies": [e.to_dict() for e in settings.studies()], "sessions": [],
+    }
+
+
+def _stored_campaign(directory: Path, requested: dict[str, Any] | None) -> tuple[dict[str, Any], CampaignSettings]:
+    manifest = read_manifest(directory)
+    settings = campaign_settings(directory)
+    mismatches = settings.mismatches(requested or {})
+    if mismatches:
+        raise StudyError(f"cannot resume {str(directory)!r} with different settings: {'; '.join(mismatches)}")
+    if [StudyEntry(**e) for e in manifest["studies"]] != settings.studies():
+        raise StudyError(f"campaign {str(directory)!r} is inconsistent: its study list does not match its settings")
+    return manifest, settings
+
+
+def _open_studies(directory: Path, settings: CampaignSettings) -> list[Study]:
+    """Every study of the campaign, created or resumed (each must keep the campaign's settings)."""
+    studies: list[Study] = []
+    try:
+        for entry in settings.studies():
+            path = confined(directory, entry.path)
+            expected = settings.study_settings(entry).resolved()
+            label = entry.path
+            if path.exists():
+                checked = {k: v for k, v in expected.to_dict().items() if k not in ("synthetic_cost_s", "synthetic_cost")}
+                studies.append(Study.resume(path, checked, label=label))
+            else:
+                studies.append(Study.create(path, expected, label=label))
+    except BaseException:
+        for study in studies:
+            study.close()
+        raise
+    return studies
 
 
 def run_campaign(
@@ -430,6 +377,7 @@ def run_campaign(
     should_stop: Callable[[], bool] = lambda: False,
     poll_s: float = 0.25,
     manifest_every_s: float = 30.0,
+    max_attempts: int = DEFAULT_MAX_ATTEMPTS,
 ) -> CampaignResult:
     """Run (or continue) every study of a campaign over one executor until all budgets are spent.
 
@@ -438,204 +386,96 @@ def run_campaign(
         settings: the new campaign's settings (ignored on resume, see ``requested``).
         resume: continue the campaign in ``directory``.
         requested: on resume, settings the caller asked for explicitly; each must match.
-        executor: ``process``, ``serial``, ``ray`` or an executor instance (whose spec's objective
-            does not matter: outcomes are re-scored per study).
+        executor: ``process``, ``serial``, ``ray`` or an executor instance (its spec's objective
+            does not matter: each study scores with its own).
         workers, address: passed to the executor.
         on_progress: called after each finished evaluation.
         on_start: called once with the settings and the evaluations already done.
         should_stop: polled every ``poll_s`` s; True ends the session as "interrupted" (finished
             evaluations are kept, running ones are asked again on resume).
         manifest_every_s: how often the session record in the manifest is refreshed.
+        max_attempts: evaluations of a point whose worker died, in all (see ``execution.scheduler``).
     """
-    session_start = (time.time(), time.perf_counter())
+    check_executor(executor, workers)
     directory = Path(directory)
-    if isinstance(executor, str) and executor not in EXECUTORS:
-        raise ConfigurationError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
-    if workers is not None and workers < 1:
-        raise ConfigurationError(f"workers must be >= 1, got {workers}")
     if resume:
-        manifest = read_manifest(directory)
-        stored = campaign_settings(directory)
-        try:
-            stored = stored.resolved()
-        except ConfigurationError as exc:
-            raise StudyError(f"campaign {str(directory)!r} has unusable settings: {exc}") from None
-        mismatches = stored.mismatches(requested or {})
-        if mismatches:
-            raise StudyError(f"cannot resume {str(directory)!r} with different settings: {'; '.join(mismatches)}")
-        settings = stored
-        entries = [StudyEntry(**e) for e in manifest["studies"]]
-        if entries != settings.studies():
-            raise StudyError(f"campaign {str(directory)!r} is inconsistent: its study list does not match its settings")
+        manifest, settings = _stored_campaign(directory, requested)
     else:
         settings = (settings or CampaignSettings()).resolved()
-        if manifest_path(directory).exists():
-            raise StudyError(f"{str(directory)!r} already holds a campaign; continue it with --resume or choose another --out")
-        if (directory / STUDIES_DIR).exists() and any((directory / STUDIES_DIR).iterdir()):
-            raise StudyError(f"{str(directory / STUDIES_DIR)!r} is not empty; choose another --out")
-        entries = settings.studies()
-        manifest = {
-            "kind": MANIFEST_KIND, "version": MANIFEST_VERSION, "walktune_version": walktune_version(),
-            "created_at": time.time(), "status": "created", "settings": settings.to_dict(),
-            "studies": [e.to_dict() for e in entries], "sessions": [],
-        }
-
+        manifest = _new_manifest(directory, settings)
     owned = not isinstance(executor, Executor)
-    pool = make_executor(executor, _settings_spec(settings), workers, address) if owned else executor
+    spec = settings.study_settings(settings.studies()[0]).evaluation_spec()
+    pool = make_executor(executor, spec, workers, address) if owned else executor
+    lease = None
     try:
-        if not resume:
-            # Setup errors (robot, model, trajectory) surface here, before anything is written.
+        if not resume:  # setup errors (robot, model, trajectory) surface before anything is written
             pool.start()
             directory.mkdir(parents=True, exist_ok=True)
-            _write_manifest(directory, manifest)
-        runs = _open_runs(directory, settings, entries)
+        lease = Lease.acquire(manifest_path(directory))
+        if not resume:
+            write_manifest(directory, manifest)
+        studies = _open_studies(directory, settings)
         try:
-            return _drive(directory, manifest, settings, runs, pool, on_progress, on_start, should_stop, poll_s,
-                          manifest_every_s, session_start)
+            return _drive(directory, manifest, settings, studies, pool, on_progress, on_start, should_stop, poll_s,
+                          manifest_every_s, max_attempts)
         finally:
-            for run in runs:
-                run.store.close()
+            for study in studies:
+                study.close()
     finally:
+        if lease is not None:
+            lease.release()
         if owned:
             pool.close()
 
 
 def _drive(
-    directory: Path, manifest: dict[str, Any], settings: CampaignSettings, runs: list[_StudyRun], pool: Executor,
+    directory: Path, manifest: dict[str, Any], settings: CampaignSettings, studies: list[Study], pool: Executor,
     on_progress: Callable[[CampaignProgress], None] | None, on_start: Callable[[CampaignSettings, int], None] | None,
-    should_stop: Callable[[], bool], poll_s: float, manifest_every_s: float, session_start: tuple[float, float],
+    should_stop: Callable[[], bool], poll_s: float, manifest_every_s: float, max_attempts: int,
 ) -> CampaignResult:
-    started = session_start[1]
-    total = sum(r.budget for r in runs)
-    done = sum(r.done for r in runs)
-    done_at_start = done
+    started = time.perf_counter()
+    total = sum(s.budget for s in studies)
+    done_at_start = sum(s.done for s in studies)
     if on_start is not None:
-        on_start(settings, done)
-
-    # Close the record of a session that was killed (it has no end): its last refresh is its end.
-    for session in manifest["sessions"]:
-        if session.get("status") == "running":
-            session["status"] = "killed"
-    session: dict[str, Any] = {
-        "started_at": session_start[0], "updated_at": time.time(), "wall_s": 0.0, "status": "running",
-        "executor": pool.name, "workers": None,
-        "host": socket.gethostname(), "cpu_count": os.cpu_count(),
-        "evaluations_at_start": done, "evaluations": done, "load_average_1min": [],
-    }
-    manifest["sessions"].append(session)
-
-    def refresh(status: str | None = None) -> None:
-        now = time.time()
-        session["updated_at"] = now
-        session["wall_s"] = round(now - session["started_at"], 3)
-        session["evaluations"] = done
-        load = _load_average()
-        if load is not None:
-            session["load_average_1min"].append(round(load, 2))
-        if status is not None:
-            session["status"] = status
-            manifest["status"] = status
-        _write_manifest(directory, manifest)
-
-    if done >= total:
-        for run in runs:
-            run.store.set_status("finished")
-        refresh("finished")
-        return CampaignResult(directory, "finished", done, total, 0, 0.0, [r.status() for r in runs])
-
-    _check_spec(pool, runs)
-    executor_objective = pool.spec.objective
-    jobs: dict[int, tuple[_StudyRun, int]] = {}  # global job id -> (study, evaluation id)
-    next_job = 0
-    status = "finished"
-    manifest["status"] = "running"
-    refresh()
-    last_refresh = time.perf_counter()
-
-    def submit_one() -> bool:
-        nonlocal next_job
-        suppliers = [r for r in runs if r.can_supply()]
-        if not suppliers:
-            return False
-        run = min(suppliers, key=lambda r: (r.load(), r.index))
-        candidate = run.next_candidate()
-        gains = run.space.to_gains(candidate.unit_vector)
-        run.in_flight[candidate.id] = gains
-        jobs[next_job] = (run, candidate.id)
-        pool.submit([Job(next_job, tuple(map(float, gains.to_vector())))])
-        next_job += 1
-        return True
-
-    try:
-        for run in runs:
-            run.store.set_status("running" if not run.finished else "finished")
+        on_start(settings, done_at_start)
+    session = _Session(directory, manifest, pool.name, done_at_start)
+    if done_at_start < total:
         pool.start()
-        session["workers"] = pool.n_workers
-        capacity = max(1, pool.n_workers)
-        while done < total:
-            if should_stop():
-                status = "interrupted"
-                break
-            while pool.n_pending < capacity and submit_one():
-                pass
-            if pool.n_pending == 0:
-                stuck = [r.entry.path for r in runs if not r.finished]
-                raise RuntimeError(f"nothing to evaluate with {total - done} evaluations left (studies {stuck})")
-            for outcome in pool.wait(timeout=poll_s):
-                run, eval_id = jobs.pop(outcome.eval_id)
-                outcome = dataclasses.replace(outcome, eval_id=eval_id)
-                if outcome.error is not None:
-                    raise _evaluation_error(run, outcome)
-                objective = run.settings.objective
-                score = outcome.score if objective == executor_objective else rescore(outcome, objective)
-                outcome = dataclasses.replace(outcome, score=score)
-                candidate = run.optimiser.pending[eval_id]
-                run.store.add_evaluation(evaluation_record(outcome, candidate, run.in_flight.pop(eval_id), run.optimiser.n_told))
-                run.optimiser.tell(candidate, score)
-                run.done += 1
-                done += 1
-                run.walked = run.walked or outcome.success
-                if run.best_score is None or score > run.best_score:
-                    run.best_score = score
-                if run.finished:
-                    run.store.set_status("finished")
-                if on_progress is not None:
-                    elapsed = time.perf_counter() - started
-                    on_progress(CampaignProgress(
-                        done, total, sum(r.finished for r in runs), len(runs), sum(r.walked for r in runs),
-                        (done - done_at_start) / elapsed if elapsed > 0 else 0.0, elapsed,
-                    ))
-            if time.perf_counter() - last_refresh >= manifest_every_s:
-                refresh()
-                last_refresh = time.perf_counter()
+        session.record["workers"] = pool.n_workers
+        manifest["status"] = str(StudyStatus.RUNNING)
+    session.refresh(done_at_start)
+
+    def report(study: Study, record: EvaluationRecord) -> None:
+        done = sum(s.done for s in studies)
+        if on_progress is not None:
+            elapsed = time.perf_counter() - started
+            on_progress(CampaignProgress(
+                done, total, sum(s.finished for s in studies), len(studies), sum(s.walked for s in studies),
+                (done - done_at_start) / elapsed if elapsed > 0 else 0.0, elapsed,
+            ))
+        session.refresh(done, every_s=manifest_every_s)
+
+    scheduler = Scheduler(pool, studies, on_record=report, should_stop=should_stop, poll_s=poll_s,
+                          max_attempts=max_attempts)
+    try:
+        stopped = scheduler.run()
     except BaseException:
-        for run in runs:
-            if not run.finished:
-                run.store.set_status("interrupted")
-        refresh("interrupted")
+        session.refresh(sum(s.done for s in studies), StudyStatus.INTERRUPTED)
         raise
-    for run in runs:
-        if not run.finished:
-            run.store.set_status("interrupted")
-    refresh(status)
-    return CampaignResult(
-        directory, status, done, total, done - done_at_start, time.perf_counter() - started, [r.status() for r in runs]
-    )
+    status = _campaign_status(studies, stopped)
+    done = sum(s.done for s in studies)
+    session.refresh(done, status)
+    summaries = [StudySummary(StudyEntry(**e), s.done, s.budget, None if s.best is None else s.best.score, s.walked,
+                              s.final_status(stopped)) for e, s in zip(manifest["studies"], studies)]
+    return CampaignResult(directory, status, done, total, done - done_at_start, time.perf_counter() - started, summaries)
 
 
-def _evaluation_error(run: _StudyRun, outcome: EvaluationOutcome) -> StudyError:
-    log = run.store.path.with_suffix(run.store.path.suffix + ".error.log")
-    log.write_text(f"evaluation {outcome.eval_id} in worker {outcome.worker}:\n{outcome.error}")
-    last = (outcome.error or "").strip().splitlines()[-1:] or ["unknown error"]
-    return StudyError(
-        f"evaluation {outcome.eval_id} of {run.entry.path} raised {last[0]} (traceback in {log}); "
-        f"the finished evaluations are saved: fix the cause and continue with walktune campaign --resume"
-    )
-
-
-def campaign_wall_time_s(manifest: dict[str, Any]) -> float:
-    """Wall time of all sessions of a campaign (a killed session counts up to its last refresh)."""
-    return float(sum(s.get("wall_s", 0.0) for s in manifest.get("sessions", [])))
+def _campaign_status(studies: list[Study], stopped: bool) -> StudyStatus:
+    if all(s.finished for s in studies):
+        return StudyStatus.FINISHED
+    if stopped:
+        return StudyStatus.INTERRUPTED
+    return StudyStatus.FAILED
 
 
 __all__ = [
@@ -643,12 +483,13 @@ __all__ = [
     "DEFAULT_ALGORITHMS",
     "DEFAULT_OBJECTIVES",
     "DEFAULT_PRESET",
+    "PAPER_ALGORITHM_OPTIONS",
     "PRESETS",
     "CampaignProgress",
     "CampaignResult",
     "CampaignSettings",
     "StudyEntry",
-    "StudyStatus",
+    "StudySummary",
     "campaign_settings",
     "campaign_wall_time_s",
     "manifest_path",

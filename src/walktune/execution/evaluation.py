@@ -27,6 +27,7 @@ PROBLEMS = ("walk", "synthetic")
 # spec nearly every gain set falls).
 ROBUST_PERTURB_DEFAULT = "mass=0.1,friction=0.1,latency=0.02,noise=0.003,push=25"
 SYNTHETIC_COSTS = ("sleep", "cpu")
+WORKER_LOST = "worker_lost"
 
 
 @dataclass(frozen=True)
@@ -123,9 +124,14 @@ class EvaluationOutcome:
             finished_at=finished_at,
         )
 
+    @property
+    def is_lost(self) -> bool:
+        """The worker died with this evaluation (an infrastructure failure, not a walk)."""
+        return self.failure == WORKER_LOST
+
     @classmethod
     def lost(cls, eval_id: int, spec: EvaluationSpec, worker: str, reason: str, detail: str) -> EvaluationOutcome:
-        """A worker died (e.g. a simulator crash): recorded as a zero-length walk, the worst score."""
+        """A job with no walk (its worker died, or it raised): a zero-length walk's fields, never scored."""
         episode = EpisodeResult(
             success=False, walked_time_s=0.0, duration_s=spec.duration_s, failure=Failure.NAN,
             distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0, failure_detail=detail,
@@ -137,6 +143,17 @@ class EvaluationOutcome:
 
 def _replace(outcome: EvaluationOutcome, **changes: Any) -> EvaluationOutcome:
     return EvaluationOutcome(**{**asdict(outcome), **changes})
+
+
+def score_outcome(outcome: EvaluationOutcome, objective: str) -> float:
+    """``objective``'s score of an evaluated walk, from the outcome's fields (objective-independent)."""
+    episode = EpisodeResult(
+        success=outcome.success, walked_time_s=outcome.walked_time_s, duration_s=outcome.duration_s,
+        failure=Failure(outcome.failure), distance_m=outcome.distance_m,
+        mean_torque_norm_nm=outcome.mean_torque_norm_nm, wall_time_s=outcome.sim_wall_time_s,
+        failure_detail=outcome.failure_detail,
+    )
+    return float(get_objective(objective)(episode))
 
 
 # --- the synthetic test problem --------------------------------------------------------------
@@ -255,6 +272,7 @@ __all__ = [
     "EvaluationOutcome",
     "EvaluationSpec",
     "evaluate",
+    "score_outcome",
     "synthetic_walked_fraction",
     "worker_context",
 ]

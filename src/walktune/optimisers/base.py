@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import abc
 import math
-import pickle
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -181,18 +180,6 @@ class Optimiser(abc.ABC):
     @property
     def best(self) -> tuple[Candidate, float] | None:
         return self._best
-
-    # --- state -------------------------------------------------------------------------------
-    def state(self) -> bytes:
-        """The whole optimiser, pickled (library state, pending candidates, counters)."""
-        return pickle.dumps(self, protocol=pickle.HIGHEST_PROTOCOL)
-
-    @staticmethod
-    def from_state(state: bytes) -> Optimiser:
-        optimiser = pickle.loads(state)
-        if not isinstance(optimiser, Optimiser):
-            raise TypeError("the state is not a pickled walktune optimiser")
-        return optimiser
 
     # --- to implement ------------------------------------------------------------------------
     @abc.abstractmethod

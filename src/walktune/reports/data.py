@@ -144,11 +144,11 @@ def load_campaign(directory: str | Path) -> CampaignData:
     manifest_file = directory / CAMPAIGN_FILE
     studies: list[StudyData] = []
     if manifest_file.is_file():
-        from walktune.execution.campaign import read_manifest
+        from walktune.execution.manifest import confined, read_manifest
 
         manifest = read_manifest(directory)
         for entry in manifest["studies"]:
-            path = directory / entry["path"]
+            path = confined(directory, entry["path"])
             if path.is_file():  # a campaign killed while creating its studies has fewer files
                 studies.append(load_study(path, entry["run"]))
     else:

@@ -11,12 +11,19 @@ Tables (schema version ``SCHEMA_VERSION``, checked on open):
   * ``evaluations``: one row per finished evaluation, committed as soon as it finishes: eval id,
     tell index, unit vector and gains, score, walked time, torque, distance, success, failure,
     generation, worker, wall time, timestamps.
-  * ``snapshots``: the latest pickled optimiser state, with its numbers of tells and asks: the
-    fallback when a replay cannot reproduce the history (other library versions).
+  * ``lost_attempts``: every evaluation whose worker died (an infrastructure failure: the point is
+    evaluated again, and never told to the optimiser as a fall).
 
 WAL journal with ``synchronous=NORMAL``: a committed evaluation survives SIGKILL (an OS crash or a
 power loss can drop the last commits, never corrupt the file); readers (reports, exports) can read
-while a study runs.
+while a study runs. One writer at a time: opening for writing takes the study's lease
+(``walktune.storage.lease``).
+
+A study file is data only. Nothing in it is executed or unpickled: every value read back is
+checked (``walktune.storage.records``), and a file holding triggers or views is refused, so a study
+received from someone else can at worst be refused with a one-line error. Schema 1 files (before
+version 2 added ``lost_attempts``) are read as they are; opening one for writing migrates it in
+place and drops its ``snapshots`` table, a pickled optimiser state that is never read.
 """
 
 from __future__ import annotations
@@ -24,30 +31,36 @@ from __future__ import annotations
 import json
 import sqlite3
 import time
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
 from walktune.errors import StudyError
-from walktune.gains import GAIN_NAMES, N_GAINS
+from walktune.gains import N_GAINS
+from walktune.storage.lease import Lease
+from walktune.storage.records import (
+    EVALUATION_COLUMNS,
+    GAIN_COLUMNS,
+    UNIT_COLUMNS,
+    AskRecord,
+    EvaluationRecord,
+    LostAttempt,
+    RecordError,
+    StudyStatus,
+)
+from walktune.storage.study_row import STUDY_COLUMNS, check_study_row
 
-SCHEMA_VERSION = 1
-UNIT_COLUMNS: tuple[str, ...] = tuple(f"u_{i:02d}" for i in range(N_GAINS))
-GAIN_COLUMNS: tuple[str, ...] = GAIN_NAMES
-STUDY_COLUMNS: tuple[str, ...] = (
-    "algorithm", "objective", "budget", "popsize", "seed", "robot", "robot_model", "trajectory",
-    "duration_s", "lower", "upper", "options", "problem", "walktune_version",
-)
-EVALUATION_COLUMNS: tuple[str, ...] = (
-    "eval_id", "tell_index", "generation", "score", "success", "walked_time_s", "duration_s",
-    "mean_torque_norm_nm", "distance_m", "failure", "failure_detail", "worker", "wall_time_s",
-    "sim_wall_time_s", "started_at", "finished_at", *UNIT_COLUMNS, *GAIN_COLUMNS,
-)
+SCHEMA_VERSION = 2
+READABLE_VERSIONS = ("1", "2")
 _JSON_STUDY_COLUMNS = ("lower", "upper", "options")
+T = TypeVar("T")
 
+_LOST_TABLE = """CREATE TABLE lost_attempts (
+    eval_id INTEGER NOT NULL REFERENCES asks(eval_id), attempt INTEGER NOT NULL, worker TEXT NOT NULL,
+    detail TEXT NOT NULL, lost_at REAL NOT NULL, final INTEGER NOT NULL
+);"""
 _SCHEMA = f"""
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE studies (
@@ -71,35 +84,41 @@ CREATE TABLE evaluations (
     {", ".join(f"{c} REAL NOT NULL" for c in (*UNIT_COLUMNS, *GAIN_COLUMNS))}
 );
 CREATE INDEX evaluations_score ON evaluations(score DESC);
-CREATE TABLE snapshots (tell_count INTEGER PRIMARY KEY, n_asked INTEGER NOT NULL, state BLOB NOT NULL, created_at REAL NOT NULL);
+{_LOST_TABLE}
 """
-
-
-@dataclass(frozen=True)
-class AskRecord:
-    eval_id: int
-    generation: int
-    tells_before: int
-    unit_vector: np.ndarray
+# What a study file may hold: these tables and indexes (``snapshots``: schema 1), nothing else.
+_TABLES = {"meta", "studies", "asks", "evaluations", "lost_attempts", "snapshots"}
+_INDEXES = {"evaluations_score"}
 
 
 class StudyStore:
-    """A study file, open for writing (the tuning loop) or reading (reports, exports)."""
+    """A study file, open for writing (the engine, holding the study's lease) or reading (reports)."""
 
-    def __init__(self, path: Path, connection: sqlite3.Connection, readonly: bool) -> None:
+    def __init__(self, path: Path, connection: sqlite3.Connection, readonly: bool, lease: Lease | None) -> None:
         self.path = path
         self._db = connection
         self.readonly = readonly
+        self._lease = lease
 
     # --- opening -----------------------------------------------------------------------------
     @classmethod
     def create(cls, path: str | Path, settings: Mapping[str, Any], walktune_version: str) -> StudyStore:
         """Create a new study file; refuses to overwrite one that exists."""
         path = Path(path)
-        if path.exists():
-            raise StudyError(f"study {str(path)!r} already exists; resume it with --resume or choose another --study")
         path.parent.mkdir(parents=True, exist_ok=True)
-        db = cls._connect(path, readonly=False)
+        lease = Lease.acquire(path)
+        try:
+            if path.exists():
+                raise StudyError(f"study {str(path)!r} already exists; resume it with --resume or choose another --study")
+            db = cls._connect(path, readonly=False)
+            cls._write_schema(db, settings, walktune_version)
+        except BaseException:
+            lease.release()
+            raise
+        return cls(path, db, readonly=False, lease=lease)
+
+    @staticmethod
+    def _write_schema(db: sqlite3.Connection, settings: Mapping[str, Any], walktune_version: str) -> None:
         now = time.time()
         row = {name: settings[name] for name in STUDY_COLUMNS if name != "walktune_version"}
         row["walktune_version"] = walktune_version
@@ -112,30 +131,66 @@ class StudyStore:
                 [("schema_version", str(SCHEMA_VERSION)), ("walktune_version", walktune_version), ("created_at", str(now))],
             )
             columns = [*STUDY_COLUMNS, "settings", "status", "created_at", "updated_at"]
-            values = [*(row[c] for c in STUDY_COLUMNS), json.dumps(dict(settings), sort_keys=True), "created", now, now]
+            values = [*(row[c] for c in STUDY_COLUMNS), json.dumps(dict(settings), sort_keys=True),
+                      StudyStatus.CREATED.value, now, now]
             db.execute(
                 f"INSERT INTO studies (id, {', '.join(columns)}) VALUES (1, {', '.join('?' * len(columns))})", values
             )
-        return cls(path, db, readonly=False)
 
     @classmethod
     def open(cls, path: str | Path, readonly: bool = False) -> StudyStore:
-        """Open an existing study (StudyError if missing, unreadable or of another schema)."""
+        """Open an existing study (StudyError if missing, unreadable, of another schema or held by
+        another writer); opening a schema-1 file for writing migrates it."""
         path = Path(path)
         if not path.is_file():
             raise StudyError(f"study {str(path)!r} does not exist")
+        lease = None if readonly else Lease.acquire(path)
+        db = None
         try:
-            db = cls._connect(path, readonly=readonly)
+            try:
+                db = cls._connect(path, readonly=readonly)
+            except sqlite3.DatabaseError as exc:
+                raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file ({exc})") from None
+            version = cls._check_schema(path, db)
+            store = cls(path, db, readonly=readonly, lease=lease)
+            if version != str(SCHEMA_VERSION) and not readonly:
+                store._migrate()
+            return store
+        except BaseException:
+            if db is not None:
+                db.close()
+            if lease is not None:
+                lease.release()
+            raise
+
+    @staticmethod
+    def _check_schema(path: Path, db: sqlite3.Connection) -> str:
+        try:
+            objects = db.execute("SELECT type, name FROM sqlite_master").fetchall()
             rows = dict(db.execute("SELECT key, value FROM meta").fetchall())
         except sqlite3.DatabaseError as exc:
             raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file ({exc})") from None
+        unexpected = sorted(
+            f"{kind} {name}" for kind, name in objects
+            if not ((kind == "table" and name in _TABLES)
+                    or (kind == "index" and (name in _INDEXES or str(name).startswith("sqlite_autoindex_"))))
+        )
+        if unexpected:
+            raise StudyError(f"study {str(path)!r} holds what no walktune study has ({', '.join(unexpected)}); refused")
         version = rows.get("schema_version")
-        if version != str(SCHEMA_VERSION):
-            db.close()
+        if version not in READABLE_VERSIONS:
             raise StudyError(
-                f"study {str(path)!r} has schema version {version}, this walktune reads version {SCHEMA_VERSION}"
+                f"study {str(path)!r} has schema version {version}, this walktune reads versions "
+                f"{', '.join(READABLE_VERSIONS)}"
             )
-        return cls(path, db, readonly=readonly)
+        return str(version)
+
+    def _migrate(self) -> None:
+        """Schema 1 -> 2: add ``lost_attempts``, drop the never-read pickled ``snapshots``."""
+        with self._db:
+            self._db.execute("DROP TABLE IF EXISTS snapshots")
+            self._db.execute(_LOST_TABLE)
+            self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
     @staticmethod
     def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
@@ -146,10 +201,14 @@ class StudyStore:
             db.execute("PRAGMA journal_mode=WAL")
             db.execute("PRAGMA synchronous=NORMAL")
         db.execute("PRAGMA foreign_keys=ON")
+        db.execute("PRAGMA trusted_schema=OFF")  # no SQL function with side effects from the file's schema
         return db
 
     def close(self) -> None:
         self._db.close()
+        if self._lease is not None:
+            self._lease.release()
+            self._lease = None
 
     def __enter__(self) -> StudyStore:
         return self
@@ -157,85 +216,126 @@ class StudyStore:
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
-    # --- settings and status -----------------------------------------------------------------
+    # --- reading, checked ----------------------------------------------------------------------
+    def _read(self, sql: str, convert: Callable[[list[tuple]], T]) -> T:
+        """Run a query and convert its rows; an SQLite error or a broken value is a StudyError."""
+        try:
+            return convert(self._db.execute(sql).fetchall())
+        except sqlite3.Error as exc:
+            raise StudyError(f"cannot read study {str(self.path)!r}: {exc}") from None
+        except (RecordError, ValueError, TypeError, KeyError) as exc:
+            raise StudyError(f"study {str(self.path)!r} holds an invalid value: {exc}") from None
+
     def settings(self) -> dict[str, Any]:
-        (text,) = self._db.execute("SELECT settings FROM studies WHERE id = 1").fetchone()
-        return json.loads(text)
+        """The study's full settings, as stored (a JSON object; its meaning is checked by the engine)."""
+        def convert(rows: list[tuple]) -> dict[str, Any]:
+            data = json.loads(rows[0][0])
+            if not isinstance(data, dict):
+                raise RecordError(f"settings must be a JSON object, got {type(data).__name__}")
+            return data
+
+        return self._read("SELECT settings FROM studies WHERE id = 1", convert)
 
     def study_row(self) -> dict[str, Any]:
-        cursor = self._db.execute("SELECT * FROM studies WHERE id = 1")
-        row = dict(zip([d[0] for d in cursor.description], cursor.fetchone()))
-        for name in (*_JSON_STUDY_COLUMNS, "settings"):
-            row[name] = json.loads(row[name])
-        return row
+        cursor_columns = [*STUDY_COLUMNS, "settings", "status", "created_at", "updated_at"]
 
-    def set_status(self, status: str) -> None:
-        with self._db:
-            self._db.execute("UPDATE studies SET status = ?, updated_at = ? WHERE id = 1", (status, time.time()))
+        def convert(rows: list[tuple]) -> dict[str, Any]:
+            if len(rows) != 1:
+                raise RecordError(f"the studies table must have one row, it has {len(rows)}")
+            row = dict(zip(cursor_columns, rows[0]))
+            for name in (*_JSON_STUDY_COLUMNS, "settings"):
+                row[name] = json.loads(row[name])
+            return check_study_row(row)
 
-    # --- writing -----------------------------------------------------------------------------
-    def record_asks(self, asks: Iterable[tuple[int, int, int, np.ndarray]]) -> None:
-        """Write asked points (eval_id, generation, tells_before, unit_vector) in one transaction."""
-        now = time.time()
-        rows = [(int(i), int(g), int(t), now, *map(float, u)) for i, g, t, u in asks]
-        with self._db:
-            self._db.executemany(f"INSERT INTO asks VALUES ({', '.join('?' * (4 + N_GAINS))})", rows)
+        return self._read(f"SELECT {', '.join(cursor_columns)} FROM studies WHERE id = 1", convert)
 
-    def add_evaluation(self, record: Mapping[str, Any]) -> None:
-        """Commit one finished evaluation (keys: ``EVALUATION_COLUMNS``)."""
-        values = [record[c] for c in EVALUATION_COLUMNS]
-        with self._db:
-            self._db.execute(
-                f"INSERT INTO evaluations ({', '.join(EVALUATION_COLUMNS)}) VALUES ({', '.join('?' * len(values))})",
-                values,
-            )
+    def status(self) -> StudyStatus:
+        return StudyStatus(self.study_row()["status"])
 
-    def save_snapshot(self, tell_count: int, n_asked: int, state: bytes) -> None:
-        with self._db:  # only the latest is kept: states grow with the optimiser's archive
-            self._db.execute("DELETE FROM snapshots")
-            self._db.execute("INSERT INTO snapshots VALUES (?, ?, ?, ?)", (tell_count, n_asked, state, time.time()))
-
-    # --- reading -----------------------------------------------------------------------------
     def count(self) -> int:
-        (n,) = self._db.execute("SELECT COUNT(*) FROM evaluations").fetchone()
-        return int(n)
+        return self._read("SELECT COUNT(*) FROM evaluations", lambda rows: int(rows[0][0]))
 
     def asks(self) -> list[AskRecord]:
-        rows = self._db.execute(
-            f"SELECT eval_id, generation, tells_before, {', '.join(UNIT_COLUMNS)} FROM asks ORDER BY eval_id"
-        ).fetchall()
-        return [AskRecord(r[0], r[1], r[2], np.array(r[3:], dtype=float)) for r in rows]
+        """Every asked point in eval-id order; the ids must be 0, 1, 2, ... (no gap)."""
+        def convert(rows: list[tuple]) -> list[AskRecord]:
+            asks = [AskRecord(r[0], r[1], r[2], r[3:]) for r in rows]
+            for expected, ask in enumerate(asks):
+                if ask.eval_id != expected:
+                    raise RecordError(f"asked points must have the ids 0, 1, 2, ...; id {expected} is missing")
+            return asks
+
+        return self._read(
+            f"SELECT eval_id, generation, tells_before, {', '.join(UNIT_COLUMNS)} FROM asks ORDER BY eval_id", convert
+        )
+
+    def records(self) -> list[EvaluationRecord]:
+        """Every finished evaluation in the order it was told (``tell_index`` 0, 1, 2, ...: checked)."""
+        def convert(rows: list[tuple]) -> list[EvaluationRecord]:
+            records = [EvaluationRecord.from_row(r) for r in rows]
+            for expected, record in enumerate(records):
+                if record.tell_index != expected:
+                    raise RecordError(f"tell indexes must be 0, 1, 2, ...; {expected} is missing or repeated")
+            return records
+
+        return self._read(f"SELECT {', '.join(EVALUATION_COLUMNS)} FROM evaluations ORDER BY tell_index", convert)
 
     def scores_in_tell_order(self) -> list[tuple[int, float]]:
         """(eval_id, score) of every finished evaluation, in the order they were told."""
-        return [(int(i), float(s)) for i, s in self._db.execute(
-            "SELECT eval_id, score FROM evaluations ORDER BY tell_index"
-        )]
+        return [(r.eval_id, r.score) for r in self.records()]
 
     def evaluations(self) -> Any:
-        """Every finished evaluation as a pandas DataFrame, one row each, in eval id order."""
+        """Every finished evaluation as a pandas DataFrame, one row each, in eval id order (checked)."""
         import pandas as pd
 
-        frame = pd.read_sql_query(
-            f"SELECT {', '.join(EVALUATION_COLUMNS)} FROM evaluations ORDER BY eval_id", self._db
-        )
+        records = self.records()
+        frame = pd.DataFrame([r.row() for r in records], columns=list(EVALUATION_COLUMNS))
         frame["success"] = frame["success"].astype(bool)
-        return frame
+        for name in ("eval_id", "tell_index", "generation"):
+            frame[name] = frame[name].astype(np.int64)
+        return frame.sort_values("eval_id", kind="stable").reset_index(drop=True)
 
-    def best(self) -> dict[str, Any] | None:
-        """The best finished evaluation (highest score; the earliest on ties), or None."""
-        cursor = self._db.execute(
-            f"SELECT {', '.join(EVALUATION_COLUMNS)} FROM evaluations ORDER BY score DESC, tell_index ASC LIMIT 1"
-        )
-        row = cursor.fetchone()
-        if row is None:
+    def best(self) -> EvaluationRecord | None:
+        """The best finished evaluation (highest score; the earliest told on ties), or None."""
+        records = self.records()
+        if not records:
             return None
-        record = dict(zip(EVALUATION_COLUMNS, row))
-        record["success"] = bool(record["success"])
-        return record
+        return max(records, key=lambda r: (r.score, -r.tell_index))
 
-    def latest_snapshot(self) -> tuple[int, int, bytes] | None:
-        row = self._db.execute(
-            "SELECT tell_count, n_asked, state FROM snapshots ORDER BY tell_count DESC LIMIT 1"
-        ).fetchone()
-        return None if row is None else (int(row[0]), int(row[1]), bytes(row[2]))
+    def lost_attempts(self) -> list[LostAttempt]:
+        """Every lost attempt (worker died), in the order they happened; none in schema-1 files."""
+        tables = self._read("SELECT name FROM sqlite_master WHERE type = 'table'", lambda rows: {r[0] for r in rows})
+        if "lost_attempts" not in tables:
+            return []
+        return self._read(
+            "SELECT eval_id, attempt, worker, detail, lost_at, final FROM lost_attempts ORDER BY lost_at, eval_id, attempt",
+            lambda rows: [LostAttempt(*r) for r in rows],
+        )
+
+    # --- writing -----------------------------------------------------------------------------
+    def set_status(self, status: StudyStatus) -> None:
+        with self._db:
+            self._db.execute("UPDATE studies SET status = ?, updated_at = ? WHERE id = 1",
+                             (StudyStatus(status).value, time.time()))
+
+    def record_asks(self, asks: Iterable[tuple[int, int, int, Any]]) -> None:
+        """Write asked points (eval_id, generation, tells_before, unit_vector) in one transaction."""
+        now = time.time()
+        records = [AskRecord(int(i), int(g), int(t), tuple(map(float, u))) for i, g, t, u in asks]
+        rows = [(r.eval_id, r.generation, r.tells_before, now, *r.unit_vector) for r in records]
+        with self._db:
+            self._db.executemany(f"INSERT INTO asks VALUES ({', '.join('?' * (4 + N_GAINS))})", rows)
+
+    def add_evaluation(self, record: EvaluationRecord) -> None:
+        """Commit one finished evaluation."""
+        with self._db:
+            self._db.execute(
+                f"INSERT INTO evaluations ({', '.join(EVALUATION_COLUMNS)}) VALUES ({', '.join('?' * len(EVALUATION_COLUMNS))})",
+                record.row(),
+            )
+
+    def add_lost_attempt(self, lost: LostAttempt) -> None:
+        with self._db:
+            self._db.execute(
+                "INSERT INTO lost_attempts VALUES (?, ?, ?, ?, ?, ?)",
+                (lost.eval_id, lost.attempt, lost.worker, lost.detail, lost.lost_at, int(lost.final)),
+            )

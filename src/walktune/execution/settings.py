@@ -1,0 +1,158 @@
+"""``StudySettings``: everything that defines one study, each field declared once.
+
+A campaign is a grid of these (``execution.campaign``), ``tune`` runs one, and the study file
+stores one (its JSON, checked field by field on read: a study file from someone else is data).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from walktune.errors import ConfigurationError
+from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationSpec
+from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
+from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
+
+DEFAULT_ALGORITHM = "cma-ipop"
+DEFAULT_BUDGET = 300  # ~10 min of 20 s walks on 2 cores; the first full walk comes within the first minute
+DEFAULT_OBJECTIVE = "g2"
+
+
+def walktune_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("walktune")
+    except Exception:  # noqa: BLE001 - not installed (running from a checkout)
+        import walktune
+
+        return str(getattr(walktune, "__version__", "0+unknown"))
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """Everything that defines a study (popsize ``None`` = the algorithm's default)."""
+
+    algorithm: str = DEFAULT_ALGORITHM
+    objective: str = DEFAULT_OBJECTIVE
+    budget: int = DEFAULT_BUDGET
+    popsize: int | None = None
+    seed: int = 0
+    robot: str = "icub"
+    robot_model: str | None = None
+    trajectory: str = "forward"
+    duration_s: float = 20.0
+    lower: tuple[float, ...] = tuple(LOWER_BOUNDS)
+    upper: tuple[float, ...] = tuple(UPPER_BOUNDS)
+    options: dict[str, Any] = field(default_factory=dict)
+    problem: str = "walk"
+    synthetic_cost_s: float = 0.0
+    synthetic_cost: str = "sleep"
+    robust_k: int = 0
+    robust_perturb: str = ROBUST_PERTURB_DEFAULT
+
+    def resolved(self) -> StudySettings:
+        """Validate every setting and fill in the algorithm's default popsize."""
+        cls = optimiser_class(self.algorithm)  # unknown algorithm -> ConfigurationError
+        space = SearchSpace(self.lower, self.upper)
+        self.evaluation_spec()
+        resolved = dataclasses.replace(
+            self,
+            algorithm=cls.name,
+            objective=self.objective.lower(),
+            popsize=int(self.popsize if self.popsize is not None else cls.default_popsize),
+            lower=tuple(map(float, space.lower)),
+            upper=tuple(map(float, space.upper)),
+            options=dict(self.options),
+        )
+        make_optimiser(resolved.optimiser_settings())  # checks budget, popsize, seed and options
+        return resolved
+
+    def optimiser_settings(self) -> OptimiserSettings:
+        return OptimiserSettings(self.algorithm, self.budget, self.popsize, self.seed, dict(self.options))
+
+    def evaluation_spec(self) -> EvaluationSpec:
+        return EvaluationSpec(
+            robot=self.robot, robot_model=self.robot_model, trajectory=self.trajectory,
+            duration_s=self.duration_s, objective=self.objective, problem=self.problem,
+            synthetic_cost_s=self.synthetic_cost_s, synthetic_cost=self.synthetic_cost,
+            robust_k=self.robust_k, robust_perturb=self.robust_perturb,
+        )
+
+    def search_space(self) -> SearchSpace:
+        return SearchSpace(self.lower, self.upper)
+
+    def to_dict(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        data["lower"], data["upper"] = list(self.lower), list(self.upper)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> StudySettings:
+        """Settings from stored JSON: every known field must have its type (ConfigurationError)."""
+        known = {f.name: f for f in dataclasses.fields(cls)}
+        values = {k: _checked(k, v) for k, v in data.items() if k in known}
+        for name in ("lower", "upper"):
+            if name in values:
+                values[name] = tuple(values[name])
+        return cls(**values)
+
+    def mismatches(self, requested: dict[str, Any]) -> list[str]:
+        """The requested settings that differ from this (stored) study's, as readable phrases."""
+        out = []
+        for name, value in requested.items():
+            stored = getattr(self, name)
+            if name in ("lower", "upper"):
+                same = np.allclose(np.asarray(value, dtype=float), np.asarray(stored, dtype=float), rtol=0, atol=1e-12)
+            elif name == "algorithm":
+                same = optimiser_class(value).name == stored
+            elif name == "objective":
+                same = str(value).lower() == stored
+            else:
+                same = value == stored
+            if not same:
+                out.append(f"{name} {value!r} (the study has {stored!r})")
+        return out
+
+
+_TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "robust_perturb")
+_INT_FIELDS = ("budget", "seed", "robust_k")
+_FLOAT_FIELDS = ("duration_s", "synthetic_cost_s")
+
+
+def _checked(name: str, value: Any) -> Any:
+    """A stored setting if it has its field's type (JSON scalars, lists, objects only)."""
+    def wrong(kind: str) -> ConfigurationError:
+        return ConfigurationError(f"setting {name!r} must be {kind}, got {value!r}"[:300])
+
+    if name in _TEXT_FIELDS or (name == "robot_model" and value is not None):
+        if not isinstance(value, str):
+            raise wrong("a text")
+    elif name in _INT_FIELDS or (name == "popsize" and value is not None):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise wrong("an integer")
+    elif name in _FLOAT_FIELDS:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise wrong("a finite number")
+    elif name in ("lower", "upper"):
+        if not isinstance(value, (list, tuple)) or len(value) != N_GAINS or any(
+                isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+            raise wrong(f"a list of {N_GAINS} numbers")
+    elif name == "options":
+        if not isinstance(value, dict) or not all(_is_plain(v) for v in value.values()):
+            raise wrong("an object of numbers, texts and lists")
+    return value
+
+
+def _is_plain(value: Any) -> bool:
+    if isinstance(value, (list, tuple)):
+        return all(_is_plain(v) for v in value)
+    return value is None or isinstance(value, (bool, int, float, str))
+
+
+__all__ = ["DEFAULT_ALGORITHM", "DEFAULT_BUDGET", "DEFAULT_OBJECTIVE", "StudySettings", "walktune_version"]
