@@ -1,0 +1,217 @@
+"""Study files and campaign folders are data: a crafted one runs no code, and is refused in one line.
+
+Also: one writer per study (a lease naming its holder, gone when the holder dies), and old
+(schema 1) study files stay readable and resumable.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from walktune.cli.main import app
+from walktune.errors import StudyError
+from walktune.execution.campaign import CampaignSettings, run_campaign
+from walktune.execution.tuning import StudySettings, run_study
+from walktune.storage import Lease, StudyStore, load_evaluations
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "laptop" / "studies"
+runner = CliRunner()
+
+
+def cli(*args: str):
+    return runner.invoke(app, list(args))
+
+
+def assert_one_line_error(result, message: str) -> None:
+    assert result.exit_code == 2, (result.stdout, result.stderr)
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("walktune: error: "), result.stderr
+    assert message in lines[0], lines[0]
+
+
+class _CreatesAFile:
+    """A pickle that creates ``path`` when it is loaded (what a malicious snapshot would do)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = str(path)
+
+    def __reduce__(self):
+        return (open, (self.path, "w"))
+
+
+def _stop_after(n: int):
+    done = {"n": 0}
+
+    def on_progress(progress) -> None:
+        done["n"] = progress.done
+
+    return on_progress, lambda: done["n"] >= n
+
+
+def craft(study: Path, marker: Path) -> None:
+    """Edit one stored ask (the replay diverges) and plant a live pickle where schema 1 kept its snapshot."""
+    payload = pickle.dumps(_CreatesAFile(marker))
+    db = sqlite3.connect(study)
+    with db:
+        db.execute("UPDATE asks SET u_00 = 0.123 WHERE eval_id = 3")
+        db.execute("CREATE TABLE IF NOT EXISTS snapshots (tell_count INTEGER PRIMARY KEY, n_asked INTEGER NOT NULL, "
+                   "state BLOB NOT NULL, created_at REAL NOT NULL)")
+        db.execute("INSERT INTO snapshots VALUES (12, 12, ?, 0)", (payload,))
+    db.close()
+
+
+@pytest.fixture
+def marker(tmp_path: Path) -> Path:
+    live = tmp_path / "payload-is-live"
+    pickle.loads(pickle.dumps(_CreatesAFile(live))).close()  # the payload does create its file when loaded
+    assert live.exists()
+    return tmp_path / "created-by-the-study-file"
+
+
+SETTINGS = StudySettings(algorithm="cmaes", budget=30, popsize=4, seed=1, problem="synthetic")
+
+
+def test_a_crafted_study_runs_no_code_on_tune_resume_and_report(tmp_path: Path, marker: Path) -> None:
+    study = tmp_path / "shared" / "s.sqlite"
+    on_progress, should_stop = _stop_after(12)
+    run_study(study, SETTINGS, executor="serial", on_progress=on_progress, should_stop=should_stop)
+    craft(study, marker)
+
+    assert_one_line_error(cli("tune", "--resume", str(study)), "replaying its history does not reproduce evaluation 3")
+    assert not marker.exists()
+    report = cli("report", str(study.parent), "--out", str(tmp_path / "report"))
+    assert report.exit_code == 0, report.stderr
+    assert not marker.exists()
+    assert len(load_evaluations(study)) == 12  # still readable
+
+
+def test_a_crafted_study_in_a_campaign_runs_no_code_on_campaign_resume_and_report(tmp_path: Path, marker: Path) -> None:
+    directory = tmp_path / "c"
+    settings = CampaignSettings.build(algorithms=("cmaes",), objectives=("g2",), runs=2, budget=24, popsize=4,
+                                      seed=2, problem="synthetic")
+    progress = {"n": 0}
+    run_campaign(directory, settings, executor="serial", should_stop=lambda: progress["n"] >= 20,
+                 on_progress=lambda p: progress.__setitem__("n", p.done))
+    craft(directory / "studies" / "cmaes-g2-run00.sqlite", marker)
+
+    assert_one_line_error(cli("campaign", "--out", str(directory), "--resume"),
+                          "replaying its history does not reproduce evaluation 3")
+    assert not marker.exists()
+    assert cli("report", str(directory)).exit_code == 0
+    assert not marker.exists()
+
+
+def test_stored_values_are_checked_on_read(tmp_path: Path) -> None:
+    study = tmp_path / "s.sqlite"
+    run_study(study, StudySettings(algorithm="random", budget=6, problem="synthetic"), executor="serial")
+    cases = [
+        ("UPDATE evaluations SET score = 'nan-ish' WHERE eval_id = 2", "score must be a finite number"),
+        ("UPDATE asks SET u_05 = 7.0 WHERE eval_id = 1", "u_05 must be a finite number in [0, 1]"),
+        ("UPDATE evaluations SET tell_index = 9 WHERE eval_id = 0", "tell indexes must be 0, 1, 2"),
+        ("UPDATE studies SET settings = '{\"budget\": \"six\"}'", "setting 'budget' must be an integer"),
+        ("CREATE TRIGGER t AFTER INSERT ON evaluations BEGIN DELETE FROM asks; END", "holds what no walktune study has (trigger t)"),
+    ]
+    for sql, message in cases:
+        copy = tmp_path / f"case{cases.index((sql, message))}.sqlite"
+        shutil.copy(study, copy)
+        db = sqlite3.connect(copy)
+        with db:
+            db.execute(sql)
+        db.close()
+        assert_one_line_error(cli("tune", "--resume", str(copy), "--executor", "serial"), message)
+    # report reads the same checked rows
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    shutil.copy(tmp_path / "case0.sqlite", bad / "s.sqlite")
+    assert_one_line_error(cli("report", str(bad)), "score must be a finite number")
+
+
+def test_campaign_paths_stay_inside_the_folder(tmp_path: Path) -> None:
+    directory = tmp_path / "c"
+    run_campaign(directory, CampaignSettings.build(algorithms=("random",), objectives=("g1",), runs=1, budget=3,
+                                                   problem="synthetic"), executor="serial")
+    outside = tmp_path / "elsewhere.sqlite"
+    shutil.copy(directory / "studies" / "random-g1-run00.sqlite", outside)
+    manifest = json.loads((directory / "campaign.json").read_text())
+    for path in ("../elsewhere.sqlite", str(outside)):
+        manifest["studies"][0]["path"] = path
+        (directory / "campaign.json").write_text(json.dumps(manifest))
+        assert_one_line_error(cli("report", str(directory)), "names a study outside its folder")
+        assert_one_line_error(cli("campaign", "--out", str(directory), "--resume"), "names a study outside its folder")
+    manifest["studies"][0]["path"] = "studies/link.sqlite"
+    (directory / "studies" / "link.sqlite").symlink_to(outside)
+    (directory / "campaign.json").write_text(json.dumps(manifest))
+    assert_one_line_error(cli("report", str(directory)), "names a study outside its folder")
+
+
+def test_old_schema_1_studies_stay_readable_and_resume_after_migration(tmp_path: Path) -> None:
+    original = RESULTS / "random-g2-run00.sqlite"
+    with StudyStore.open(original, readonly=True) as store:
+        assert store.count() == store.study_row()["budget"]
+    copy = tmp_path / "old.sqlite"
+    shutil.copy(original, copy)
+    result = cli("tune", "--resume", str(copy), "--out", str(tmp_path / "best.yaml"))
+    assert result.exit_code == 0, result.stderr
+    db = sqlite3.connect(copy)
+    tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+    assert db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == ("2",)
+    db.close()
+    assert "snapshots" not in tables and "lost_attempts" in tables
+
+
+# --- one writer per study ------------------------------------------------------------------------
+def test_a_lease_names_its_holder_and_dies_with_it(tmp_path: Path) -> None:
+    study = tmp_path / "s.sqlite"
+    holder = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time; from pathlib import Path; from walktune.storage import Lease; "
+         "Lease.acquire(Path(sys.argv[1])); print('held', flush=True); time.sleep(60)", str(study)],
+        env={**os.environ, "PYTHONPATH": SRC}, stdout=subprocess.PIPE, text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(StudyError, match=rf"is open for writing by pid {holder.pid} on host "):
+            Lease.acquire(study)
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait()
+    Lease.acquire(study).release()  # the kernel dropped the dead holder's lease: no stale lock
+    assert not (tmp_path / "s.sqlite.lock").exists()
+
+
+def test_two_concurrent_resumes_the_second_is_refused_and_the_first_ends_with_its_budget(tmp_path: Path) -> None:
+    study = tmp_path / "s.sqlite"
+    on_progress, should_stop = _stop_after(2)
+    run_study(study, StudySettings(algorithm="de", budget=30, popsize=4, seed=3, problem="synthetic",
+                                   synthetic_cost_s=1.0), executor="serial", on_progress=on_progress,
+              should_stop=should_stop)
+    launch = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune", "--resume", str(study)]
+    env = {**os.environ, "PYTHONPATH": SRC}
+    first = subprocess.Popen([*launch, "--workers", "2"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+    deadline = time.monotonic() + 60
+    lock = tmp_path / "s.sqlite.lock"
+    while not (lock.exists() and lock.read_text().startswith(f"pid {first.pid} ")):  # the first holds the study
+        assert first.poll() is None and time.monotonic() < deadline, first.communicate()
+        time.sleep(0.02)
+    second = subprocess.run([*launch, "--executor", "serial"], env=env, capture_output=True, text=True, timeout=60)
+    assert second.returncode == 2, second.stderr
+    lines = second.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"is open for writing by pid {first.pid} on host" in lines[0], second.stderr
+    out, err = first.communicate(timeout=120)
+    assert first.returncode == 0, err
+    frame = load_evaluations(study)
+    assert len(frame) == 30 and sorted(frame.eval_id) == list(range(30))
+    assert "(30/30 evaluations, finished)" in out
