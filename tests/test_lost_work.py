@@ -37,14 +37,18 @@ def assert_killed_evaluation_was_rerun(study: Path, reference, result) -> None:
     assert frame[COLUMNS].equals(reference), (lost, frame[COLUMNS].compare(reference))
 
 
-def kill_once(after: int, kill):
+def run_killing_once(study: Path, pool, kill, after: int = 3):
+    """Run the study on ``pool``, calling ``kill()`` (True once it killed) from the 3rd evaluation on."""
     state = {"killed": False}
 
     def on_progress(progress) -> None:
         if progress.done >= after and not state["killed"]:
             state["killed"] = kill()
 
-    return on_progress
+    try:
+        return run_study(study, SETTINGS, executor=pool, on_progress=on_progress)
+    finally:
+        pool.close()
 
 
 def test_a_killed_worker_process_is_replaced_and_its_evaluation_rerun(tmp_path: Path, reference) -> None:
@@ -57,10 +61,7 @@ def test_a_killed_worker_process_is_replaced_and_its_evaluation_rerun(tmp_path: 
         os.kill(busy[0].process.pid, signal.SIGKILL)
         return True
 
-    try:
-        result = run_study(tmp_path / "s.sqlite", SETTINGS, executor=pool, on_progress=kill_once(3, kill))
-    finally:
-        pool.close()
+    result = run_killing_once(tmp_path / "s.sqlite", pool, kill)
     assert_killed_evaluation_was_rerun(tmp_path / "s.sqlite", reference, result)
 
 
@@ -77,10 +78,7 @@ def test_a_killed_ray_actor_is_replaced_and_its_evaluation_rerun(tmp_path: Path,
         ray.kill(actor)
         return True
 
-    try:
-        result = run_study(tmp_path / "s.sqlite", SETTINGS, executor=pool, on_progress=kill_once(3, kill))
-    finally:
-        pool.close()
+    result = run_killing_once(tmp_path / "s.sqlite", pool, kill)
     assert_killed_evaluation_was_rerun(tmp_path / "s.sqlite", reference, result)
 
 

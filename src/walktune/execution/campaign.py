@@ -19,12 +19,13 @@ independent (random search on G1 and on G2 does not evaluate the same points).
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import socket
 import time
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -406,26 +407,34 @@ def run_campaign(
     owned = not isinstance(executor, Executor)
     spec = settings.study_settings(settings.studies()[0]).evaluation_spec()
     pool = make_executor(executor, spec, workers, address) if owned else executor
-    lease = None
     try:
-        if not resume:  # setup errors (robot, model, trajectory) surface before anything is written
-            pool.start()
-            directory.mkdir(parents=True, exist_ok=True)
-        lease = Lease.acquire(manifest_path(directory))
-        if not resume:
-            write_manifest(directory, manifest)
-        studies = _open_studies(directory, settings)
-        try:
-            return _drive(directory, manifest, settings, studies, pool, on_progress, on_start, should_stop, poll_s,
-                          manifest_every_s, max_attempts)
-        finally:
-            for study in studies:
-                study.close()
+        with _campaign_lease(directory, manifest, pool, resume):
+            studies = _open_studies(directory, settings)
+            try:
+                return _drive(directory, manifest, settings, studies, pool, on_progress, on_start, should_stop,
+                              poll_s, manifest_every_s, max_attempts)
+            finally:
+                for study in studies:
+                    study.close()
     finally:
-        if lease is not None:
-            lease.release()
         if owned:
             pool.close()
+
+
+@contextlib.contextmanager
+def _campaign_lease(directory: Path, manifest: dict[str, Any], pool: Executor, resume: bool) -> Iterator[None]:
+    """Hold the campaign's lease; a new campaign starts its workers first (a setup error - robot,
+    model, trajectory - comes before anything is written), then writes its manifest."""
+    if not resume:
+        pool.start()
+        directory.mkdir(parents=True, exist_ok=True)
+    lease = Lease.acquire(manifest_path(directory))
+    try:
+        if not resume:
+            write_manifest(directory, manifest)
+        yield
+    finally:
+        lease.release()
 
 
 def _drive(

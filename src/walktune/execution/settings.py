@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError
-from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationSpec
+from walktune.execution.evaluation import EvaluationSpec
 from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
 from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
 
@@ -35,26 +35,18 @@ def walktune_version() -> str:
 
 
 @dataclass(frozen=True)
-class StudySettings:
-    """Everything that defines a study (popsize ``None`` = the algorithm's default)."""
+class StudySettings(EvaluationSpec):
+    """Everything that defines a study: the walk it scores (``EvaluationSpec``'s fields: robot,
+    model, trajectory, duration, objective, problem, robust scoring) and how it searches
+    (popsize ``None`` = the algorithm's default)."""
 
     algorithm: str = DEFAULT_ALGORITHM
-    objective: str = DEFAULT_OBJECTIVE
     budget: int = DEFAULT_BUDGET
     popsize: int | None = None
     seed: int = 0
-    robot: str = "icub"
-    robot_model: str | None = None
-    trajectory: str = "forward"
-    duration_s: float = 20.0
     lower: tuple[float, ...] = tuple(LOWER_BOUNDS)
     upper: tuple[float, ...] = tuple(UPPER_BOUNDS)
     options: dict[str, Any] = field(default_factory=dict)
-    problem: str = "walk"
-    synthetic_cost_s: float = 0.0
-    synthetic_cost: str = "sleep"
-    robust_k: int = 0
-    robust_perturb: str = ROBUST_PERTURB_DEFAULT
 
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize."""
@@ -77,12 +69,8 @@ class StudySettings:
         return OptimiserSettings(self.algorithm, self.budget, self.popsize, self.seed, dict(self.options))
 
     def evaluation_spec(self) -> EvaluationSpec:
-        return EvaluationSpec(
-            robot=self.robot, robot_model=self.robot_model, trajectory=self.trajectory,
-            duration_s=self.duration_s, objective=self.objective, problem=self.problem,
-            synthetic_cost_s=self.synthetic_cost_s, synthetic_cost=self.synthetic_cost,
-            robust_k=self.robust_k, robust_perturb=self.robust_perturb,
-        )
+        """What every worker receives (the walk, without the search)."""
+        return EvaluationSpec(**{f.name: getattr(self, f.name) for f in dataclasses.fields(EvaluationSpec)})
 
     def search_space(self) -> SearchSpace:
         return SearchSpace(self.lower, self.upper)
