@@ -93,3 +93,18 @@ def test_leg_odometry_does_not_see_a_rigid_tilt_about_the_foot(icub):
     shift = np.array([*(data.site_xpos[site][:2] - icub.new_data().site_xpos[site][:2]), 0.0])
     np.testing.assert_allclose(odometry[:2], (flat_com + shift)[:2], atol=1e-9)
     assert odometry[2] == pytest.approx(flat_com[2], abs=1e-3)
+
+
+def test_com_offset_stage_keeps_the_slow_offset_and_drops_the_fast_lag():
+    """Measured = commanded + 1 cm (a sag) + a 5 Hz, 5 mm oscillation (a body mode): the fused CoM settles at
+    commanded + 1 cm and passes the oscillation attenuated by about 1 / (2 pi f tau) = 1/31 for tau = 1 s."""
+    estimator = LipmEstimator(0.53, GRAVITY_MPS2, DT, EstimatorSettings(com_offset_time_s=1.0))
+    fused = []
+    for k in range(1000):
+        t = k * DT
+        commanded = np.array([0.1 * t, 0.0])
+        measured = commanded + np.array([0.01, 0.0]) + np.array([0.0, 0.005 * math.sin(2 * math.pi * 5 * t)])
+        fused.append(estimator.fuse_commanded(measured, commanded) - commanded)
+    fused = np.array(fused)
+    np.testing.assert_allclose(fused[-100:, 0], 0.01, atol=1e-6)
+    assert np.abs(fused[-200:, 1]).max() < 0.005 / 20

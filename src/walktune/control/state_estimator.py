@@ -1,18 +1,23 @@
-"""Centroidal state estimator: a Kalman filter on the linear inverted pendulum (LIPM), per horizontal axis.
+"""Centroidal state estimator: what the feedback layers read instead of the raw sensors.
 
-The raw CoM and the foot-sensor ZMP are what the feedback layers would otherwise read directly. Both
-carry what the feedback must not act on: sensor noise, and the robot's fast modes (the ZMP follows the
-CoM acceleration, p = c - c''/omega^2, so a 5 Hz rocking of the stiff body on its soles enters the
-ZMP 50x amplified). The filter keeps what the LIPM explains:
+The raw leg-odometry CoM and the foot-sensor ZMP carry what feedback must not act on: sensor noise, the
+servos' lag behind the commanded posture (kv/kp = 33 ms on iCub's legs; feedback on it adds speed to a
+body that is merely late, and the robot overshoots sideways onto a foot edge), and the fast modes of the
+stiff body on its soles (the ZMP follows the CoM acceleration, p = c - c''/omega^2, so a 5 Hz rocking
+enters it 50x amplified). Two stages, both Kalman filters with stationary gains:
 
-    state   s = (c, c', p)        CoM position (m), velocity (m/s), ZMP (m)
-    model   c'' = omega^2 (c - p) + w_a,      p' = w_p       (the ZMP is a random walk)
-    sensed  c (kinematics), p (foot FT sensors, when a foot carries load)
+1. **CoM offset.** The measured CoM is the commanded (whole-body QP) CoM plus an offset d, modelled as
+   a random walk (compliance under load, drift): its stationary filter is a first-order low-pass of
+   (measured - commanded) with time constant ``com_offset_time_s``. The fused CoM is
+   commanded + d: the kinematics at high frequency, the sensors at low frequency.
+2. **LIPM**, per horizontal axis (the axes are identical and decoupled, one 3x3 filter serves both):
 
-discretised exactly for the constant-ZMP interval of one control period. The two axes are identical
-and decoupled, so one 3x3 filter serves both. When no foot is loaded (a flight phase or a fall) only
-the CoM is fused. The stationary Kalman gains are computed once (discrete Riccati equation); the
-filter therefore costs a few multiply-adds per tick.
+       state   s = (c, c', p)        CoM position (m), velocity (m/s), ZMP (m)
+       model   c'' = omega^2 (c - p) + w_a,     p' = p'_plan + w_p   (the ZMP leaves its plan as a random walk)
+       sensed  c (stage 1), p (foot FT sensors, when a foot carries load)
+
+   discretised exactly for a ZMP held over one control period; the planned ZMP's motion is the input.
+   When no foot is loaded only the CoM is fused. Gains from the discrete Riccati equation, computed once.
 """
 
 from __future__ import annotations
@@ -33,7 +38,8 @@ class EstimatorSettings:
     com_noise_m: float = 0.003
     zmp_noise_m: float = 0.02
     acceleration_noise_mps2: float = 1.0  # unmodelled CoM acceleration (angular momentum, swing leg)
-    zmp_rate_noise_mps: float = 1.5  # how fast the ZMP may move (foot to foot in a short double support)
+    zmp_rate_noise_mps: float = 0.1  # how fast the ZMP may leave its plan
+    com_offset_time_s: float = 1.0  # stage 1: how slowly the measured CoM may leave the commanded one
 
 
 @dataclass(frozen=True)
@@ -81,7 +87,8 @@ class LipmEstimator:
             gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + r)
             self._gains[name] = (h, gain)
             self.posterior_covariance[name] = (np.eye(3) - gain @ h) @ p
-        self._a = self.transition.tolist()
+        self._offset_blend = dt_s / (self.settings.com_offset_time_s + dt_s)
+        self.com_offset_xy_m: np.ndarray | None = None  # stage 1
         self.state: np.ndarray | None = None  # (3, 2): rows c, c', p; columns x, y
 
     @property
@@ -94,11 +101,15 @@ class LipmEstimator:
         state[2] = com_xy_m[:2] if zmp_xy_m is None else zmp_xy_m[:2]
         self.state = state
 
-    def step(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None) -> CentroidalEstimate:
-        """Predict over one period, then correct with this tick's sensors."""
+    def step(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None,
+             zmp_shift_xy_m: np.ndarray | None = None) -> CentroidalEstimate:
+        """Predict over one period, then correct with this tick's sensors. ``zmp_shift_xy_m`` is how far the
+        planned ZMP moves over the period: the ZMP's random walk then models only its deviation from the plan."""
         if self.state is None:
             self.reset(com_xy_m, zmp_xy_m)
         predicted = self.transition @ self.state
+        if zmp_shift_xy_m is not None:
+            predicted[2] += zmp_shift_xy_m[:2]
         if zmp_xy_m is not None and np.all(np.isfinite(zmp_xy_m[:2])):
             h, gain = self._gains["both"]
             sensed = np.array([com_xy_m[:2], zmp_xy_m[:2]])
@@ -109,9 +120,24 @@ class LipmEstimator:
         (cx, cy), (vx, vy), (px, py) = self.state.tolist()
         return CentroidalEstimate((cx, cy), (vx, vy), (px, py))
 
-    def update(self, measurement: Measurement) -> Measurement:
-        """The measurement with the filtered CoM (x, y), CoM velocity (x, y) and ZMP in place of the raw ones."""
-        estimate = self.step(measurement.com_m, measurement.zmp_m)
+    def fuse_commanded(self, measured_com_xy_m: np.ndarray, commanded_com_xy_m: np.ndarray) -> np.ndarray:
+        """Stage 1: the commanded CoM plus the low-passed offset of the measured one from it."""
+        offset = np.subtract(measured_com_xy_m[:2], commanded_com_xy_m[:2])
+        if self.com_offset_xy_m is None:
+            self.com_offset_xy_m = offset
+        else:
+            self.com_offset_xy_m += self._offset_blend * (offset - self.com_offset_xy_m)
+        return commanded_com_xy_m[:2] + self.com_offset_xy_m
+
+    def update(self, measurement: Measurement, commanded_com_xy_m: np.ndarray | None = None,
+               zmp_shift_xy_m: np.ndarray | None = None) -> Measurement:
+        """The measurement with the estimated CoM (x, y), CoM velocity (x, y) and ZMP in place of the raw ones.
+        ``commanded_com_xy_m`` (the whole-body QP's CoM) enables stage 1; ``zmp_shift_xy_m`` is the planned
+        ZMP's motion over the period."""
+        com = measurement.com_m
+        if commanded_com_xy_m is not None:
+            com = np.array([*self.fuse_commanded(com, commanded_com_xy_m), com[2]])
+        estimate = self.step(com, measurement.zmp_m, zmp_shift_xy_m)
         com = np.array([*estimate.com_xy_m, measurement.com_m[2]])
         vz = float(measurement.com_velocity_mps[2]) if measurement.com_velocity_mps is not None else 0.0
         velocity = np.array([*estimate.com_velocity_xy_mps, vz if math.isfinite(vz) else 0.0])

@@ -82,7 +82,7 @@ class WalkingController:
         t = measurement.time_s
         dt = self.settings.control_period_s
         if self.estimator is not None:
-            measurement = self.estimator.update(measurement)
+            measurement = self.estimator.update(measurement, self.qp.com_m, self.plan.zmp(t) - self.plan.zmp(t - dt))
         if self.mpc is not None:
             if self._tick % self._ticks_per_mpc == 0:
                 start = time.perf_counter()
