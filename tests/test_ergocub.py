@@ -233,7 +233,7 @@ def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedP
     ],
 )
 def test_cli_exits_2_with_one_line_for_a_missing_model(extra, message):
-    proc = _cli("evaluate", "--robot", "ergocub", "--default", *extra)
+    proc = _cli("evaluate", "default", "--robot", "ergocub", *extra)
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
@@ -241,7 +241,7 @@ def test_cli_exits_2_with_one_line_for_a_missing_model(extra, message):
 
 @needs_model
 def test_cli_evaluates_ergocub():
-    proc = _cli("evaluate", "--robot", "ergocub", "--robot-model", str(URDF), "--default", "--duration", "2", "--json")
+    proc = _cli("evaluate", "--robot", "ergocub", "--robot-model", str(URDF), "--duration", "2", "--json")
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
     assert out["robot"] == "ergocub" and out["success"] is True and out["walked_time_s"] == 2.0

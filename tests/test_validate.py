@@ -126,8 +126,8 @@ def test_bad_input_exits_2(args, message):
 
 def test_gains_file_argument(tmp_path, icub):
     path = Gains.default().save(tmp_path / "mine.yaml")
-    from walktune.cli.validate import resolve_gains_arg
+    from walktune.cli._options import resolve_gains
 
-    label, gains = resolve_gains_arg(str(path))
+    label, gains = resolve_gains(str(path))
     assert label == "mine" and gains == Gains.default()
-    assert resolve_gains_arg("default")[0] == "default"
+    assert resolve_gains("default")[0] == "default"

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import InvalidGainsError
+from walktune.files import parse_json, parse_yaml, read_text_file
 
 
 @dataclass(frozen=True)
@@ -54,10 +55,13 @@ UPPER_BOUNDS = np.array([s.upper for s in GAIN_SPECS])
 
 
 def _check_value(spec: GainSpec, value: float) -> float:
+    # A bool or a quoted number is a mistake in the file, not a gain: float() would accept both.
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidGainsError(f"gain {spec.name!r} must be a number, got {value!r}")
     try:
         value = float(value)
-    except (TypeError, ValueError):
-        raise InvalidGainsError(f"gain {spec.name!r} must be a number, got {value!r}") from None
+    except OverflowError:  # an integer beyond any float
+        value = math.inf if value > 0 else -math.inf
     if not math.isfinite(value):
         raise InvalidGainsError(f"gain {spec.name!r} is {value}; it must be finite, in [{spec.lower}, {spec.upper}]")
     if not spec.lower <= value <= spec.upper:
@@ -115,7 +119,7 @@ class Gains:
         if not isinstance(data, dict):
             raise InvalidGainsError(f"gains must be a mapping of the {N_GAINS} gain names to numbers")
         data = data.get("gains", data) if isinstance(data.get("gains"), dict) else data
-        unknown = sorted(set(data) - set(GAIN_NAMES))
+        unknown = sorted(set(map(str, data)) - set(GAIN_NAMES))
         missing = [n for n in GAIN_NAMES if n not in data]
         if unknown:
             raise InvalidGainsError(f"unknown gain name(s) {unknown}; valid names: {', '.join(GAIN_NAMES)}")
@@ -148,20 +152,15 @@ class Gains:
 
     @classmethod
     def load(cls, path: str | Path) -> Gains:
+        """Read a YAML (``.yaml``/``.yml``) or JSON gains file: ``{gains: {name: value}}`` or the
+        mapping alone; every gain must be a number (not a quoted one) within its bounds."""
         path = Path(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise InvalidGainsError(f"cannot read gains file {str(path)!r}: {exc.strerror or exc}") from None
-        try:
-            if path.suffix.lower() in (".yaml", ".yml"):
-                import yaml
-
-                data = yaml.safe_load(text)
-            else:
-                data = json.loads(text)
-        except Exception as exc:  # noqa: BLE001 - any parse error is a user error
-            raise InvalidGainsError(f"gains file {str(path)!r} is not valid {path.suffix[1:] or 'JSON'}: {exc}") from None
+        text = read_text_file(path, "gains file", InvalidGainsError)
+        origin = f"gains file {str(path)!r}"
+        if path.suffix.lower() in (".yaml", ".yml"):
+            data = parse_yaml(text, origin, InvalidGainsError)
+        else:
+            data = parse_json(text, origin, InvalidGainsError)
         return cls.from_dict(data)
 
     # --- factories ---------------------------------------------------------------------------

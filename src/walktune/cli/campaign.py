@@ -10,6 +10,7 @@ from typing import Any, Optional
 
 import typer
 
+from walktune.cli._options import check_executor, check_output_folder, check_walk
 from walktune.cli.main import StopFlag as _StopFlag
 from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
@@ -64,10 +65,12 @@ def campaign(
             requested["preset"] = preset
     else:
         settings = CampaignSettings.from_preset(preset, **explicit)
+        check_walk(settings.trajectory, settings.duration_s, settings.robot, None, settings.problem)
         requested = None
+    check_executor(executor, workers, address)
+    check_output_folder(out, "--out")
 
-    flag = _StopFlag()
-    previous = {s: signal.signal(s, flag.handle) for s in (signal.SIGINT, signal.SIGTERM)}
+    flag = _StopFlag().install()
     display = _CampaignDisplay()
     try:
         result = run_campaign(
@@ -76,8 +79,7 @@ def campaign(
         )
     finally:
         display.stop()
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        flag.restore()
 
     walked = sum(s.best_success for s in result.studies)
     typer.echo(

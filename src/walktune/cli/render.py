@@ -13,50 +13,65 @@ from typing import Optional
 
 import typer
 
+from walktune.cli._options import (
+    DurationOption,
+    GainsArgument,
+    JsonOption,
+    RobotModelOption,
+    RobotOption,
+    TrajectoryOption,
+    check_count,
+    check_duration,
+    check_output,
+    check_robot,
+    check_seed,
+    parse_perturb,
+    resolve_gains,
+)
 from walktune.cli.main import app, fail, handles_errors
 
 
 @app.command()
 @handles_errors
 def render(
-    gains_arg: str = typer.Argument(..., metavar="GAINS", help="Gains YAML/JSON file, or the word 'default'."),
+    gains_arg: GainsArgument,
     out: Path = typer.Option(..., "--out", help="walk.mp4, walk.gif, or frame.png (a still)."),
-    trajectory: str = typer.Option("forward", "--trajectory", help="Trajectory name or YAML file."),
-    duration: Optional[float] = typer.Option(None, "--duration", help="Simulated seconds (default: the trajectory's)."),
-    fps: int = typer.Option(30, "--fps", help="Frames per second of the video."),
-    width: int = typer.Option(640, "--width", help="Frame width in pixels."),
-    height: int = typer.Option(360, "--height", help="Frame height in pixels."),
-    speed: float = typer.Option(1.0, "--speed", help="Playback speed (2: twice real time, half the frames)."),
+    trajectory: TrajectoryOption = "forward",
+    duration: DurationOption = None,
+    fps: int = typer.Option(30, "--fps", min=1, max=240, help="Frames per second of the video."),
+    width: int = typer.Option(640, "--width", min=16, max=4096, help="Frame width in pixels."),
+    height: int = typer.Option(360, "--height", min=16, max=4096, help="Frame height in pixels."),
+    speed: float = typer.Option(1.0, "--speed", min=0.01, max=100.0, help="Playback speed (2: twice real time, half the frames)."),
     at_time: Optional[float] = typer.Option(None, "--time", help="Time of the still (.png), s; default: mid-walk."),
     perturb: str = typer.Option("none", "--perturb", help="Render a perturbed trial (spec as in validate)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the perturbation (as validate --seed)."),
     trial: int = typer.Option(0, "--trial", help="Which trial of validate's combined group to replay."),
-    robot: str = typer.Option("icub", "--robot", help="Robot profile name or profile YAML."),
-    robot_model: Optional[str] = typer.Option(None, "--robot-model", envvar="WALKTUNE_ROBOT_MODEL",
-                                              help="Model path for robots not shipped on PyPI (ergoCub)."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    robot: RobotOption = "icub",
+    robot_model: RobotModelOption = None,
+    as_json: JsonOption = False,
 ) -> None:
     """Render a walk: a camera follows the robot; MP4/GIF for the whole walk, PNG for one frame."""
     from walktune.rendering import STILL_SUFFIXES, VIDEO_SUFFIXES, ensure_offscreen_gl
 
     if out.suffix.lower() not in VIDEO_SUFFIXES + STILL_SUFFIXES:
         fail(f"--out must end with .mp4, .gif or .png, got {out.name!r}")
-    if duration is not None and not 0 < duration <= 600:
-        fail(f"--duration must be in (0, 600] s, got {duration}")
-    if seed < 0 or trial < 0:
-        fail("--seed and --trial must be >= 0")
+    check_seed(seed)
+    check_count("--trial", trial, 0, 10_000)
     if at_time is not None and out.suffix.lower() != ".png":
         fail("--time is for a still (--out frame.png)")
-    ensure_offscreen_gl()
-
     from walktune import load_robot, load_trajectory
-    from walktune.cli.validate import resolve_gains_arg
     from walktune.rendering import render_walk
-    from walktune.simulation.perturbations import Perturbation, PerturbationSpec, trial_seed
+    from walktune.simulation.perturbations import Perturbation, trial_seed
 
-    spec = PerturbationSpec.parse(perturb)
-    label, gains = resolve_gains_arg(gains_arg)
+    spec = parse_perturb(perturb)
+    label, gains = resolve_gains(gains_arg)
     traj = load_trajectory(trajectory)
+    duration = check_duration(duration, traj, scored=False)
+    if at_time is not None and not 0 <= at_time <= duration:
+        fail(f"--time must be within the walk, [0, {duration:g}] s, got {at_time:g}")
+    check_robot(robot, robot_model)
+    check_output(out, "--out")
+    ensure_offscreen_gl()
     model = load_robot(robot, robot_model)
     perturbation = None
     if not spec.is_nominal:

@@ -9,6 +9,7 @@ from typing import Any, Optional
 
 import typer
 
+from walktune.cli._options import check_executor, check_output, check_walk, parse_perturb
 from walktune.cli.main import StopFlag as _StopFlag
 from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
@@ -118,17 +119,22 @@ def tune(
     if problem != "walk":
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
 
+    check_executor(executor, workers, address)
+    if robust_perturb is not None:
+        parse_perturb(robust_perturb, "--robust-perturb")
     if resume:
         if path is None:
             raise ConfigurationError("--resume needs the study file: walktune tune --resume STUDY")
         settings = None
     else:
-        settings = StudySettings(**explicit)
+        settings = StudySettings(**explicit).resolved()
+        check_walk(settings.trajectory, settings.duration_s, settings.robot, settings.robot_model, settings.problem)
         if path is None:
             path = _default_study_path(settings.algorithm, settings.objective, settings.seed)
+        check_output(path, "--study")
+    check_output(out or Path(str(path) + ".best.yaml"), "--out")
 
-    flag = _StopFlag()
-    previous = {s: signal.signal(s, flag.handle) for s in (signal.SIGINT, signal.SIGTERM)}
+    flag = _StopFlag().install()
     display = _ProgressDisplay()
     try:
         result = run_study(
@@ -142,8 +148,7 @@ def tune(
         raise typer.Exit(code=130) from None
     finally:
         display.stop()
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
+        flag.restore()
 
     typer.echo(f"study: {result.path} ({result.done}/{result.budget} evaluations, {result.status})")
     if result.best is not None:

@@ -8,24 +8,30 @@ same seed, so the per-kind rates attribute the combined one. See walktune.simula
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any, Optional
 
 import typer
 
+from walktune.cli._options import (
+    DurationOption,
+    GainsArgument,
+    JsonOption,
+    RobotModelOption,
+    RobotOption,
+    check_count,
+    check_duration,
+    check_output,
+    check_robot,
+    check_seed,
+    check_workers,
+    parse_perturb,
+    resolve_gains,
+)
 from walktune.cli.main import app, fail, handles_errors
 
-GAINS_HELP = "Gains YAML/JSON file, or the word 'default'."
-
-
-def resolve_gains_arg(text: str) -> tuple[str, Any]:
-    """(label, Gains) of a GAINS argument: 'default' or a gains file."""
-    from walktune.gains import Gains
-
-    if text.strip().lower() == "default":
-        return "default", Gains.default()
-    path = Path(text)
-    return path.stem, Gains.load(path)
+MAX_TRIALS = 10_000
 
 
 def parse_zoom(text: str) -> tuple[float, float]:
@@ -33,23 +39,15 @@ def parse_zoom(text: str) -> tuple[float, float]:
         start, stop = (float(v) for v in text.split(","))
     except ValueError:
         fail(f"--zoom must be START,END in seconds, e.g. 6,11; got {text!r}")
-    if not (0 <= start < stop):
+    if not (0 <= start < stop < math.inf):
         fail(f"--zoom must have 0 <= START < END, got {text!r}")
     return start, stop
 
 
 def _check_counts(trials: int, seed: int, workers: int) -> None:
-    if trials < 1:
-        fail(f"--trials must be >= 1, got {trials}")
-    if seed < 0:
-        fail(f"--seed must be >= 0, got {seed}")
-    if workers < 1:
-        fail(f"--workers must be >= 1, got {workers}")
-
-
-def _check_duration(duration: Optional[float]) -> None:
-    if duration is not None and not 0 < duration <= 600:
-        fail(f"--duration must be in (0, 600] s, got {duration}")
+    check_count("--trials", trials, 1, MAX_TRIALS)
+    check_seed(seed)
+    check_workers(workers)
 
 
 def _plot(runs: list, path: Path, zoom: tuple[float, float], title: str, include_falls: bool,
@@ -66,32 +64,33 @@ def _plot(runs: list, path: Path, zoom: tuple[float, float], title: str, include
 @app.command()
 @handles_errors
 def validate(
-    gains_arg: str = typer.Argument(..., metavar="GAINS", help=GAINS_HELP),
+    gains_arg: GainsArgument,
     trajectory: str = typer.Option("curved", "--trajectory", help="Trajectory name or YAML file (held out: curved)."),
     perturb: str = typer.Option("mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40", "--perturb",
                                 help="Sizes: mass (relative), friction (relative), latency (s), noise (m), push (N); 'none' for nominal only."),
     trials: int = typer.Option(10, "--trials", help="Trials per kind of perturbation, and again with all kinds combined."),
     seed: int = typer.Option(0, "--seed", help="Seed of the random perturbations."),
-    robot: str = typer.Option("icub", "--robot", help="Robot profile name or profile YAML."),
-    robot_model: Optional[str] = typer.Option(None, "--robot-model", envvar="WALKTUNE_ROBOT_MODEL",
-                                              help="Model path for robots not shipped on PyPI (ergoCub)."),
-    duration: Optional[float] = typer.Option(None, "--duration", help="Simulated seconds (default: the trajectory's)."),
+    robot: RobotOption = "icub",
+    robot_model: RobotModelOption = None,
+    duration: DurationOption = None,
     combined_only: bool = typer.Option(False, "--combined-only", help="Skip the per-kind trials."),
     workers: int = typer.Option(1, "--workers", help="Parallel episode processes."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Also write a Fig.-5 tracking plot (PNG + SVG) of the complete runs."),
     zoom: str = typer.Option("6,11", "--zoom", help="Zoomed window of the plot, START,END s."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    as_json: JsonOption = False,
 ) -> None:
     """Success rate overall and per kind of perturbation, walked time and torque."""
     from walktune import load_robot, load_trajectory
-    from walktune.simulation.perturbations import PerturbationSpec, validate as run_validation
+    from walktune.simulation.perturbations import validate as run_validation
 
     _check_counts(trials, seed, workers)
-    _check_duration(duration)
-    spec = PerturbationSpec.parse(perturb)
+    spec = parse_perturb(perturb)
     zoom_s = parse_zoom(zoom)
-    label, gains = resolve_gains_arg(gains_arg)
+    label, gains = resolve_gains(gains_arg)
     traj = load_trajectory(trajectory)
+    duration = check_duration(duration, traj)
+    check_robot(robot, robot_model)
+    check_output(plot, "--plot")
     model = load_robot(robot, robot_model)
 
     progress = None
@@ -150,9 +149,9 @@ def plot_tracking_command(
     perturb: str = typer.Option("none", "--perturb", help="Also run --trials perturbed episodes per gain set (spec as in validate)."),
     trials: int = typer.Option(0, "--trials", help="Perturbed runs per gain set (with --perturb)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the perturbations."),
-    robot: str = typer.Option("icub", "--robot", help="Robot profile name or profile YAML."),
-    robot_model: Optional[str] = typer.Option(None, "--robot-model", envvar="WALKTUNE_ROBOT_MODEL"),
-    duration: Optional[float] = typer.Option(None, "--duration", help="Simulated seconds (default: the trajectory's)."),
+    robot: RobotOption = "icub",
+    robot_model: RobotModelOption = None,
+    duration: DurationOption = None,
     zoom: str = typer.Option("6,11", "--zoom", help="Zoomed window, START,END s."),
     include_falls: bool = typer.Option(False, "--include-falls", help="Also average runs that fell (they stop counting when they fall)."),
     title: Optional[str] = typer.Option(None, "--title", help="Figure title (default: the gain sets and trajectory)."),
@@ -162,17 +161,18 @@ def plot_tracking_command(
     mean +/- std over the gain sets (and their perturbed runs), full run and zoom."""
     from walktune import load_robot, load_trajectory
     from walktune.reports.tracking import collect_runs
-    from walktune.simulation.perturbations import PerturbationSpec
 
-    if trials < 0 or seed < 0:
-        fail("--trials and --seed must be >= 0")
-    _check_duration(duration)
-    spec = PerturbationSpec.parse(perturb)
+    check_count("--trials", trials, 0, MAX_TRIALS)
+    check_seed(seed)
+    spec = parse_perturb(perturb)
     if trials and spec.is_nominal:
         fail("--trials needs --perturb SPEC")
     zoom_s = parse_zoom(zoom)
-    gain_sets = [resolve_gains_arg(g) for g in gains_args]
+    gain_sets = [resolve_gains(g) for g in gains_args]
     traj = load_trajectory(trajectory)
+    duration = check_duration(duration, traj, scored=False)
+    check_robot(robot, robot_model)
+    check_output(out, "--out")
     model = load_robot(robot, robot_model)
     runs = collect_runs(model, gain_sets, traj, duration, spec if trials else None, trials, seed)
     title = title or (f"{len(gain_sets)} gain set{'s' if len(gain_sets) > 1 else ''}, {traj.name}"

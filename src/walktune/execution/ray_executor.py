@@ -105,7 +105,7 @@ def start_local_ray(ray: Any, n_cpus: int) -> None:
         )
 
 
-def _gcs_host(address: str) -> str | None:
+def check_address(address: str) -> str | None:
     """The host of a ``HOST:PORT`` address (None for ``auto`` and ``ray://``), checked reachable:
     Ray itself retries an unreachable address for minutes."""
     if address == "auto" or address.startswith("ray://"):
@@ -128,7 +128,7 @@ def join_ray(ray: Any, address: str) -> None:
     with RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0) is joined in Ray's single-machine mode, else Ray
     would rewrite 127.0.0.1 into the machine's routable IP, where that cluster does not listen.
     """
-    host = _gcs_host(address)
+    host = check_address(address)
     local = host in ("localhost", "::1", LOOPBACK)
     try:
         with _single_machine(ray) if local else contextlib.nullcontext():

@@ -76,6 +76,33 @@ class SearchSpace:
         return f"SearchSpace({', '.join(changed)})"
 
 
+# Limits that keep a typo from exhausting memory before the first walk: optimisers hold their
+# population (popsize x 14 floats, several copies) and their history (one record per evaluation).
+# The paper's experiment is population 100 and 30 000 evaluations.
+MAX_POPSIZE = 10_000
+MAX_BUDGET = 1_000_000
+
+
+def check_option_types(name: str, options: dict[str, Any], defaults: dict[str, Any]) -> None:
+    """Each option has the type of its default: a number for a number (finite, not a bool), a
+    whole number for a whole number, a bool for a bool, text for text; a None default takes a
+    whole number. ``sigma0=abc`` is refused here, not deep in the library."""
+    for key, value in options.items():
+        default = defaults[key]
+        if isinstance(default, bool):
+            ok, wanted = isinstance(value, bool), "true or false"
+        elif isinstance(default, int) or default is None:
+            ok = (isinstance(value, int) and not isinstance(value, bool)) or (default is None and value is None)
+            wanted = "a whole number"
+        elif isinstance(default, float):
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            wanted = "a finite number"
+        else:
+            ok, wanted = isinstance(value, type(default)), type(default).__name__
+        if not ok:
+            raise ConfigurationError(f"{name}: option {key} must be {wanted}, got {value!r}")
+
+
 @dataclass(frozen=True)
 class OptimiserSettings:
     """What an optimiser needs to be rebuilt exactly: same settings and seed ask the same points.
@@ -97,8 +124,11 @@ class OptimiserSettings:
     def __post_init__(self) -> None:
         if isinstance(self.budget, bool) or not isinstance(self.budget, (int, np.integer)) or self.budget <= 0:
             raise ConfigurationError(f"budget must be a positive number of evaluations, got {self.budget!r}")
-        if self.popsize is not None and (not isinstance(self.popsize, (int, np.integer)) or self.popsize < 2):
-            raise ConfigurationError(f"popsize must be an integer >= 2, got {self.popsize!r}")
+        if self.budget > MAX_BUDGET:
+            raise ConfigurationError(f"budget must be at most {MAX_BUDGET:,} evaluations, got {self.budget:,}")
+        if self.popsize is not None and (isinstance(self.popsize, bool) or not isinstance(self.popsize, (int, np.integer))
+                                         or not 2 <= self.popsize <= MAX_POPSIZE):
+            raise ConfigurationError(f"popsize must be an integer in [2, {MAX_POPSIZE:,}], got {self.popsize!r}")
         if not isinstance(self.seed, (int, np.integer)) or not 0 <= self.seed < 2**32:
             raise ConfigurationError(f"seed must be an integer in [0, 2**32), got {self.seed!r}")
 
@@ -139,6 +169,7 @@ class Optimiser(abc.ABC):
         if unknown:
             valid = ", ".join(sorted(self.default_options)) or "none"
             raise ConfigurationError(f"unknown option(s) {unknown} for {self.name!r}; valid options: {valid}")
+        check_option_types(self.name, settings.options, self.default_options)
         self.settings = settings
         self.popsize = int(settings.popsize if settings.popsize is not None else self.default_popsize)
         self.options = {**self.default_options, **settings.options}

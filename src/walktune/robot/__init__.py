@@ -6,9 +6,11 @@ import os
 from functools import lru_cache
 from pathlib import Path
 
+from walktune.errors import RobotModelError
 from walktune.robot.builder import GRAVITY_MPS2, build_robot
 from walktune.robot.model import Robot
 from walktune.robot.profile import RobotProfile, builtin_profile_names, load_builtin_profile
+from walktune.robot.urdf_source import resolve_urdf_path
 
 DEFAULT_ROBOT = "icub"
 
@@ -24,17 +26,34 @@ def load_robot(name: str = DEFAULT_ROBOT, model_path: str | Path | None = None, 
 
     ``model_path`` is the model of a robot walktune does not ship (ergoCub); without it, the
     profile's environment variable (``WALKTUNE_ERGOCUB_MODEL``) is read. Robots shipped on PyPI
-    (iCub) ignore it. Built robots are cached per process by profile, absolute path and visuals.
+    (iCub) refuse one (silently ignoring it would build another robot than the one asked for). Built robots are cached per process by profile, absolute path and visuals.
     """
     name = str(name)
-    profile = _profile(name)
-    if profile.source.get("kind") == "icub-models":
-        model_path = None
-    elif model_path is None and profile.source.get("env_var"):
-        model_path = os.environ.get(profile.source["env_var"]) or None
+    profile, model_path = _source(name, model_path)
     if model_path is not None and str(model_path).strip():
         model_path = str(Path(model_path).expanduser().resolve())
     return _load_robot_cached(name, model_path, bool(visual))
+
+
+def _source(name: str, model_path: str | Path | None) -> tuple[RobotProfile, str | Path | None]:
+    """The profile and the model path it will be built from (given, or the profile's variable)."""
+    profile = _profile(name)
+    if profile.source.get("kind") == "icub-models":
+        if model_path is not None:
+            raise RobotModelError(
+                f"robot {profile.name!r} is built from the PyPI package icub-models: --robot-model is for a "
+                "robot walktune does not ship (ergocub)")
+        return profile, None
+    if model_path is None and profile.source.get("env_var"):
+        model_path = os.environ.get(profile.source["env_var"]) or None
+    return profile, model_path
+
+
+def check_robot_source(name: str = DEFAULT_ROBOT, model_path: str | Path | None = None) -> None:
+    """Raise RobotModelError if ``load_robot(name, model_path)`` cannot find its profile or
+    model file (checked in milliseconds, before a command starts any work)."""
+    profile, model_path = _source(str(name), model_path)
+    resolve_urdf_path(profile, model_path)
 
 
 @lru_cache(maxsize=8)
@@ -42,4 +61,4 @@ def _load_robot_cached(name: str, model_path: str | None, visual: bool) -> Robot
     return build_robot(_profile(name), model_path, visual)
 
 
-__all__ = ["Robot", "RobotProfile", "load_robot", "builtin_profile_names", "GRAVITY_MPS2", "DEFAULT_ROBOT"]
+__all__ = ["Robot", "RobotProfile", "check_robot_source", "load_robot", "builtin_profile_names", "GRAVITY_MPS2", "DEFAULT_ROBOT"]

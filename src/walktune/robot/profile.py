@@ -13,6 +13,7 @@ from typing import Any
 import yaml
 
 from walktune.errors import RobotModelError
+from walktune.files import parse_yaml, read_text_file
 
 
 @dataclass(frozen=True)
@@ -69,6 +70,7 @@ class RobotProfile:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], origin: str = "<dict>") -> RobotProfile:
+        _check_shape(data, origin)
         try:
             feet = data["feet"]
             stance = data["stance"]
@@ -120,11 +122,38 @@ class RobotProfile:
     @classmethod
     def load(cls, path: str | Path) -> RobotProfile:
         path = Path(path)
-        try:
-            data = yaml.safe_load(path.read_text())
-        except OSError as exc:
-            raise RobotModelError(f"cannot read robot profile {str(path)!r}: {exc.strerror}") from None
-        return cls.from_dict(data, origin=str(path))
+        text = read_text_file(path, "robot profile", RobotModelError)
+        return cls.from_dict(parse_yaml(text, f"robot profile {str(path)!r}", RobotModelError), origin=str(path))
+
+
+_TEXT_KEYS = ("name", "base_link", "torso_frame")
+_MAPPING_KEYS = ("source", "feet", "stance")
+
+
+def _check_shape(data: Any, origin: str) -> None:
+    """The keys whose wrong type would otherwise pass str()/tuple() and fail deep in the builder."""
+    def bad(rule: str) -> RobotModelError:
+        return RobotModelError(f"robot profile {origin}: {rule}")
+
+    if not isinstance(data, dict):
+        raise bad("expected a mapping of profile keys")
+    for key in _TEXT_KEYS:
+        if key in data and not (isinstance(data[key], str) and data[key].strip()):
+            raise bad(f"{key} must be a non-empty name, got {data[key]!r}")
+    for key in _MAPPING_KEYS:
+        if key in data and not isinstance(data[key], dict):
+            raise bad(f"{key} must be a mapping, got {data[key]!r}")
+    joints = data.get("controlled_joints")
+    if joints is not None and not (isinstance(joints, list) and joints and all(isinstance(j, str) for j in joints)):
+        raise bad(f"controlled_joints must be a non-empty list of joint names, got {joints!r}")
+    groups = data.get("actuator_groups")
+    if groups is not None and not (isinstance(groups, list) and groups and all(
+            isinstance(g, dict) and isinstance(g.get("joints"), list) and all(isinstance(j, str) for j in g["joints"])
+            for g in groups)):
+        raise bad("actuator_groups must be a non-empty list of {joints: [names], kp, kv, effort_limit_nm}")
+    feet = data.get("feet")
+    if isinstance(feet, dict) and not all(isinstance(feet.get(side), dict) for side in ("left", "right")):
+        raise bad("feet must have a left and a right mapping")
 
 
 def builtin_profile_names() -> list[str]:

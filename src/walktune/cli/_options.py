@@ -1,0 +1,152 @@
+"""Options shared by the commands, spelled once, and the checks every command makes before work.
+
+One gains argument on every command: ``GAINS`` is ``default`` (the hand-picked set),
+``random:SEED`` (uniform in the Table I box) or a YAML/JSON gains file. Checks of user paths,
+durations and counts live here so that each command refuses bad input before it simulates or
+writes anything.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Annotated, Any, Optional
+
+import typer
+
+from walktune.errors import ConfigurationError, InvalidGainsError
+
+GAINS_HELP = "Gains: 'default', 'random:SEED' (uniform in the Table I box) or a YAML/JSON gains file."
+MAX_SEED = 2**32 - 1  # numpy's legacy seeds (pygad, pycma) take 32 bits
+MAX_WORKERS = 256
+
+GainsArgument = Annotated[str, typer.Argument(metavar="GAINS", help=GAINS_HELP)]
+RobotOption = Annotated[str, typer.Option("--robot", help="Robot profile name (icub, ergocub) or profile YAML.")]
+RobotModelOption = Annotated[Optional[str], typer.Option(
+    "--robot-model", help="Model of a robot walktune does not ship (ergoCub: its URDF or folder; "
+                          "or set WALKTUNE_ERGOCUB_MODEL).")]
+TrajectoryOption = Annotated[str, typer.Option("--trajectory", help="Trajectory name or YAML file.")]
+DurationOption = Annotated[Optional[float], typer.Option(
+    "--duration", help="Simulated seconds (default: the trajectory's, 20 s).")]
+JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
+
+
+def resolve_gains(text: str) -> tuple[str, Any]:
+    """(label, Gains) of a GAINS argument."""
+    from walktune.gains import Gains
+
+    word = text.strip()
+    if word.lower() == "default":
+        return "default", Gains.default()
+    if word.lower().startswith("random:"):
+        seed_text = word.split(":", 1)[1].strip()
+        if not seed_text.isdigit() or int(seed_text) > MAX_SEED:
+            raise InvalidGainsError(f"GAINS random:SEED needs a seed in [0, {MAX_SEED}], got {text!r}")
+        return f"random-{int(seed_text)}", Gains.random(int(seed_text))
+    if not word:
+        raise InvalidGainsError("GAINS is empty: give 'default', 'random:SEED' or a gains file")
+    path = Path(text)
+    return path.stem, Gains.load(path)
+
+
+def check_count(name: str, value: int | None, low: int, high: int | None = None) -> None:
+    """A count option (trials, workers, seed...) within [low, high]."""
+    if value is None:
+        return
+    if value < low or (high is not None and value > high):
+        bounds = f">= {low}" if high is None else f"in [{low}, {high}]"
+        raise ConfigurationError(f"{name} must be {bounds}, got {value}")
+
+
+def check_workers(workers: int | None) -> None:
+    check_count("--workers", workers, 1, MAX_WORKERS)
+
+
+def check_seed(seed: int | None) -> None:
+    check_count("--seed", seed, 0, MAX_SEED)
+
+
+def check_duration(duration: float | None, trajectory: Any, scored: bool = True) -> float:
+    """The walk's duration in s (``None``: the trajectory's); see ``walk_duration_s``."""
+    from walktune.planning.trajectory import walk_duration_s
+
+    return walk_duration_s(trajectory, duration, scored=scored)
+
+
+def check_robot(robot: str, robot_model: str | None) -> None:
+    """The profile exists and its model can be found, without building it (milliseconds)."""
+    from walktune.robot import check_robot_source
+
+    check_robot_source(robot, robot_model)
+
+
+def check_output(path: Path | None, what: str) -> None:
+    """An output file can be written, checked before any work (an hour-long run then failing to
+    save its result loses the result): it is not a folder, and the nearest existing folder above
+    it takes a new file (probed with a temporary file, removed at once: permission bits do not
+    tell, for root or on a read-only mount)."""
+    if path is None:
+        return
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigurationError(f"{what} {str(path)!r} is a folder, not a file")
+    existing = path.parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ConfigurationError(f"cannot write {what} {str(path)!r}: {str(existing)!r} is not a folder")
+    try:
+        descriptor, probe = tempfile.mkstemp(prefix=".walktune-probe-", dir=existing)
+    except OSError as exc:
+        raise ConfigurationError(f"cannot write {what} {str(path)!r}: {exc.strerror or exc}") from None
+    os.close(descriptor)
+    os.unlink(probe)
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ConfigurationError(f"cannot write {what} {str(path)!r}: permission denied")
+
+
+def check_output_folder(path: Path | None, what: str) -> None:
+    """An output folder exists and is writable, or can be made."""
+    if path is None:
+        return
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigurationError(f"{what} {str(path)!r} is a file, not a folder")
+    check_output(path / "probe", what)
+
+
+def parse_perturb(text: str, option: str = "--perturb") -> Any:
+    """A perturbation spec; an empty one given on the command line is refused (an unset shell
+    variable, most likely), where the API reads it as nominal: say 'none' for that."""
+    from walktune.simulation.perturbations import PerturbationSpec
+
+    if not text.strip():
+        raise ConfigurationError(f"{option} is empty: give KEY=VALUE pairs such as 'mass=0.1,push=40', or 'none'")
+    return PerturbationSpec.parse(text)
+
+
+def check_walk(trajectory: str, duration_s: float | None, robot: str, robot_model: str | None,
+               problem: str = "walk") -> None:
+    """A study's walk can be simulated: trajectory, duration and robot (before its file is made)."""
+    from walktune import load_trajectory
+
+    spec = load_trajectory(trajectory)
+    check_duration(duration_s, spec)
+    if problem == "walk":
+        check_robot(robot, robot_model)
+
+
+def check_executor(executor: str, workers: int | None, address: str | None) -> None:
+    """The executor exists, its worker count is sane and a Ray address is reachable."""
+    from walktune.execution import EXECUTORS
+
+    if executor not in EXECUTORS:
+        raise ConfigurationError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
+    check_workers(workers)
+    if address is not None:
+        if executor != "ray":
+            raise ConfigurationError(f"--address is for the ray executor, not {executor!r}")
+        from walktune.execution.ray_executor import check_address
+
+        check_address(address)

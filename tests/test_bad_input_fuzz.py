@@ -1,0 +1,390 @@
+"""Fuzz: hundreds of generated bad inputs over every command and every file type, in-process.
+
+Each case is a command line that must be refused: exit code 2, exactly one line on stderr
+("walktune: error: ..."), no traceback, within a few seconds (no hang), and no file written
+(the cases' output folder is unchanged). Files are generated from valid ones by mutation (every
+field of a gains file, a trajectory or a robot profile given the wrong type or an impossible
+value; non-UTF-8, truncated, empty, nested, oversized files; study files truncated, overwritten
+or emptied; campaign manifests broken), options by giving each a value it must refuse.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import traceback
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+import yaml
+
+from walktune.cli.main import app
+from walktune.gains import DEFAULT_GAINS, GAIN_NAMES
+
+CASE_TIMEOUT_S = 10.0
+NOT_UTF8 = [b"k_zmp: 0.9 # caf\xe9\n", b"\xff\xfe\x00g\x00a\x00", b"\x80" * 64]
+WRONG_VALUES = [True, "0.9", None, [], {}, float("nan"), float("inf"), -1e9, 1e9, 10**400]
+NUMBER_WORDS = ["", "abc", "nan", "inf", "-inf", "1e999", "0x10"]
+UNWRITABLE = "/proc/walktune-nope/out"  # a folder that cannot be made, even by root
+
+
+class CaseTimeout(BaseException):
+    """Raised by the alarm: a case ran past CASE_TIMEOUT_S (a hang, or work that started)."""
+
+
+@dataclass
+class Outcome:
+    code: object
+    stdout: str
+    stderr: str
+
+
+def run_cli(argv: list[str]) -> Outcome:
+    out, err = io.StringIO(), io.StringIO()
+
+    def alarm(signum: int, frame: object) -> None:
+        raise CaseTimeout
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, CASE_TIMEOUT_S)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code: object = app(argv, prog_name="walktune", standalone_mode=False)
+    except CaseTimeout:
+        code = "timeout"
+    except BaseException as exc:  # noqa: BLE001 - a case that escapes the CLI is a failure
+        code = f"raised {type(exc).__name__}"
+        err.write(traceback.format_exc())
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    return Outcome(code, out.getvalue(), err.getvalue())
+
+
+# --- files -------------------------------------------------------------------------------------
+def dump(value: object, suffix: str) -> bytes:
+    if suffix == ".json":
+        return json.dumps(value).encode()
+    return yaml.safe_dump(value, sort_keys=False).encode()
+
+
+def broken_texts() -> list[bytes]:
+    """Contents that are no valid file of any kind."""
+    return [b"", b"   \n", b"[]", b"- 1\n- 2\n", b"42", b"just text", b": : :\n", b"{unclosed: [1, 2",
+            b"[" * 3000, b"a: &a [*a]\n", b"!!python/object/apply:os.system ['touch /tmp/walktune-pwned']\n",
+            b"x" * (1 << 21), *NOT_UTF8]
+
+
+def gains_files() -> Iterator[tuple[str, bytes]]:
+    for suffix in (".yaml", ".json"):
+        for index, content in enumerate(broken_texts()):
+            yield f"broken{index}{suffix}", content
+        for name in GAIN_NAMES:
+            for index, value in enumerate(WRONG_VALUES):
+                if suffix == ".json" and isinstance(value, float) and value != value:
+                    continue
+                yield f"{name}-{index}{suffix}", dump({"gains": DEFAULT_GAINS | {name: value}}, ".yaml" if index == 9 else suffix)
+        yield f"missing{suffix}", dump({k: v for k, v in DEFAULT_GAINS.items() if k != "k_zmp"}, suffix)
+        yield f"unknown{suffix}", dump(DEFAULT_GAINS | {"k_zmpp": 0.9}, suffix)
+        yield f"nested{suffix}", dump({"gains": list(DEFAULT_GAINS.values())}, suffix)
+
+
+def trajectory_files() -> Iterator[tuple[str, bytes]]:
+    from importlib import resources
+
+    base = yaml.safe_load((resources.files("walktune.planning") / "trajectories" / "forward.yaml").read_text())
+    for index, content in enumerate(broken_texts()):
+        yield f"broken{index}.yaml", content
+    for field in base:
+        for index, value in enumerate([True, "1.0", None, [], {}, -1, float("nan"), 10**9]):
+            if field in ("name", "description") and index in (1, 5, 6, 7):
+                continue  # names are free text
+            yield f"{field}-{index}.yaml", dump(base | {field: value}, ".yaml")
+    yield "unknown.yaml", dump(base | {"speed": 1.0}, ".yaml")
+    yield "path-kind.yaml", dump(base | {"path": {"kind": "zigzag"}}, ".yaml")
+    yield "path-lateral.yaml", dump(base | {"path": {"kind": "parabola", "lateral_m": "far"}}, ".yaml")
+    yield "path-extra.yaml", dump(base | {"path": {"kind": "straight", "radius": 2}}, ".yaml")
+
+
+def profile_files() -> Iterator[tuple[str, bytes]]:
+    from importlib import resources
+
+    base = yaml.safe_load((resources.files("walktune.robot") / "profiles" / "icub.yaml").read_text())
+    for index, content in enumerate(broken_texts()):
+        if index in (0, 2, 3, 4, 5, 9, 14, 15):
+            yield f"broken{index}.yaml", content
+    for field in ("feet", "stance", "actuator_groups", "controlled_joints", "source", "base_link", "name"):
+        yield f"no-{field}.yaml", dump({k: v for k, v in base.items() if k != field}, ".yaml")
+        for index, value in enumerate([5, None, [], "x"]):
+            if field in ("name", "base_link") and value == "x":
+                continue  # a name; base_link 'x' is caught by the builder (slow)
+            yield f"{field}-{index}.yaml", dump(base | {field: value}, ".yaml")
+
+
+def write_all(folder: Path, files: Iterator[tuple[str, bytes]]) -> list[Path]:
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, content in files:
+        path = folder / name
+        path.write_bytes(content)
+        paths.append(path)
+    return paths
+
+
+def make_study(path: Path) -> None:
+    outcome = run_cli(["tune", "--problem", "synthetic", "--algo", "random", "--budget", "4", "--popsize", "2",
+                       "--executor", "serial", "--study", str(path), "--out", str(path) + ".best.yaml"])
+    assert outcome.code == 0, outcome.stderr
+
+
+def broken_studies(folder: Path, valid: Path) -> list[Path]:
+    """Copies of a valid study, each broken in one way."""
+    data = valid.read_bytes()
+    size = len(data)
+    contents = {
+        "empty": b"", "text": b"this is not a study " * 100, "header-only": data[:100],
+        **{f"truncated-{n}": data[: size * n // 8] for n in (1, 3, 5, 7)},
+        "header-flipped": bytes(b ^ 0xFF for b in data[:100]) + data[100:],
+    }
+    paths = write_all(folder, ((f"{name}.sqlite", content) for name, content in contents.items()))
+    edits = {
+        "no-evaluations": "DELETE FROM evaluations; DELETE FROM asks",
+        "settings-garbage": "UPDATE studies SET settings = 'not json'",
+        "settings-list": "UPDATE studies SET settings = '[1, 2]'",
+        "settings-types": "UPDATE studies SET settings = json_set(settings, '$.budget', 'many')",
+        "settings-algo": "UPDATE studies SET settings = json_set(settings, '$.algorithm', 'nope')",
+        "no-studies-row": "DELETE FROM studies",
+        "no-asks-table": "DROP TABLE asks",
+        "no-meta": "DROP TABLE meta",
+        "schema-99": "UPDATE meta SET value = '99' WHERE key = 'schema_version'",
+        "score-text": "UPDATE evaluations SET score = 'high'",
+        "score-inf": "UPDATE evaluations SET score = 1e999",
+        "gain-out-of-box": "UPDATE evaluations SET k_zmp = 1e300",
+        "unit-text": "UPDATE asks SET u_00 = 'x'",
+    }
+    for name, sql in edits.items():
+        path = folder / f"{name}.sqlite"
+        shutil.copyfile(valid, path)
+        db = sqlite3.connect(path)
+        db.executescript(sql)
+        db.commit()
+        db.close()
+        paths.append(path)
+    return paths
+
+
+def broken_campaigns(folder: Path, valid: Path) -> list[Path]:
+    manifest = json.loads((valid / "campaign.json").read_text())
+    variants: dict[str, bytes] = {f"broken{i}": c for i, c in enumerate(broken_texts()) if i not in (12,)}
+    for key in ("settings", "studies"):  # the rest (version, dates, status, sessions) is informative
+        for index, value in enumerate([None, "x", [], 10**9]):
+            variants[f"{key}-{index}"] = json.dumps(manifest | {key: value}).encode()
+        variants[f"no-{key}"] = json.dumps({k: v for k, v in manifest.items() if k != key}).encode()
+    paths = []
+    for name, content in variants.items():
+        copy = folder / name
+        shutil.copytree(valid, copy)
+        (copy / "campaign.json").write_bytes(content)
+        paths.append(copy)
+    return paths
+
+
+# --- cases -------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Fixtures:
+    root: Path
+    outputs: Path
+    gains: list[Path]
+    trajectories: list[Path]
+    profiles: list[Path]
+    studies: list[Path]
+    campaigns: list[Path]
+    valid_study: Path
+    valid_campaign: Path
+
+
+def option_cases(f: Fixtures) -> Iterator[list[str]]:
+    out = f.outputs
+    durations = [*NUMBER_WORDS, "0", "-1", "601", "0.001", "1.9"]
+    walk = ["--robot", "asimo"], ["--robot", ""], ["--robot", str(f.root / "nope.yaml")], \
+        ["--robot-model", "/nonexistent"], ["--robot-model", ""], \
+        ["--robot", "ergocub", "--robot-model", "/nonexistent"], \
+        ["--robot", "ergocub", "--robot-model", str(f.root)], \
+        ["--robot", "ergocub", "--robot-model", str(f.gains[0])], \
+        ["--trajectory", "moonwalk"], ["--trajectory", ""], ["--trajectory", str(f.root / "nope.yaml")], \
+        ["--nonsense"], ["extra", "args", "here"]
+    # evaluate
+    for duration in durations:
+        yield ["evaluate", "--duration", duration]
+    for args in walk:
+        yield ["evaluate", *args]
+    for word in ["", " ", "random", "random:", "random:-1", "random:abc", "random:1e3", "random:99999999999",
+                 "defaults", str(f.root / "nope.yaml"), str(f.root)]:
+        yield ["evaluate", word]
+    # tune
+    study = ["--study", str(out / "s.sqlite")]
+    tune_bad = [
+        ["--algo", ""], ["--algo", "nope"], ["--objective", "g3"], ["--objective", ""],
+        *[["--budget", v] for v in ["0", "-1", "abc", "1e3", "1000000000000"]],
+        *[["--popsize", v] for v in ["0", "1", "-5", "100000000", "abc"]],
+        ["--algo", "cma-ipop", "--popsize", "100000000"], ["--algo", "ga", "--popsize", "100000000"],
+        *[["--workers", v] for v in ["0", "-1", "100000", "abc"]],
+        ["--executor", "dask"], ["--executor", ""], ["--address", "auto"], ["--executor", "ray", "--address", "nonsense"],
+        ["--executor", "ray", "--address", "127.0.0.1:1"],
+        *[["--seed", v] for v in ["-1", "18446744073709551616", "abc"]],
+        *[["--duration", v] for v in durations],
+        *walk[:-2],
+        *[["--bound", v] for v in ["k_zmp", "k_zmp=", "k_zmp=0.6", "k_zmp=a:b", "k_zmp=0.9:0.6", "nope=0.6:0.9",
+                                   "k_zmp=nan:0.9", "k_zmp=0.6:inf", "=0.6:0.9"]],
+        *[["--algo", "cma-ipop", "--option", v] for v in ["sigma0", "=1", "sigma0=abc", "sigma0=true", "sigma0=[1, 2]",
+                                                          "sigma0=-1", "sigma0=nan", "sigma0=", "nosuch=1"]],
+        *[["--algo", "ga", "--option", v] for v in ["mutation_percent=abc", "elitism=-3", "elitism=1.5"]],
+        ["--preset", "fast"], ["--preset", ""],
+        ["--out", str(out)], ["--out", UNWRITABLE + ".yaml"],
+        ["--robust", "-1"], ["--robust", "abc"], ["--robust", "2", "--robust-perturb", ""],
+        ["--robust", "2", "--robust-perturb", "mass=abc"], ["--robust", "2", "--robust-perturb", "bogus=1"],
+        ["--problem", "nope"], ["--problem", "synthetic", "--synthetic-cost", "-1"],
+    ]
+    for args in tune_bad:
+        yield ["tune", "--executor", "serial", *study, *args] if "--executor" not in args else ["tune", *study, *args]
+    for target in [str(out), UNWRITABLE + ".sqlite", str(f.gains[0])]:
+        yield ["tune", "--executor", "serial", "--study", target]
+    yield ["tune", "--executor", "serial", str(out / "a.sqlite"), "--study", str(out / "b.sqlite")]
+    yield ["tune", "--resume"]
+    yield ["tune", "--resume", str(out / "missing.sqlite")]
+    yield ["tune", "--resume", str(f.valid_study), "--budget", "99"]
+    yield ["tune", "--resume", str(f.valid_study), "--out", UNWRITABLE + ".yaml"]
+    yield ["tune", "--executor", "serial", "--study", str(f.valid_study)]
+    for path in f.studies:
+        if path.stem != "no-evaluations":  # a study with nothing done yet resumes from its start
+            yield ["tune", "--resume", str(path), "--executor", "serial"]
+    # campaign
+    campaign_out = ["--out", str(out / "c")]
+    campaign_bad = [
+        ["--algos", ""], ["--algos", "ga,,de"], ["--algos", "nope"], ["--objectives", "g3"], ["--objectives", ""],
+        *[["--runs", v] for v in ["0", "-1", "abc"]], *[["--budget", v] for v in ["0", "-1", "1000000000000"]],
+        *[["--popsize", v] for v in ["0", "100000000"]], ["--seed", "-1"], ["--workers", "0"], ["--executor", "dask"],
+        *[["--duration", v] for v in ["0", "601", "nan", "0.001"]], ["--robot", "asimo"], ["--trajectory", "moonwalk"],
+        ["--preset", "fast"],
+    ]
+    for args in campaign_bad:
+        yield ["campaign", "--executor", "serial", *campaign_out, *args]
+    for target in [str(f.gains[0]), UNWRITABLE]:
+        yield ["campaign", "--executor", "serial", "--out", target]
+    yield ["campaign", "--resume", "--out", str(out / "missing")]
+    yield ["campaign", "--resume", "--out", str(f.root)]
+    for path in f.campaigns:
+        yield ["campaign", "--resume", "--executor", "serial", "--out", str(path)]
+    # report
+    yield ["report", str(out / "missing")]
+    yield ["report", str(f.gains[0])]
+    yield ["report", str(f.valid_campaign), "--out", str(f.gains[0])]
+    yield ["report", str(f.valid_campaign), "--out", UNWRITABLE]
+    for path in f.studies:
+        folder = path.with_suffix("")
+        yield ["report", str(folder)]
+    # validate / plot-tracking / render
+    for args in [*[["--trials", v] for v in ["0", "-1", "abc", "1000000000"]], ["--seed", "-1"], ["--workers", "0"],
+                 *[["--perturb", v] for v in ["", " ", "mass=abc", "bogus=1", "mass", "mass=0.1,mass=0.2", "mass=-1",
+                                              "mass=nan", "push=1e999"]],
+                 *[["--zoom", v] for v in ["", "6", "11,6", "a,b", "-1,2", "nan,1", "1,inf"]],
+                 *[["--duration", v] for v in durations], *walk,
+                 ["--plot", str(out)], ["--plot", UNWRITABLE + ".png"]]:
+        yield ["validate", "default", *args]
+    for args in [["--trials", "-1"], ["--trials", "2"], ["--perturb", ""], ["--zoom", "b"], ["--out", str(out)],
+                 ["--out", UNWRITABLE + ".png"], ["--duration", "0"], ["--duration", "601"]]:
+        yield ["plot-tracking", "default", *args]
+    frame = ["--out", str(out / "f.png")]
+    for args in [["--out", str(out / "walk.avi")], ["--out", str(out)], ["--out", UNWRITABLE + ".png"],
+                 *[["--fps", v] for v in ["0", "-1", "abc"]], *[["--width", v] for v in ["0", "100000"]],
+                 *[["--height", v] for v in ["0", "-5"]], *[["--speed", v] for v in ["0", "-1", "nan"]],
+                 *[[*frame, "--time", v] for v in ["-1", "1e9", "nan"]], ["--out", str(out / "w.mp4"), "--time", "1"],
+                 [*frame, "--seed", "-1"], [*frame, "--trial", "-1"], [*frame, "--perturb", ""],
+                 [*frame, "--duration", "0"], [*frame, "--duration", "601"], *[[*frame, *a] for a in walk]]:
+        yield ["render", "default", *args]
+
+
+def file_cases(f: Fixtures) -> Iterator[list[str]]:
+    for path in f.gains:
+        yield ["evaluate", str(path)]
+    for path in f.gains[::7]:
+        yield ["validate", str(path)]
+        yield ["render", str(path), "--out", str(f.outputs / "f.png")]
+        yield ["plot-tracking", "default", str(path), "--out", str(f.outputs / "t.png")]
+    for path in f.trajectories:
+        yield ["evaluate", "--trajectory", str(path)]
+    for path in f.trajectories[::5]:
+        yield ["tune", "--executor", "serial", "--trajectory", str(path), "--study", str(f.outputs / "t.sqlite")]
+        yield ["validate", "default", "--trajectory", str(path)]
+    for path in f.profiles:
+        yield ["evaluate", "--robot", str(path)]
+    for path in f.profiles[::4]:
+        yield ["tune", "--executor", "serial", "--robot", str(path), "--study", str(f.outputs / "r.sqlite")]
+
+
+@pytest.fixture(scope="module")
+def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
+    root = tmp_path_factory.mktemp("fuzz")
+    valid_study = root / "valid" / "study.sqlite"
+    valid_study.parent.mkdir()
+    make_study(valid_study)
+    valid_campaign = root / "campaign"
+    outcome = run_cli(["campaign", "--problem", "synthetic", "--algos", "random", "--objectives", "g1", "--runs", "1",
+                       "--budget", "2", "--popsize", "2", "--executor", "serial", "--out", str(valid_campaign)])
+    assert outcome.code == 0, outcome.stderr
+    studies = broken_studies(root / "studies", valid_study)
+    for path in studies:  # report reads folders: one broken study in each
+        folder = path.with_suffix("")
+        folder.mkdir()
+        shutil.copyfile(path, folder / "study.sqlite")
+    outputs = root / "outputs"
+    outputs.mkdir()
+    return Fixtures(
+        root=root, outputs=outputs,
+        gains=write_all(root / "gains", gains_files()),
+        trajectories=write_all(root / "trajectories", trajectory_files()),
+        profiles=write_all(root / "profiles", profile_files()),
+        studies=studies,
+        campaigns=broken_campaigns(root / "campaigns", valid_campaign),
+        valid_study=valid_study, valid_campaign=valid_campaign,
+    )
+
+
+def _tree(folder: Path) -> list[str]:
+    return sorted(str(p.relative_to(folder)) for p in folder.rglob("*"))
+
+
+def _stat(folder: Path) -> list[tuple[str, int, float]]:
+    return sorted((str(p.relative_to(folder)), p.stat().st_size, p.stat().st_mtime) for p in folder.rglob("*")
+                  if p.is_file())
+
+
+def test_every_bad_input_is_one_line_and_exit_2(fixtures: Fixtures) -> None:
+    cases = [*option_cases(fixtures), *file_cases(fixtures)]
+    before = _stat(fixtures.root)
+    failures = []
+    for argv in cases:
+        outcome = run_cli(argv)
+        lines = outcome.stderr.strip().splitlines()
+        ok = (outcome.code == 2 and len(lines) == 1 and lines[0].startswith("walktune: error: ")
+              and "Traceback" not in outcome.stderr)
+        written = _tree(fixtures.outputs)
+        if written:
+            ok = False
+            for name in written:
+                target = fixtures.outputs / name
+                shutil.rmtree(target) if target.is_dir() else target.unlink(missing_ok=True)
+        if not ok:
+            failures.append(f"{argv}: code {outcome.code}, wrote {written}, stderr {outcome.stderr.strip()[-600:]!r}")
+    assert not Path("/tmp/walktune-pwned").exists(), "a YAML tag ran a command"
+    assert _stat(fixtures.root) == before, "a refused input changed an input file"
+    print(f"{len(cases)} bad inputs, {len(failures)} failures")
+    assert len(cases) >= 300
+    assert not failures, f"{len(failures)} of {len(cases)} bad inputs were not refused cleanly:\n" + "\n".join(failures)
