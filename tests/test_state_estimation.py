@@ -108,3 +108,18 @@ def test_com_offset_stage_keeps_the_slow_offset_and_drops_the_fast_lag():
     fused = np.array(fused)
     np.testing.assert_allclose(fused[-100:, 0], 0.01, atol=1e-6)
     assert np.abs(fused[-200:, 1]).max() < 0.005 / 20
+
+
+def test_anchoring_moves_com_and_zmp_by_the_loaded_feet_offsets():
+    """Left foot (300 N) really 4 cm ahead of the model's, right foot (100 N) 2 cm to the left: the CoM and ZMP
+    move by -(300 * (4, 0) + 100 * (0, 2)) / 400 = (-3, -0.5) cm."""
+    from walktune.control.measurement import Measurement, anchored
+
+    real = np.array([[0.04, 0.07], [0.0, -0.05]])
+    model = np.array([[0.0, 0.07], [0.0, -0.07]])
+    m = Measurement(0.0, np.array([0.1, 0.0, 0.5]), np.zeros(3), np.zeros(3), np.array([0.05, 0.01]),
+                    np.array([[0.0, 0.0, 300.0], [0.0, 0.0, 100.0]]), feet_xy_m=real)
+    out = anchored(m, model)
+    np.testing.assert_allclose(out.com_m, [0.07, -0.005, 0.5])
+    np.testing.assert_allclose(out.zmp_m, [0.02, 0.005])
+    np.testing.assert_allclose(out.feet_xy_m, model)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -18,3 +18,25 @@ class Measurement:
     torso_rotation: np.ndarray | None = None  # (3, 3) world, from the IMU / base estimator
     torso_height_m: float | None = None
     pelvis_rotation: np.ndarray | None = None  # (3, 3)
+    feet_xy_m: np.ndarray | None = None  # (2, 2) where the feet's contact centres are (the frame odometry anchors to)
+
+
+def anchored(measurement: Measurement, feet_xy_m: np.ndarray) -> Measurement:
+    """The measured CoM and ZMP moved from where the loaded feet really are to ``feet_xy_m`` (2, 2), where
+    the controller's kinematic model has them: the plan's world, in which every reference is expressed.
+    The shift is the feet's offsets weighted by their normal forces.
+
+    A real robot's leg odometry is anchored the same way. Without it the real footholds drift from the
+    planned ones (6 cm in 10 s at 0.2 m/s on iCub) and the ZMP feedback reads that drift as a ZMP error."""
+    if measurement.feet_xy_m is None:
+        return measurement
+    weights = [max(f, 0.0) for f in measurement.foot_forces_n[:, 2].tolist()]
+    total = weights[0] + weights[1]
+    if total <= 0.0:
+        return measurement
+    offsets = np.asarray(feet_xy_m, dtype=float) - measurement.feet_xy_m
+    shift = (weights[0] * offsets[0] + weights[1] * offsets[1]) / total
+    com = measurement.com_m.copy()
+    com[:2] += shift
+    zmp = None if measurement.zmp_m is None else measurement.zmp_m + shift
+    return replace(measurement, com_m=com, zmp_m=zmp, feet_xy_m=np.asarray(feet_xy_m, dtype=float))

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walktune.control.measurement import Measurement
+from walktune.control.measurement import Measurement, anchored
 from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
 from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, yaw_rotation
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
@@ -35,6 +35,7 @@ class ControllerSettings:
     foothold_freeze_fraction: float = 0.6
     # The LIPM Kalman filter between the sensors and every feedback layer: None feeds the raw readings.
     estimator: EstimatorSettings | None = EstimatorSettings()
+    anchor_to_kinematic_feet: bool = True
 
 
 @dataclass
@@ -81,6 +82,8 @@ class WalkingController:
         """One control tick: joint position references (n_joints,) in rad."""
         t = measurement.time_s
         dt = self.settings.control_period_s
+        if self.settings.anchor_to_kinematic_feet and measurement.feet_xy_m is not None:
+            measurement = anchored(measurement, self.qp.data.site_xpos[self.robot.foot_site_ids, :2])
         if self.estimator is not None:
             measurement = self.estimator.update(measurement, self.qp.com_m, self.plan.zmp(t) - self.plan.zmp(t - dt))
         if self.mpc is not None:

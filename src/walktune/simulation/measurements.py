@@ -78,4 +78,5 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
         torso_rotation=torso_and_pelvis[0],
         torso_height_m=data.xpos[robot.torso_body_id, 2],
         pelvis_rotation=torso_and_pelvis[1],
+        feet_xy_m=data.site_xpos[robot.foot_site_ids, :2],
     )
