@@ -65,7 +65,8 @@ def campaign(
             requested["preset"] = preset
     else:
         settings = CampaignSettings.from_preset(preset, **explicit)
-        check_walk(settings.trajectory, settings.duration_s, settings.robot, None, settings.problem)
+        walk = settings.study
+        check_walk(walk.trajectory, walk.duration_s, walk.robot, walk.robot_model, walk.problem)
         requested = None
     check_executor(executor, workers, address)
     check_output_folder(out, "--out")
