@@ -33,6 +33,8 @@ NOT_UTF8 = [b"k_zmp: 0.9 # caf\xe9\n", b"\xff\xfe\x00g\x00a\x00", b"\x80" * 64]
 WRONG_VALUES = [True, "0.9", None, [], {}, float("nan"), float("inf"), -1e9, 1e9, 10**400]
 NUMBER_WORDS = ["", "abc", "nan", "inf", "-inf", "1e999", "0x10"]
 UNWRITABLE = "/proc/walktune-nope/out"  # a folder that cannot be made, even by root
+# Breakages in what a report does not read (the resume settings, the asks): reports of them are fine.
+NOT_READ_BY_REPORT = ("settings-types", "settings-algo", "no-asks-table", "unit-text")
 
 
 class CaseTimeout(BaseException):
@@ -308,7 +310,8 @@ def stored_file_cases(f: Fixtures) -> Iterator[list[str]]:
     for path in f.studies:
         if path.stem != "no-evaluations":  # a study with nothing done yet resumes from its start
             yield ["tune", "--resume", str(path), "--executor", "serial"]
-        yield ["report", str(path.with_suffix(""))]
+        if path.stem not in NOT_READ_BY_REPORT:
+            yield ["report", str(path.with_suffix(""))]
     for path in f.campaigns:
         yield ["campaign", "--resume", "--executor", "serial", "--out", str(path)]
 
@@ -397,7 +400,6 @@ def test_every_bad_option_and_input_file_is_one_line_and_exit_2(fixtures: Fixtur
     assert not failures, f"{len(failures)} of {len(cases)} bad inputs were not refused cleanly:\n" + "\n".join(failures)
 
 
-@pytest.mark.xfail(reason="stored values validated on read: the study engine's part of issue 11, landing", strict=False)
 def test_every_broken_study_file_and_campaign_manifest_is_one_line_and_exit_2(fixtures: Fixtures) -> None:
     cases = list(stored_file_cases(fixtures))
     failures = run_cases(fixtures, cases)

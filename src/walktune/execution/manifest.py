@@ -44,7 +44,7 @@ def read_manifest(directory: str | Path) -> dict[str, Any]:
         raise StudyError(f"{str(directory)!r} is not a campaign folder: {CAMPAIGN_FILE} is missing")
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, RecursionError) as exc:
         raise StudyError(f"cannot read {str(path)!r}: {exc}") from None
     if not isinstance(data, dict) or data.get("kind") != MANIFEST_KIND:
         raise StudyError(f"{str(path)!r} is not a walktune campaign manifest")

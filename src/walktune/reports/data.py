@@ -160,6 +160,9 @@ def load_campaign(directory: str | Path) -> CampaignData:
         studies = loaded
     if not studies:
         raise StudyError(f"no study files (*.sqlite) in {str(directory)!r}")
+    studies = [s for s in studies if s.n_done > 0]  # a study not yet started has nothing to plot
+    if not studies:
+        raise StudyError(f"no finished evaluation in the studies of {str(directory)!r}: nothing to report yet")
     return CampaignData(directory, studies, manifest)
 
 

@@ -144,6 +144,9 @@ class StudyStore:
         path = Path(path)
         if not path.is_file():
             raise StudyError(f"study {str(path)!r} does not exist")
+        with path.open("rb") as stream:  # SQLite would turn an empty or foreign file into a database
+            if stream.read(16) != b"SQLite format 3\x00":
+                raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file (no SQLite header)")
         lease = None if readonly else Lease.acquire(path)
         db = None
         try:
@@ -223,7 +226,7 @@ class StudyStore:
             return convert(self._db.execute(sql).fetchall())
         except sqlite3.Error as exc:
             raise StudyError(f"cannot read study {str(self.path)!r}: {exc}") from None
-        except (RecordError, ValueError, TypeError, KeyError) as exc:
+        except (RecordError, ValueError, TypeError, KeyError, IndexError) as exc:
             raise StudyError(f"study {str(self.path)!r} holds an invalid value: {exc}") from None
 
     def settings(self) -> dict[str, Any]:
