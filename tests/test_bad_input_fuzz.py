@@ -122,6 +122,7 @@ def profile_files() -> Iterator[tuple[str, bytes]]:
     for index, content in enumerate(broken_texts()):
         if index in (0, 2, 3, 4, 5, 9, 14, 15):
             yield f"broken{index}.yaml", content
+    yield "unbuildable.yaml", dump(base | {"base_link": "no_such_link"}, ".yaml")
     for field in ("feet", "stance", "actuator_groups", "controlled_joints", "source", "base_link", "name"):
         yield f"no-{field}.yaml", dump({k: v for k, v in base.items() if k != field}, ".yaml")
         for index, value in enumerate([5, None, [], "x"]):
@@ -206,6 +207,7 @@ class Fixtures:
     gains: list[Path]
     trajectories: list[Path]
     profiles: list[Path]
+    models: list[Path]
     studies: list[Path]
     campaigns: list[Path]
     valid_study: Path
@@ -316,7 +318,22 @@ def stored_file_cases(f: Fixtures) -> Iterator[list[str]]:
         yield ["campaign", "--resume", "--executor", "serial", "--out", str(path)]
 
 
+def model_files() -> Iterator[tuple[str, bytes]]:
+    """URDF files of a robot walktune does not ship (ergoCub) that cannot be one."""
+    yield "garbage.urdf", b"not xml at all <<"
+    yield "not-utf8.urdf", b"\xff\xfe<robot>"
+    yield "tiny.urdf", b'<robot name="x"><link name="a"/></robot>'
+    yield "empty.urdf", b""
+    yield "model.xml", b"<mujoco/>"
+
+
 def file_cases(f: Fixtures) -> Iterator[list[str]]:
+    for path in f.models:
+        yield ["evaluate", "--robot", "ergocub", "--robot-model", str(path)]
+        yield ["tune", "--executor", "serial", "--robot", "ergocub", "--robot-model", str(path),
+               "--study", str(f.outputs / "m.sqlite")]
+    unbuildable = f.root / "profiles" / "unbuildable.yaml"  # passes the profile checks, fails in the builder
+    yield ["tune", "--robot", str(unbuildable), "--workers", "1", "--study", str(f.outputs / "u.sqlite")]
     for path in f.gains:
         yield ["evaluate", str(path)]
     for path in f.gains[::7]:
@@ -356,6 +373,7 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
         gains=write_all(root / "gains", gains_files()),
         trajectories=write_all(root / "trajectories", trajectory_files()),
         profiles=write_all(root / "profiles", profile_files()),
+        models=write_all(root / "models", model_files()),
         studies=studies,
         campaigns=broken_campaigns(root / "campaigns", valid_campaign),
         valid_study=valid_study, valid_campaign=valid_campaign,

@@ -19,6 +19,7 @@ import numpy as np
 from walktune.errors import ConfigurationError
 from walktune.gains import GAIN_NAMES, Gains
 from walktune.objectives import get_objective
+from walktune.planning.trajectory import MAX_DURATION_S
 from walktune.simulation.result import EpisodeResult, Failure
 
 PROBLEMS = ("walk", "synthetic")
@@ -67,6 +68,8 @@ class EvaluationSpec:
             raise ConfigurationError(f"unknown problem {self.problem!r}; choose one of {', '.join(PROBLEMS)}")
         if not (isinstance(self.duration_s, (int, float)) and math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ConfigurationError(f"duration must be a positive number of seconds, got {self.duration_s!r}")
+        if self.duration_s > MAX_DURATION_S:  # refused here, not at evaluation 0 of a study
+            raise ConfigurationError(f"duration must be at most {MAX_DURATION_S:g} s, got {self.duration_s:g}")
         if self.synthetic_cost not in SYNTHETIC_COSTS:
             raise ConfigurationError(f"synthetic_cost must be one of {', '.join(SYNTHETIC_COSTS)}, got {self.synthetic_cost!r}")
         if not self.synthetic_cost_s >= 0:
