@@ -124,6 +124,9 @@ def build_spec(profile: RobotProfile, model_path: str | Path | None = None, visu
             if not effort or effort <= 0 or effort > 1e4:
                 raise RobotModelError(f"joint {name!r} has no realistic effort limit; set one in the profile")
             joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_FALSE
+            if not 0.0 <= group.armature_kg_m2 <= 10.0:
+                raise RobotModelError(f"joint {name!r}: armature_kg_m2 must be in [0, 10], got {group.armature_kg_m2}")
+            joint.armature = group.armature_kg_m2
             actuator = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
             actuator.set_to_position(kp=group.kp, kv=group.kv)
             actuator.ctrlrange = list(joint.range)

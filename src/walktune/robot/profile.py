@@ -36,6 +36,9 @@ class ActuatorGroup:
     kp: float
     kv: float
     effort_limit_nm: float | None  # None: take the URDF's effort limit
+    # Reflected rotor inertia of the joint's motor and gearbox (kg m^2): a motor behind a 100:1 harmonic
+    # drive adds (rotor inertia) x 100^2 to the joint, a real inertia that URDFs leave out.
+    armature_kg_m2: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,7 @@ class RobotProfile:
                     kp=float(g["kp"]),
                     kv=float(g["kv"]),
                     effort_limit_nm=None if g["effort_limit_nm"] == "urdf" else float(g["effort_limit_nm"]),
+                    armature_kg_m2=float(g.get("armature_kg_m2", 0.0)),
                 )
                 for g in data["actuator_groups"]
             )

@@ -45,7 +45,11 @@ feet:
     box_size_m: [0.16, 0.072, 0.01]
 torso_frame: chest
 pelvis_frame: root_link
-# Actuator groups: position servos (kp N m/rad, kv N m s/rad) with torque limits (N m).
+# Actuator groups: position servos (kp N m/rad, kv N m s/rad) with torque limits (N m) and the motors'
+# reflected inertia (armature, kg m^2): iCub's leg and torso joints are brushless motors behind 100:1
+# harmonic drives, a rotor of about 5e-6 kg m^2 reflected as 5e-6 x 100^2 = 0.05 kg m^2. Without it the
+# light swing leg under kv 100 oscillated at the tick rate once its hip hit the torque limit (+-55.5 N m
+# every 10 ms) and every gait faster than 0.1 m/s fell; the arms' small motors are left out.
 # Leg efforts are the URDF's (hip pitch 55.5, others 37). The URDF's torso and arm efforts are the
 # 50000 placeholder: we use 50 N m for the torso (iCub's torso motors are rated about that) and
 # 20 N m for the arms (shoulder/elbow rated continuous torque is below that).
@@ -55,10 +59,12 @@ actuator_groups:
     kp: 3000.0
     kv: 100.0
     effort_limit_nm: urdf
+    armature_kg_m2: 0.05
   - joints: [torso_pitch, torso_roll, torso_yaw]
     kp: 1500.0
     kv: 50.0
     effort_limit_nm: 50.0
+    armature_kg_m2: 0.05
   - joints: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow,
              r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow]
     kp: 100.0
