@@ -20,6 +20,7 @@ from walktune.cli._options import (
     JsonOption,
     RobotModelOption,
     RobotOption,
+    TrajectoryOption,
     check_count,
     check_duration,
     check_output,
@@ -65,7 +66,7 @@ def _plot(runs: list, path: Path, zoom: tuple[float, float], title: str, include
 @handles_errors
 def validate(
     gains_arg: GainsArgument,
-    trajectory: str = typer.Option("curved", "--trajectory", help="Trajectory name or YAML file (held out: curved)."),
+    trajectory: TrajectoryOption = "curved",
     perturb: str = typer.Option("mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40", "--perturb",
                                 help="Sizes: mass (relative), friction (relative), latency (s), noise (m), push (N); 'none' for nominal only."),
     trials: int = typer.Option(10, "--trials", help="Trials per kind of perturbation, and again with all kinds combined."),
@@ -143,9 +144,9 @@ def validate(
 @app.command("plot-tracking")
 @handles_errors
 def plot_tracking_command(
-    gains_args: list[str] = typer.Argument(..., metavar="GAINS...", help="One or more gains files (or 'default')."),
+    gains_args: list[str] = typer.Argument(..., metavar="GAINS...", help="One or more GAINS: 'default', 'random:SEED' or a gains file."),
     out: Path = typer.Option(Path("docs/validation/tracking.png"), "--out", help="Figure path; PNG and SVG are written."),
-    trajectory: str = typer.Option("curved", "--trajectory", help="Trajectory name or YAML file."),
+    trajectory: TrajectoryOption = "curved",
     perturb: str = typer.Option("none", "--perturb", help="Also run --trials perturbed episodes per gain set (spec as in validate)."),
     trials: int = typer.Option(0, "--trials", help="Perturbed runs per gain set (with --perturb)."),
     seed: int = typer.Option(0, "--seed", help="Seed of the perturbations."),
