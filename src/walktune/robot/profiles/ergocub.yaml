@@ -93,10 +93,12 @@ actuator_groups:
     kp: 10000.0
     kv: 200.0
     effort_limit_nm: 100.0
+    armature_kg_m2: 0.05  # motor behind a 100:1 harmonic drive, as iCub's (see icub.yaml)
   - joints: [torso_pitch, torso_roll, torso_yaw]
     kp: 5000.0
     kv: 100.0
     effort_limit_nm: 100.0
+    armature_kg_m2: 0.05
   - joints: [l_shoulder_pitch, l_shoulder_roll, l_shoulder_yaw, l_elbow,
              r_shoulder_pitch, r_shoulder_roll, r_shoulder_yaw, r_elbow]
     kp: 100.0
