@@ -9,7 +9,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "src" / "walktune"
 
 # low -> high; the package root is the public facade (robot, planning, simulation, objectives)
 LAYERS = ["errors", "files", "gains", "robot", "planning", "control", "simulation", "objectives", "rendering",
-          "optimisers", "storage", "execution", "reports", "cli"]
+          "optimisers", "storage", "execution", "validation", "reports", "cli"]
 RANK = {name: i for i, name in enumerate(LAYERS)}
 RANK["walktune"] = RANK["objectives"]
 

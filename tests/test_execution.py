@@ -147,7 +147,7 @@ def test_steady_state_study_keeps_every_worker_busy(tmp_path: Path) -> None:
 def test_unexpected_worker_exception_stops_the_study_with_the_evaluations_saved(tmp_path: Path, monkeypatch) -> None:
     from walktune.execution import evaluation
 
-    def broken(self, gains):
+    def broken(self, gains, perturbation=None):
         if self.spec.problem == "synthetic" and gains.k_zmp > 0.9:
             raise ZeroDivisionError("boom")
         return evaluation._synthetic_episode(gains, self.spec)

@@ -17,9 +17,9 @@ from walktune.simulation.perturbations import (
     combine_results,
     robust_episode,
     trial_seed,
-    wilson_interval,
 )
 from walktune.simulation.result import EpisodeResult, Failure
+from walktune.validation import wilson_interval
 
 SPEC = "mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40"
 

@@ -10,7 +10,7 @@ import pytest
 from walktune import Gains, simulate
 from walktune.planning import LEFT, RIGHT, WalkingPlan, builtin_trajectory_names, load_trajectory
 from walktune.reports.tracking import SERIES, compute_tracking, plot_tracking
-from walktune.simulation.perturbations import validate
+from walktune.validation import validate
 
 
 def test_the_four_trajectories_are_built_in():
@@ -45,7 +45,7 @@ def test_every_trajectory_is_feasible_and_the_controller_walks_it(icub, name):
 
 def test_validate_runs_each_kind_and_the_combination(icub):
     seen = []
-    report = validate(icub, Gains.default(), "standing", 1.5, "mass=0.1,push=40", trials=2, seed=1,
+    report = validate("icub", Gains.default(), "standing", 1.5, "mass=0.1,push=40", trials=2, seed=1,
                       progress=lambda trial, done, total: seen.append((trial.group, done, total)))
     assert report.group_names == ["nominal", "mass", "push", "combined"]
     assert [len(report.group(g)) for g in report.group_names] == [1, 2, 2, 2]
@@ -131,3 +131,17 @@ def test_gains_file_argument(tmp_path, icub):
     label, gains = resolve_gains(str(path))
     assert label == "mine" and gains == Gains.default()
     assert resolve_gains("default")[0] == "default"
+
+
+def test_validation_runs_on_the_executors_with_the_same_report():
+    """validate is a fixed list of walks on the engine's scheduler: local processes give the serial report."""
+    args = ("icub", Gains.default(), "standing", 1.0, "mass=0.1,push=40")
+    serial = validate(*args, trials=1, seed=2, per_kind=False, executor="serial").to_dict()
+    process = validate(*args, trials=1, seed=2, per_kind=False, executor="process", workers=2).to_dict()
+    for report in (serial, process):
+        for episode in report["episodes"]:
+            episode["result"].pop("wall_time_s")
+        for group in (*report["groups"].values(), report["overall"]):
+            group.pop("wall_time_s", None)
+    assert [e["group"] for e in serial["episodes"]] == ["nominal", "combined"]
+    assert process == serial

@@ -1,6 +1,8 @@
 """walktune: automatic tuning of all the gains of a humanoid walking controller.
 
-The public API: ``load_robot``, ``Gains``, ``simulate``, ``objectives.g1/g2``, ``load_trajectory``.
+The public API: ``load_robot``, ``Gains``, ``simulate``, ``objectives.g1/g2``, ``load_trajectory``
+for one walk; ``tune`` (a study), ``campaign`` (the comparison) and ``validate`` (a gain set under
+perturbations) for the product, imported on first use (they bring the executors and storage).
 Data flows one way: trajectory -> controller -> simulator -> episode result -> objective -> optimiser.
 """
 
@@ -15,7 +17,26 @@ from walktune.simulation import EpisodeResult, Failure, simulate
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    "tune": ("walktune.execution.api", "tune"),
+    "campaign": ("walktune.execution.api", "campaign"),
+    "validate": ("walktune.validation", "validate"),
+    "StudySettings": ("walktune.execution.settings", "StudySettings"),
+    "CampaignSettings": ("walktune.execution.campaign", "CampaignSettings"),
+}
+
+
+def __getattr__(name: str):  # PEP 562: the engine is imported only when used
+    if name not in _LAZY:
+        raise AttributeError(f"module 'walktune' has no attribute {name!r}")
+    import importlib
+
+    module, attribute = _LAZY[name]
+    return getattr(importlib.import_module(module), attribute)
+
+
 __all__ = [
     "EpisodeResult", "Failure", "GAIN_NAMES", "GAIN_SPECS", "Gains", "Robot", "WalktuneError",
     "load_robot", "load_trajectory", "objectives", "simulate", "__version__",
+    "tune", "campaign", "validate", "StudySettings", "CampaignSettings",
 ]

@@ -82,7 +82,7 @@ def validate(
 ) -> None:
     """Success rate overall and per kind of perturbation, walked time and torque."""
     from walktune import load_robot, load_trajectory
-    from walktune.simulation.perturbations import validate as run_validation
+    from walktune.validation import validate as run_validation
 
     _check_counts(trials, seed, workers)
     spec = parse_perturb(perturb)
@@ -92,7 +92,7 @@ def validate(
     duration = check_duration(duration, traj)
     check_robot(robot, robot_model)
     check_output(plot, "--plot")
-    model = load_robot(robot, robot_model)
+    model = load_robot(robot, robot_model)  # bad input fails here, before any worker starts
 
     progress = None
     if not as_json:
@@ -105,11 +105,12 @@ def validate(
             state = "ok" if r.success else f"fell at {r.walked_time_s:.2f} s ({r.failure.value})"
             err.print(f"[{done}/{total}] {trial.group} #{trial.index}: {state}", highlight=False)
 
-    report = run_validation(model, gains, traj, duration, spec, trials, seed, per_kind=not combined_only,
+    report = run_validation(robot, gains, trajectory, duration, spec, trials, seed, robot_model=robot_model,
+                            per_kind=not combined_only, executor="serial" if workers == 1 else "process",
                             workers=workers, log_signals=plot is not None, progress=progress)
     summary: dict[str, Any] = {"gains": label, "robot": model.name} | report.to_dict()
     if plot is not None:
-        from walktune.reports.tracking import Run
+        from walktune.validation import Run
 
         runs = [Run(f"{t.group} #{t.index}", t.result.success, t.result.walked_time_s, t.result.signals or {})
                 for t in report.trials]
@@ -161,7 +162,7 @@ def plot_tracking_command(
     """Fig.-5 tracking plot: CoM, ZMP, angular momentum (reference and measured) and foot forces,
     mean +/- std over the gain sets (and their perturbed runs), full run and zoom."""
     from walktune import load_robot, load_trajectory
-    from walktune.reports.tracking import collect_runs
+    from walktune.validation import collect_runs
 
     check_count("--trials", trials, 0, MAX_TRIALS)
     check_seed(seed)
@@ -174,8 +175,9 @@ def plot_tracking_command(
     duration = check_duration(duration, traj, scored=False)
     check_robot(robot, robot_model)
     check_output(out, "--out")
-    model = load_robot(robot, robot_model)
-    runs = collect_runs(model, gain_sets, traj, duration, spec if trials else None, trials, seed)
+    load_robot(robot, robot_model)  # bad input fails here, before any walk
+    runs = collect_runs(robot, gain_sets, trajectory, duration, spec if trials else None, trials, seed,
+                        robot_model=robot_model)
     title = title or (f"{len(gain_sets)} gain set{'s' if len(gain_sets) > 1 else ''}, {traj.name}"
                       + (f", {spec}" if trials else ""))
     written, data = _plot(runs, out, zoom_s, title, include_falls, {})

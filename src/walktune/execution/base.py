@@ -7,11 +7,10 @@ import contextlib
 import os
 from collections import deque
 from collections.abc import Iterable, Iterator
-from dataclasses import dataclass
 from typing import Any
 
 from walktune.errors import WalktuneError
-from walktune.execution.evaluation import EvaluationContext, EvaluationOutcome, EvaluationSpec, worker_context
+from walktune.execution.evaluation import EvaluationContext, EvaluationOutcome, EvaluationSpec, Job, worker_context
 
 # Thread pools a worker's numerical libraries may start; one thread per worker process, since
 # the parallelism is across workers (the paper's code set these to 100 with 100 workers).
@@ -56,14 +55,6 @@ def environment(values: dict[str, str]) -> Iterator[None]:
                 os.environ.pop(name, None)
             else:
                 os.environ[name] = value
-
-
-@dataclass(frozen=True)
-class Job:
-    """One evaluation to run: its id in the study and the 14 gain values (paper order)."""
-
-    eval_id: int
-    gains: tuple[float, ...]
 
 
 class Executor(abc.ABC):

@@ -50,6 +50,7 @@ class EvaluationSpec:
             (``walktune.simulation.perturbations.robust_episode``, the same K perturbations for
             every gain set of the study).
         robust_perturb: the perturbation sizes of the robust objective.
+        log_signals: return each walk's logged signals (CoM, ZMP, forces...) with its outcome.
     """
 
     robot: str = "icub"
@@ -62,6 +63,7 @@ class EvaluationSpec:
     synthetic_cost: str = "sleep"
     robust_k: int = 0
     robust_perturb: str = ROBUST_PERTURB_DEFAULT
+    log_signals: bool = False
 
     def __post_init__(self) -> None:
         if self.problem not in PROBLEMS:
@@ -75,6 +77,8 @@ class EvaluationSpec:
         if not self.synthetic_cost_s >= 0:
             raise ConfigurationError(f"synthetic_cost_s must be >= 0, got {self.synthetic_cost_s!r}")
         get_objective(self.objective)  # validates the name
+        if not isinstance(self.log_signals, bool):
+            raise ConfigurationError(f"log_signals must be true or false, got {self.log_signals!r}")
         if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or self.robust_k < 0:
             raise ConfigurationError(f"--robust K must be an integer >= 0, got {self.robust_k!r}")
         if self.robust_k:
@@ -105,6 +109,7 @@ class EvaluationOutcome:
     started_at: float
     finished_at: float
     error: str | None = None  # traceback of an unexpected exception; the other fields are then void
+    signals: dict[str, Any] | None = None  # the walk's logged signals (``EvaluationSpec.log_signals``)
 
     @classmethod
     def from_episode(
@@ -125,6 +130,7 @@ class EvaluationOutcome:
             worker=worker,
             started_at=started_at,
             finished_at=finished_at,
+            signals=episode.signals,
         )
 
     @property
@@ -148,15 +154,29 @@ def _replace(outcome: EvaluationOutcome, **changes: Any) -> EvaluationOutcome:
     return EvaluationOutcome(**{**asdict(outcome), **changes})
 
 
-def score_outcome(outcome: EvaluationOutcome, objective: str) -> float:
-    """``objective``'s score of an evaluated walk, from the outcome's fields (objective-independent)."""
-    episode = EpisodeResult(
+def episode_of(outcome: EvaluationOutcome) -> EpisodeResult:
+    """The walk an outcome reports (ValueError for a lost one: it has no walk)."""
+    return EpisodeResult(
         success=outcome.success, walked_time_s=outcome.walked_time_s, duration_s=outcome.duration_s,
         failure=Failure(outcome.failure), distance_m=outcome.distance_m,
         mean_torque_norm_nm=outcome.mean_torque_norm_nm, wall_time_s=outcome.sim_wall_time_s,
-        failure_detail=outcome.failure_detail,
+        failure_detail=outcome.failure_detail, signals=outcome.signals,
     )
-    return float(get_objective(objective)(episode))
+
+
+def score_outcome(outcome: EvaluationOutcome, objective: str) -> float:
+    """``objective``'s score of an evaluated walk, from the outcome's fields (objective-independent)."""
+    return float(get_objective(objective)(episode_of(outcome)))
+
+
+@dataclass(frozen=True)
+class Job:
+    """One evaluation to run: its id, the 14 gain values (paper order) and, for a validation
+    trial, the drawn perturbation to walk under (``simulation.perturbations.Perturbation``)."""
+
+    eval_id: int
+    gains: tuple[float, ...]
+    perturbation: Any = None
 
 
 # --- the synthetic test problem --------------------------------------------------------------
@@ -230,7 +250,7 @@ class EvaluationContext:
             self.trajectory = load_trajectory(spec.trajectory)
             self._simulate = walktune.simulate
 
-    def episode(self, gains: Gains) -> EpisodeResult:
+    def episode(self, gains: Gains, perturbation: Any = None) -> EpisodeResult:
         if self.spec.problem == "synthetic":
             return _synthetic_episode(gains, self.spec)
         if self.spec.robust_k:
@@ -238,13 +258,17 @@ class EvaluationContext:
 
             return robust_episode(self.robot, gains, self.trajectory, self.spec.duration_s,
                                   self.spec.robust_perturb, self.spec.robust_k, seed=0)
-        return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s)
+        return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s,
+                              log_signals=self.spec.log_signals, perturbation=perturbation)
 
-    def evaluate(self, eval_id: int, gains_vector: Any) -> EvaluationOutcome:
+    def run(self, job: Job) -> EvaluationOutcome:
+        return self.evaluate(job.eval_id, job.gains, job.perturbation)
+
+    def evaluate(self, eval_id: int, gains_vector: Any, perturbation: Any = None) -> EvaluationOutcome:
         """Simulate and score; an unexpected exception comes back as ``error`` (never raised)."""
         started = time.time()
         try:
-            episode = self.episode(Gains.from_vector(gains_vector))
+            episode = self.episode(Gains.from_vector(gains_vector), perturbation)
             score = self.objective(episode)
             return EvaluationOutcome.from_episode(eval_id, score, episode, self.worker, started, time.time())
         except Exception:  # noqa: BLE001 - reported to the driver, which stops the study cleanly
@@ -274,6 +298,8 @@ __all__ = [
     "EvaluationContext",
     "EvaluationOutcome",
     "EvaluationSpec",
+    "Job",
+    "episode_of",
     "evaluate",
     "score_outcome",
     "synthetic_walked_fraction",

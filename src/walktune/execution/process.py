@@ -15,15 +15,8 @@ import signal
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from walktune.execution.base import (
-    Executor,
-    Job,
-    WorkerSetupError,
-    build_worker_context,
-    environment,
-    single_thread_env,
-)
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec
+from walktune.execution.base import Executor, WorkerSetupError, build_worker_context, environment, single_thread_env
+from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job
 
 _SETUP_TIMEOUT_S = 300.0
 
@@ -41,8 +34,7 @@ def _worker_main(conn: Connection, spec: EvaluationSpec) -> None:
             message = conn.recv()
             if message is None:
                 return
-            eval_id, gains = message
-            conn.send(("done", context.evaluate(eval_id, gains)))
+            conn.send(("done", context.run(message)))
     except (EOFError, BrokenPipeError, ConnectionResetError):  # the driver is gone
         return
 
@@ -123,7 +115,7 @@ class ProcessExecutor(Executor):
             if worker.job is None:
                 job = self._queue.popleft()
                 worker.job = job
-                worker.conn.send((job.eval_id, job.gains))
+                worker.conn.send(job)
 
     def wait(self, timeout: float | None = None) -> list[EvaluationOutcome]:
         busy = [w for w in self._workers if w.job is not None]

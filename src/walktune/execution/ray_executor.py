@@ -54,9 +54,9 @@ class EvaluationActor:
     def ready(self) -> tuple[str | None, WalktuneError | None]:
         return (self._context.worker if self._context else None), self._setup_error
 
-    def evaluate(self, eval_id: int, gains: tuple[float, ...]) -> EvaluationOutcome:
+    def run(self, job: Job) -> EvaluationOutcome:
         assert self._context is not None
-        return self._context.evaluate(eval_id, gains)
+        return self._context.run(job)
 
 
 def _local_runtime_env() -> dict[str, Any]:
@@ -203,7 +203,7 @@ class RayExecutor(Executor):
         while self._queue and self._idle:
             actor = self._idle.pop()
             job = self._queue.popleft()
-            self._running[actor.evaluate.remote(job.eval_id, job.gains)] = (actor, job)
+            self._running[actor.run.remote(job)] = (actor, job)
 
     def wait(self, timeout: float | None = None) -> list[EvaluationOutcome]:
         if not self._running:

@@ -16,23 +16,45 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
 
 from walktune.errors import StudyError
-from walktune.execution.base import Executor, Job
-from walktune.execution.evaluation import EvaluationOutcome
-from walktune.execution.study import Study
-from walktune.gains import Gains
-from walktune.optimisers import Candidate
-from walktune.storage import EvaluationRecord, StudyStatus
+from walktune.execution.base import Executor
+from walktune.execution.evaluation import EvaluationOutcome, Job
+from walktune.storage import StudyStatus
 
 DEFAULT_MAX_ATTEMPTS = 3
 
 
+class Schedulable(Protocol):
+    """What the scheduler drives: a ``Study``, or a fixed list of walks (``validation``).
+
+    ``next_job()`` gives (ticket, gain values, perturbation or None); the ticket comes back in
+    ``record``, ``record_lost`` and ``drop``.
+    """
+
+    label: str
+    error_log: Path | None
+
+    @property
+    def active(self) -> bool: ...
+    def can_ask(self) -> bool: ...
+    def load(self) -> float: ...
+    def next_job(self) -> tuple[Any, tuple[float, ...], Any]: ...
+    def record(self, ticket: Any, outcome: EvaluationOutcome) -> Any: ...
+    def record_lost(self, ticket: Any, outcome: EvaluationOutcome, attempt: int, final: bool) -> None: ...
+    def drop(self, ticket: Any) -> None: ...
+    def set_status(self, status: StudyStatus) -> None: ...
+    def final_status(self, stopped: bool) -> StudyStatus: ...
+
+
 @dataclass(frozen=True)
 class _Running:
-    study: Study
-    candidate: Candidate
-    gains: Gains
+    study: Schedulable
+    ticket: Any
+    gains: tuple[float, ...]
+    perturbation: Any
     attempt: int
 
 
@@ -44,15 +66,15 @@ class Scheduler:
     """Runs ``studies`` over a started ``executor`` until each is finished or failed, or a stop.
 
     Args:
-        on_record: called after each committed evaluation, with its study.
+        on_record: called after each recorded evaluation, with its study and what it recorded.
         should_stop: polled every ``poll_s`` s; True ends the run (finished evaluations are kept,
             running ones are asked again on resume).
         max_attempts: evaluations of a point whose worker died, in all, before its study fails.
     """
 
     def __init__(
-        self, executor: Executor, studies: Sequence[Study], *,
-        on_record: Callable[[Study, EvaluationRecord], None] | None = None,
+        self, executor: Executor, studies: Sequence[Schedulable], *,
+        on_record: Callable[[Any, Any], None] | None = None,
         should_stop: Callable[[], bool] = lambda: False,
         poll_s: float = 0.25, max_attempts: int = DEFAULT_MAX_ATTEMPTS,
     ) -> None:
@@ -92,7 +114,7 @@ class Scheduler:
 
     def _close_all(self, stopped: bool) -> None:
         for running in self._running.values():
-            running.study.drop(running.candidate)
+            running.study.drop(running.ticket)
         self._running.clear()
         for study in self.studies:
             study.set_status(study.final_status(stopped))
@@ -104,41 +126,42 @@ class Scheduler:
             if not suppliers:
                 return
             study = min(suppliers, key=lambda s: (s.load(), self.studies.index(s)))
-            candidate, gains = study.next_candidate()
-            self._submit(_Running(study, candidate, gains, 1))
+            ticket, gains, perturbation = study.next_job()
+            self._submit(_Running(study, ticket, gains, perturbation, 1))
 
     def _submit(self, running: _Running) -> None:
         self._running[self._next_job] = running
-        self.executor.submit([Job(self._next_job, tuple(map(float, running.gains.to_vector())))])
+        self.executor.submit([Job(self._next_job, running.gains, running.perturbation)])
         self._next_job += 1
 
     def _handle(self, outcome: EvaluationOutcome) -> None:
         running = self._running.pop(outcome.eval_id)
         study = running.study
         if outcome.error is not None:
-            raise _raised(study, running.candidate.id, outcome)
+            raise _raised(study, outcome)
         if outcome.is_lost:
             final = running.attempt >= self.max_attempts
-            study.record_lost(running.candidate, outcome, running.attempt, final)
+            study.record_lost(running.ticket, outcome, running.attempt, final)
             if not final and study.active:
-                self._submit(_Running(study, running.candidate, running.gains, running.attempt + 1))
+                self._submit(_Running(study, running.ticket, running.gains, running.perturbation, running.attempt + 1))
             return
         if not study.active:  # its study failed meanwhile: asked again on resume
-            study.drop(running.candidate)
+            study.drop(running.ticket)
             return
-        record = study.record(running.candidate, outcome)
+        record = study.record(running.ticket, outcome)
         if self.on_record is not None:
             self.on_record(study, record)
 
 
-def _raised(study: Study, eval_id: int, outcome: EvaluationOutcome) -> EvaluationRaised:
-    log = study.path.with_suffix(study.path.suffix + ".error.log")
-    log.write_text(f"evaluation {eval_id} in worker {outcome.worker}:\n{outcome.error}")
+def _raised(study: Schedulable, outcome: EvaluationOutcome) -> EvaluationRaised:
     last = (outcome.error or "").strip().splitlines()[-1:] or ["unknown error"]
+    if study.error_log is None:
+        return EvaluationRaised(f"an evaluation of {study.label} raised {last[0]} (run with WALKTUNE_DEBUG=1 for more)")
+    study.error_log.write_text(f"{study.label}, worker {outcome.worker}:\n{outcome.error}")
     return EvaluationRaised(
-        f"evaluation {eval_id} of {study.label} raised {last[0]} (traceback in {log}); the finished evaluations "
-        f"are saved: fix the cause and resume"
+        f"an evaluation of {study.label} raised {last[0]} (traceback in {study.error_log}); the finished "
+        f"evaluations are saved: fix the cause and resume"
     )
 
 
-__all__ = ["DEFAULT_MAX_ATTEMPTS", "EvaluationRaised", "Scheduler"]
+__all__ = ["DEFAULT_MAX_ATTEMPTS", "EvaluationRaised", "Schedulable", "Scheduler"]

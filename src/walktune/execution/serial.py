@@ -28,4 +28,4 @@ class SerialExecutor(Executor):
         if not self._queue:
             return []
         job = self._queue.popleft()
-        return [worker_context(self.spec).evaluate(job.eval_id, job.gains)]
+        return [worker_context(self.spec).run(job)]

@@ -131,6 +131,9 @@ def _checked(name: str, value: Any) -> Any:
         if not isinstance(value, (list, tuple)) or len(value) != N_GAINS or any(
                 isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
             raise wrong(f"a list of {N_GAINS} numbers")
+    elif name == "log_signals":
+        if not isinstance(value, bool):
+            raise wrong("true or false")
     elif name == "options":
         if not isinstance(value, dict) or not all(_is_plain(v) for v in value.values()):
             raise wrong("an object of numbers, texts and lists")

@@ -80,6 +80,7 @@ class Study:
         self.best = store.best()
         self.walked = bool(self.done and store.evaluations()["success"].any())
         self.failed = False
+        self.error_log: Path | None = store.path.with_suffix(store.path.suffix + ".error.log")
 
     # --- opening -----------------------------------------------------------------------------
     @classmethod
@@ -146,8 +147,9 @@ class Study:
         limit = self.optimiser.ask_limit()
         return limit is None or limit > 0
 
-    def next_candidate(self) -> tuple[Candidate, Gains]:
-        """The next point to evaluate (a pending one first), its ask committed before it runs."""
+    def next_job(self) -> tuple[Candidate, tuple[float, ...], None]:
+        """The next point to evaluate (a pending one first), its ask committed before it runs:
+        (candidate, its 14 gain values, no perturbation)."""
         if self._rerun:
             candidate = self._rerun.pop()
         else:
@@ -155,7 +157,7 @@ class Study:
             self.store.record_asks([(candidate.id, candidate.generation, self.optimiser.n_told, candidate.unit_vector)])
         gains = self._space.to_gains(candidate.unit_vector)
         self._gains[candidate.id] = gains
-        return candidate, gains
+        return candidate, tuple(map(float, gains.to_vector())), None
 
     # --- recording ---------------------------------------------------------------------------
     def record(self, candidate: Candidate, outcome: EvaluationOutcome) -> EvaluationRecord:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from walktune.errors import ConfigurationError, StudyError
+from walktune.errors import ConfigurationError
 from walktune.execution import EXECUTORS, make_executor
 from walktune.execution.base import Executor
 from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler

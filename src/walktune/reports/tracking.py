@@ -8,7 +8,7 @@ Two steps, so the numbers are testable without drawing:
   mean and std across runs at each instant (NaN-aware: a run that ended early stops counting).
 * ``plot_tracking(data, path)`` -> the PNG and SVG files.
 
-``collect_runs`` simulates the runs (several gain sets, optionally under random perturbations).
+The runs are simulated elsewhere (``walktune.validation.collect_runs``): a report only reads.
 Measured values are the true state (ideal sensors); under a perturbation the controller read a
 delayed/noisy copy, logged separately and not plotted.
 """
@@ -229,40 +229,5 @@ def plot_tracking(data: TrackingData, path: str | Path, formats: Sequence[str] =
     return written
 
 
-# --------------------------------------------------------------------------------------------
-# Simulating the runs
-# --------------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Run:
-    label: str
-    success: bool
-    walked_time_s: float
-    signals: dict[str, np.ndarray] = field(repr=False)
-
-
-def collect_runs(robot: Any, gain_sets: Sequence[tuple[str, Any]], trajectory: Any = "curved",
-                 duration: float | None = None, spec: Any = None, trials: int = 0, seed: int = 0,
-                 nominal: bool = True) -> list[Run]:
-    """For each (label, gains): the nominal run (if ``nominal``) and ``trials`` runs under
-    perturbations drawn from ``spec`` (trial j seeded ``trial_seed(seed, j)``, as ``validate``)."""
-    from walktune.planning.trajectory import TrajectorySpec, load_trajectory
-    from walktune.simulation.perturbations import Perturbation, PerturbationSpec, perturbed_episode, trial_seed
-
-    traj = trajectory if isinstance(trajectory, TrajectorySpec) else load_trajectory(trajectory)
-    spec = PerturbationSpec.parse(spec)
-    runs = []
-    for label, gains in gain_sets:
-        jobs: list[tuple[str, Any]] = []
-        if nominal or spec.is_nominal:
-            jobs.append((label, None))
-        if not spec.is_nominal:
-            jobs += [(f"{label} #{j}", Perturbation.draw(spec, robot, traj, duration, trial_seed(seed, j)))
-                     for j in range(trials)]
-        for run_label, perturbation in jobs:
-            result = perturbed_episode(robot, gains, traj, duration, perturbation, log_signals=True)
-            runs.append(Run(run_label, result.success, result.walked_time_s, result.signals or {}))
-    return runs
-
-
-__all__ = ["Band", "DEFAULT_ZOOM_S", "Run", "SERIES", "SeriesSpec", "TrackedSeries", "TrackingData",
-           "collect_runs", "compute_tracking", "plot_tracking"]
+__all__ = ["Band", "DEFAULT_ZOOM_S", "SERIES", "SeriesSpec", "TrackedSeries", "TrackingData", "compute_tracking",
+           "plot_tracking"]
