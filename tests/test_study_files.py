@@ -92,10 +92,10 @@ def test_a_crafted_study_runs_no_code_on_tune_resume_and_report(tmp_path: Path, 
 
     assert_one_line_error(cli("tune", "--resume", str(study)), "replaying its history does not reproduce evaluation 3")
     assert not marker.exists()
-    report = cli("report", str(study.parent), "--out", str(tmp_path / "report"))
-    assert report.exit_code == 0, report.stderr
-    assert not marker.exists()
-    assert len(load_evaluations(study)) == 12  # still readable
+    assert_one_line_error(cli("report", str(study.parent), "--out", str(tmp_path / "report")),
+                          "is inconsistent: evaluation 3 is not the point asked under its id")
+    assert not marker.exists() and not (tmp_path / "report").exists()
+    assert len(load_evaluations(study)) == 12  # its rows stay readable
 
 
 def test_a_crafted_study_in_a_campaign_runs_no_code_on_campaign_resume_and_report(tmp_path: Path, marker: Path) -> None:
@@ -110,8 +110,25 @@ def test_a_crafted_study_in_a_campaign_runs_no_code_on_campaign_resume_and_repor
     assert_one_line_error(cli("campaign", "--out", str(directory), "--resume"),
                           "replaying its history does not reproduce evaluation 3")
     assert not marker.exists()
-    assert cli("report", str(directory)).exit_code == 0
+    assert_one_line_error(cli("report", str(directory)), "evaluation 3 is not the point asked under its id")
     assert not marker.exists()
+
+
+def test_a_planted_snapshot_alone_is_never_read_and_is_dropped_on_resume(tmp_path: Path, marker: Path) -> None:
+    study = tmp_path / "s.sqlite"
+    on_progress, should_stop = _stop_after(12)
+    run_study(study, SETTINGS, executor="serial", on_progress=on_progress, should_stop=should_stop)
+    craft(study, marker)
+    db = sqlite3.connect(study)
+    with db:  # undo the edited ask: the history replays, the planted pickle stays
+        db.execute("UPDATE asks SET u_00 = (SELECT u_00 FROM evaluations WHERE eval_id = 3) WHERE eval_id = 3")
+    db.close()
+    result = cli("tune", "--resume", str(study), "--executor", "serial", "--out", str(tmp_path / "best.yaml"))
+    assert result.exit_code == 0, result.stderr
+    assert not marker.exists() and len(load_evaluations(study)) == SETTINGS.budget
+    db = sqlite3.connect(study)
+    assert db.execute("SELECT name FROM sqlite_master WHERE name = 'snapshots'").fetchall() == []
+    db.close()
 
 
 def test_stored_values_are_checked_on_read(tmp_path: Path) -> None:

@@ -65,7 +65,7 @@ def campaign(
             requested["preset"] = preset
     else:
         settings = CampaignSettings.from_preset(preset, **explicit)
-        walk = settings.study
+        walk = settings.study  # what every study of the campaign walks
         check_walk(walk.trajectory, walk.duration_s, walk.robot, walk.robot_model, walk.problem)
         requested = None
     check_executor(executor, workers, address)

@@ -119,7 +119,12 @@ def _study_files(directory: Path) -> list[Path]:
 
 
 def load_study(path: Path, run: int | None = None) -> StudyData:
+    """One study's data; the whole file is checked first (a study may come from someone else)."""
+    from walktune.execution.study import stored_settings
+
     with StudyStore.open(path, readonly=True) as store:
+        store.check()
+        stored_settings(store)
         row = store.study_row()
         frame = store.evaluations()
     frame = frame.sort_values("tell_index", kind="stable").reset_index(drop=True)

@@ -39,7 +39,7 @@ import numpy as np
 
 from walktune.errors import StudyError
 from walktune.gains import N_GAINS
-from walktune.storage.lease import Lease
+from walktune.storage.lease import Lease, lock_path
 from walktune.storage.records import (
     EVALUATION_COLUMNS,
     GAIN_COLUMNS,
@@ -57,7 +57,7 @@ READABLE_VERSIONS = ("1", "2")
 _JSON_STUDY_COLUMNS = ("lower", "upper", "options")
 T = TypeVar("T")
 
-_LOST_TABLE = """CREATE TABLE lost_attempts (
+_LOST_TABLE = """CREATE TABLE IF NOT EXISTS lost_attempts (
     eval_id INTEGER NOT NULL REFERENCES asks(eval_id), attempt INTEGER NOT NULL, worker TEXT NOT NULL,
     detail TEXT NOT NULL, lost_at REAL NOT NULL, final INTEGER NOT NULL
 );"""
@@ -111,6 +111,7 @@ class StudyStore:
             if path.exists():
                 raise StudyError(f"study {str(path)!r} already exists; resume it with --resume or choose another --study")
             db = cls._connect(path, readonly=False)
+            cls._writer_pragmas(db)
             cls._write_schema(db, settings, walktune_version)
         except BaseException:
             lease.release()
@@ -154,9 +155,11 @@ class StudyStore:
                 db = cls._connect(path, readonly=readonly)
             except sqlite3.DatabaseError as exc:
                 raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file ({exc})") from None
-            version = cls._check_schema(path, db)
+            version, tables = cls._check_schema(path, db)
+            if not readonly:  # only now: these pragmas write to the file
+                cls._writer_pragmas(db)
             store = cls(path, db, readonly=readonly, lease=lease)
-            if version != str(SCHEMA_VERSION) and not readonly:
+            if not readonly and (version != str(SCHEMA_VERSION) or "snapshots" in tables):
                 store._migrate()
             return store
         except BaseException:
@@ -167,7 +170,7 @@ class StudyStore:
             raise
 
     @staticmethod
-    def _check_schema(path: Path, db: sqlite3.Connection) -> str:
+    def _check_schema(path: Path, db: sqlite3.Connection) -> tuple[str, set[str]]:
         try:
             objects = db.execute("SELECT type, name FROM sqlite_master").fetchall()
             rows = dict(db.execute("SELECT key, value FROM meta").fetchall())
@@ -186,10 +189,11 @@ class StudyStore:
                 f"study {str(path)!r} has schema version {version}, this walktune reads versions "
                 f"{', '.join(READABLE_VERSIONS)}"
             )
-        return str(version)
+        return str(version), {str(name) for kind, name in objects if kind == "table"}
 
     def _migrate(self) -> None:
-        """Schema 1 -> 2: add ``lost_attempts``, drop the never-read pickled ``snapshots``."""
+        """Schema 1 -> 2: add ``lost_attempts``, drop the never-read pickled ``snapshots`` (also from a
+        schema-2 file someone added it to)."""
         with self._db:
             self._db.execute("DROP TABLE IF EXISTS snapshots")
             self._db.execute(_LOST_TABLE)
@@ -198,14 +202,22 @@ class StudyStore:
     @staticmethod
     def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
         if readonly:
-            db = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=30.0)
+            # A reader leaves no file behind: with no writer (no lease file) and no unmerged WAL, the
+            # file is opened immutable (SQLite then creates no -wal/-shm); else as WAL's readers do.
+            wal = path.with_name(path.name + "-wal")
+            live = lock_path(path).exists() or (wal.exists() and wal.stat().st_size > 0)
+            uri = f"{path.resolve().as_uri()}?mode=ro" + ("" if live else "&immutable=1")
+            db = sqlite3.connect(uri, uri=True, timeout=30.0)
         else:
             db = sqlite3.connect(path, timeout=30.0)
-            db.execute("PRAGMA journal_mode=WAL")
-            db.execute("PRAGMA synchronous=NORMAL")
-        db.execute("PRAGMA foreign_keys=ON")
         db.execute("PRAGMA trusted_schema=OFF")  # no SQL function with side effects from the file's schema
         return db
+
+    @staticmethod
+    def _writer_pragmas(db: sqlite3.Connection) -> None:
+        db.execute("PRAGMA journal_mode=WAL")
+        db.execute("PRAGMA synchronous=NORMAL")
+        db.execute("PRAGMA foreign_keys=ON")
 
     def close(self) -> None:
         self._db.close()
@@ -226,12 +238,14 @@ class StudyStore:
             return convert(self._db.execute(sql).fetchall())
         except sqlite3.Error as exc:
             raise StudyError(f"cannot read study {str(self.path)!r}: {exc}") from None
-        except (RecordError, ValueError, TypeError, KeyError, IndexError) as exc:
+        except (RecordError, ValueError, TypeError, KeyError, IndexError, RecursionError) as exc:
             raise StudyError(f"study {str(self.path)!r} holds an invalid value: {exc}") from None
 
     def settings(self) -> dict[str, Any]:
         """The study's full settings, as stored (a JSON object; its meaning is checked by the engine)."""
         def convert(rows: list[tuple]) -> dict[str, Any]:
+            if len(rows) != 1:
+                raise RecordError(f"the studies table must have one row, it has {len(rows)}")
             data = json.loads(rows[0][0])
             if not isinstance(data, dict):
                 raise RecordError(f"settings must be a JSON object, got {type(data).__name__}")
@@ -281,6 +295,18 @@ class StudyStore:
             return records
 
         return self._read(f"SELECT {', '.join(EVALUATION_COLUMNS)} FROM evaluations ORDER BY tell_index", convert)
+
+    def check(self) -> None:
+        """Read and check everything (rows, asks, lost attempts), and that each finished evaluation
+        is the point that was asked under its id (StudyError naming what is wrong)."""
+        self.study_row()
+        asks = self.asks()
+        self.lost_attempts()
+        for record in self.records():
+            if record.eval_id >= len(asks) or not np.allclose(record.unit_vector, asks[record.eval_id].unit_vector,
+                                                              rtol=0, atol=1e-12):
+                raise StudyError(f"study {str(self.path)!r} is inconsistent: evaluation {record.eval_id} is not "
+                                 "the point asked under its id")
 
     def scores_in_tell_order(self) -> list[tuple[int, float]]:
         """(eval_id, score) of every finished evaluation, in the order they were told."""
