@@ -229,7 +229,7 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         yield ["evaluate", "--duration", duration]
     for args in walk:
         yield ["evaluate", *args]
-    for word in ["", " ", "random", "random:", "random:-1", "random:abc", "random:1e3", "random:99999999999",
+    for word in ["", " ", "random", "random:", "random:-1", "random:abc", "random:1e3", "random:99999999999", "random:\u00b2",
                  "defaults", str(f.root / "nope.yaml"), str(f.root)]:
         yield ["evaluate", word]
     # tune

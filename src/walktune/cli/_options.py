@@ -41,7 +41,7 @@ def resolve_gains(text: str) -> tuple[str, Any]:
         return "default", Gains.default()
     if word.lower().startswith("random:"):
         seed_text = word.split(":", 1)[1].strip()
-        if not seed_text.isdigit() or int(seed_text) > MAX_SEED:
+        if not (seed_text.isascii() and seed_text.isdigit()) or int(seed_text) > MAX_SEED:
             raise InvalidGainsError(f"GAINS random:SEED needs a seed in [0, {MAX_SEED}], got {text!r}")
         return f"random-{int(seed_text)}", Gains.random(int(seed_text))
     if not word:
