@@ -123,6 +123,16 @@ def profile_files() -> Iterator[tuple[str, bytes]]:
         if index in (0, 2, 3, 4, 5, 9, 14, 15):
             yield f"broken{index}.yaml", content
     yield "unbuildable.yaml", dump(base | {"base_link": "no_such_link"}, ".yaml")
+    group = base["actuator_groups"][0]
+    for index, value in enumerate([True, "3000", None, 0, -1, float("nan")]):
+        yield f"kp-{index}.yaml", dump(base | {"actuator_groups": [group | {"kp": value}, *base["actuator_groups"][1:]]},
+                                       ".yaml")
+        yield f"height-{index}.yaml", dump(base | {"stance": base["stance"] | {"base_height_m": value}}, ".yaml")
+        yield f"timestep-{index}.yaml", dump(base | {"simulation": base.get("simulation", {}) | {"timestep_s": value}},
+                                             ".yaml")
+    left = base["feet"]["left"]
+    for index, value in enumerate([[0.1, 0.05], "0.1,0.05,0.01", [0.1, "0.05", 0.01], [0.1, 0.05, -0.01]]):
+        yield f"box-{index}.yaml", dump(base | {"feet": base["feet"] | {"left": left | {"box_size_m": value}}}, ".yaml")
     for field in ("feet", "stance", "actuator_groups", "controlled_joints", "source", "base_link", "name"):
         yield f"no-{field}.yaml", dump({k: v for k, v in base.items() if k != field}, ".yaml")
         for index, value in enumerate([5, None, [], "x"]):

@@ -5,6 +5,7 @@ Another humanoid is a new YAML profile, not new code (see ``profiles/icub.yaml``
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -81,42 +82,43 @@ class RobotProfile:
             groups = tuple(
                 ActuatorGroup(
                     joints=tuple(g["joints"]),
-                    kp=float(g["kp"]),
-                    kv=float(g["kv"]),
-                    effort_limit_nm=None if g["effort_limit_nm"] == "urdf" else float(g["effort_limit_nm"]),
-                    armature_kg_m2=float(g.get("armature_kg_m2", 0.0)),
+                    kp=_number(g["kp"]),
+                    kv=_number(g["kv"]),
+                    effort_limit_nm=None if g["effort_limit_nm"] == "urdf" else _number(g["effort_limit_nm"]),
+                    armature_kg_m2=_number(g.get("armature_kg_m2", 0.0)),
                 )
                 for g in data["actuator_groups"]
             )
 
             def foot(d: dict[str, Any]) -> FootSpec:
-                return FootSpec(d["sole_frame"], d["ft_frame"], tuple(d["box_center_m"]), tuple(d["box_size_m"]))
+                return FootSpec(d["sole_frame"], d["ft_frame"], _vector3(d["box_center_m"]), _vector3(d["box_size_m"]))
 
             profile = cls(
                 name=str(data["name"]),
                 description=str(data.get("description", "")),
                 source=dict(data["source"]),
                 base_link=str(data["base_link"]),
-                base_yaw_rad=float(data.get("base_yaw_rad", 0.0)),
+                base_yaw_rad=_number(data.get("base_yaw_rad", 0.0)),
                 controlled_joints=tuple(data["controlled_joints"]),
                 left_foot=foot(feet["left"]),
                 right_foot=foot(feet["right"]),
                 torso_frame=str(data["torso_frame"]),
                 pelvis_frame=str(data.get("pelvis_frame", data["base_link"])),
                 actuator_groups=groups,
-                default_velocity_limit_radps=float(data.get("default_velocity_limit_radps", 3.0)),
-                nominal_posture_rad={k: float(v) for k, v in data.get("nominal_posture_rad", {}).items()},
-                stance_base_height_m=float(stance["base_height_m"]),
-                stance_feet_lateral_distance_m=float(stance["feet_lateral_distance_m"]),
-                leg_seed_rad={k: float(v) for k, v in stance.get("leg_seed_rad", {}).items()},
-                timestep_s=float(sim.get("timestep_s", 0.002)),
-                floor_friction=float(sim.get("floor_friction", 1.0)),
-                contact_time_constant_s=float(sim.get("contact_time_constant_s", 0.007)),
+                default_velocity_limit_radps=_number(data.get("default_velocity_limit_radps", 3.0)),
+                nominal_posture_rad={k: _number(v) for k, v in data.get("nominal_posture_rad", {}).items()},
+                stance_base_height_m=_number(stance["base_height_m"]),
+                stance_feet_lateral_distance_m=_number(stance["feet_lateral_distance_m"]),
+                leg_seed_rad={k: _number(v) for k, v in stance.get("leg_seed_rad", {}).items()},
+                timestep_s=_number(sim.get("timestep_s", 0.002)),
+                floor_friction=_number(sim.get("floor_friction", 1.0)),
+                contact_time_constant_s=_number(sim.get("contact_time_constant_s", 0.007)),
                 friction_cone=str(sim.get("friction_cone", "elliptic")),
                 extra=dict(data.get("extra", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
             raise RobotModelError(f"robot profile {origin} is incomplete or malformed: {exc!r}") from None
+        _check_ranges(profile, origin)
         grouped = [j for g in groups for j in g.joints]
         missing = sorted(set(profile.controlled_joints) - set(grouped))
         if missing:
@@ -128,6 +130,37 @@ class RobotProfile:
         path = Path(path)
         text = read_text_file(path, "robot profile", RobotModelError)
         return cls.from_dict(parse_yaml(text, f"robot profile {str(path)!r}", RobotModelError), origin=str(path))
+
+
+def _number(value: Any) -> float:
+    """A finite number from the YAML (a bool or a quoted number is a mistake, not a value)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _vector3(value: Any) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f"expected 3 numbers [x, y, z], got {value!r}")
+    x, y, z = (_number(v) for v in value)
+    return (x, y, z)
+
+
+def _check_ranges(profile: RobotProfile, origin: str) -> None:
+    """Values a physical robot cannot have: the builder would accept them and simulate nonsense."""
+    positive = {
+        "stance.base_height_m": profile.stance_base_height_m,
+        "simulation.floor_friction": profile.floor_friction,
+        "simulation.contact_time_constant_s": profile.contact_time_constant_s,
+        "default_velocity_limit_radps": profile.default_velocity_limit_radps,
+        **{f"feet box_size_m[{i}]": v for i, v in enumerate(profile.left_foot.box_size_m + profile.right_foot.box_size_m)},
+        **{f"actuator_groups kp/kv ({', '.join(g.joints[:2])}...)": min(g.kp, g.kv) for g in profile.actuator_groups},
+    }
+    for name, value in positive.items():
+        if not value > 0:
+            raise RobotModelError(f"robot profile {origin}: {name} must be > 0, got {value}")
+    if not 0 < profile.timestep_s <= 0.01:
+        raise RobotModelError(f"robot profile {origin}: simulation.timestep_s must be in (0, 0.01] s, got {profile.timestep_s}")
 
 
 _TEXT_KEYS = ("name", "base_link", "torso_frame")
