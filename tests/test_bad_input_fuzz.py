@@ -242,6 +242,10 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
     for word in ["", " ", "random", "random:", "random:-1", "random:abc", "random:1e3", "random:99999999999", "random:\u00b2",
                  "defaults", str(f.root / "nope.yaml"), str(f.root)]:
         yield ["evaluate", word]
+    # arguments that are not UTF-8 (Python keeps the bytes as surrogates)
+    for args in (["evaluate", "\udcff.yaml"], ["evaluate", "--\udcff"], ["evaluate", "--trajectory", "\udcfe\udcff"],
+                 ["evaluate", "--robot", "\udcff"], ["validate", "\udcff"], ["report", "\udcff"]):
+        yield args
     # tune
     study = ["--study", str(out / "s.sqlite")]
     tune_bad = [
