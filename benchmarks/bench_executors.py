@@ -35,6 +35,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
+from walktune.execution.evaluation import score_outcome  # noqa: E402
 from walktune.gains import Gains  # noqa: E402
 
 
@@ -82,7 +83,7 @@ def measure(name: str, spec: EvaluationSpec, jobs: list[Job], workers: int) -> d
         "evals_per_s": len(jobs) / makespan_s,
         "mean_eval_s": busy_s / len(jobs),
         "overhead_per_eval_ms": 1e3 * (executor.n_workers * makespan_s - busy_s) / len(jobs),
-        "scores": [o.score for o in sorted(outcomes, key=lambda o: o.eval_id)],
+        "scores": [score_outcome(o, "g2") for o in sorted(outcomes, key=lambda o: o.eval_id)],
     }
 
 
@@ -99,7 +100,7 @@ def main() -> None:
     args = parser.parse_args()
 
     if args.problem == "real":
-        spec = EvaluationSpec(duration_s=args.duration, objective="g2")
+        spec = EvaluationSpec(duration_s=args.duration)
         what = f"real simulate, iCub, {args.duration:g} s walks"
     else:
         spec = EvaluationSpec(problem="synthetic", duration_s=20.0, synthetic_cost_s=args.burn, synthetic_cost="cpu")

@@ -30,7 +30,7 @@ def main() -> None:
     parser.add_argument("--trajectory", default="forward")
     args = parser.parse_args()
 
-    spec = EvaluationSpec(robot=args.robot, robot_model=args.robot_model, trajectory=args.trajectory, objective="g2")
+    spec = EvaluationSpec(robot=args.robot, robot_model=args.robot_model, trajectory=args.trajectory)
     gains = [Gains.random(seed) for seed in range(args.n)]
     outcomes = {}
     with make_executor("process", spec, n_workers=args.workers) as executor:

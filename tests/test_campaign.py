@@ -95,11 +95,12 @@ def test_presets() -> None:
 def test_rescore_equals_what_a_worker_of_that_objective_computes() -> None:
     gains = np.linspace(0.1, 0.9, 14)
     vector = Gains.from_normalised(gains).to_vector()
-    spec = EvaluationSpec(problem="synthetic", objective="g1")
-    outcome = evaluate(spec, 0, vector)
+    spec = EvaluationSpec(problem="synthetic")
+    outcome = evaluate(spec, 0, vector)  # a worker returns the walk; each study scores it
+    episode = EpisodeResult(outcome.success, outcome.walked_time_s, outcome.duration_s, Failure(outcome.failure),
+                            outcome.distance_m, outcome.mean_torque_norm_nm, 0.0)
     for objective in ("g1", "g2"):
-        worker = evaluate(EvaluationSpec(problem="synthetic", objective=objective), 0, vector)
-        assert rescore(outcome, objective) == worker.score
+        assert rescore(outcome, objective) == get_objective(objective)(episode)
     lost = EvaluationOutcome.lost(3, spec, "w", "worker_lost", "died")  # a worker died: no walk to score
     assert lost.is_lost and not outcome.is_lost
     with pytest.raises(ValueError):
@@ -135,10 +136,10 @@ def test_every_study_reaches_its_budget_with_its_own_seed_and_objective(serial_c
             episode = EpisodeResult(bool(row.success), row.walked_time_s, row.duration_s,
                                     Failure(row.failure), row.distance_m, row.mean_torque_norm_nm, 0.0)
             assert row.score == objective_fn(episode)
-        # and a worker of that objective gives the same score for the stored gains
+        # and a fresh walk of the stored gains scores the same with that objective
         row = frame.iloc[0]
-        worker = evaluate(EvaluationSpec(problem="synthetic", objective=objective), 0, row[list(GAIN_COLUMNS)].to_numpy(float))
-        assert worker.score == row.score
+        walk = evaluate(EvaluationSpec(problem="synthetic"), 0, row[list(GAIN_COLUMNS)].to_numpy(float))
+        assert rescore(walk, objective) == row.score
 
 
 def test_studies_are_interleaved_over_the_executor(serial_campaign) -> None:

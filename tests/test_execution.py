@@ -14,13 +14,13 @@ pytest.importorskip("walktune.execution")
 
 from walktune.errors import WalktuneError  # noqa: E402
 from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
-from walktune.execution.evaluation import EvaluationContext, synthetic_walked_fraction  # noqa: E402
+from walktune.execution.evaluation import EvaluationContext, score_outcome, synthetic_walked_fraction  # noqa: E402
 from walktune.execution.tuning import StudySettings, run_study  # noqa: E402
 from walktune.gains import Gains  # noqa: E402
 from walktune.storage import load_evaluations  # noqa: E402
 from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
 
-SPEC = EvaluationSpec(problem="synthetic", objective="g2")
+SPEC = EvaluationSpec(problem="synthetic")
 # Fields that depend on where and when a job ran, not on what it computed.
 VOLATILE = {"worker", "sim_wall_time_s", "eval_wall_time_s", "started_at", "finished_at"}
 
@@ -169,14 +169,14 @@ def test_real_evaluation_context_builds_once_and_scores() -> None:
     from walktune.execution.evaluation import evaluate, worker_context
     from walktune.objectives import g2
 
-    spec = EvaluationSpec(duration_s=0.5, objective="g2")
+    spec = EvaluationSpec(duration_s=0.5)
     outcome = evaluate(spec, 0, tuple(Gains.default().to_vector()))
     assert outcome.error is None and outcome.success and outcome.walked_time_s == pytest.approx(0.5)
     robot = worker_context(spec).robot
     again = evaluate(spec, 1, tuple(Gains.default().to_vector()))
     assert worker_context(spec).robot is robot  # built once per worker
-    assert again.score == outcome.score > 0
-    assert outcome.score == pytest.approx(g2(walktune.EpisodeResult(
+    assert score_outcome(again, "g2") == score_outcome(outcome, "g2") > 0
+    assert score_outcome(outcome, "g2") == pytest.approx(g2(walktune.EpisodeResult(
         success=True, walked_time_s=0.5, duration_s=0.5, failure=walktune.Failure.NONE, distance_m=0.0,
         mean_torque_norm_nm=outcome.mean_torque_norm_nm, wall_time_s=0.0,
     )))

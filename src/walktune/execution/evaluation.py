@@ -1,4 +1,7 @@
-"""What a worker does with one gain set: simulate the walk (or the synthetic test problem) and score it.
+"""What a worker does with one gain set: simulate the walk (or the synthetic test problem).
+
+Workers return the walk, not a score: each study scores it with its own objective
+(``score_outcome``), so one executor serves studies of every objective.
 
 ``EvaluationSpec`` is the small, picklable description every worker receives once; the heavy
 context (robot model, trajectory) is built lazily in the worker and cached for its lifetime.
@@ -33,14 +36,13 @@ WORKER_LOST = "worker_lost"
 
 @dataclass(frozen=True)
 class EvaluationSpec:
-    """How to score a gain set; identical in every worker of a study.
+    """What to walk for a gain set; identical in every worker of an executor.
 
     Attributes:
         robot: robot profile name for ``walktune.load_robot``.
         robot_model: optional model file overriding the profile's.
         trajectory: trajectory name for ``walktune.planning.load_trajectory``.
         duration_s: simulated time of one episode, in [s].
-        objective: ``g1`` or ``g2``.
         problem: ``walk`` (the real simulation) or ``synthetic`` (a cheap deterministic test
             fixture with the same 14 bounds, for optimiser and executor mechanics only).
         synthetic_cost_s: wall time one *complete* synthetic walk costs, in [s]; a synthetic
@@ -57,7 +59,6 @@ class EvaluationSpec:
     robot_model: str | None = None
     trajectory: str = "forward"
     duration_s: float = 20.0
-    objective: str = "g2"
     problem: str = "walk"
     synthetic_cost_s: float = 0.0
     synthetic_cost: str = "sleep"
@@ -76,7 +77,6 @@ class EvaluationSpec:
             raise ConfigurationError(f"synthetic_cost must be one of {', '.join(SYNTHETIC_COSTS)}, got {self.synthetic_cost!r}")
         if not self.synthetic_cost_s >= 0:
             raise ConfigurationError(f"synthetic_cost_s must be >= 0, got {self.synthetic_cost_s!r}")
-        get_objective(self.objective)  # validates the name
         if not isinstance(self.log_signals, bool):
             raise ConfigurationError(f"log_signals must be true or false, got {self.log_signals!r}")
         if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or self.robust_k < 0:
@@ -92,10 +92,9 @@ class EvaluationSpec:
 
 @dataclass(frozen=True)
 class EvaluationOutcome:
-    """One finished evaluation, as a worker returns it (plain fields: cheap to pickle)."""
+    """One finished evaluation, as a worker returns it (plain fields: cheap to pickle; no score)."""
 
     eval_id: int
-    score: float
     success: bool
     walked_time_s: float
     duration_s: float
@@ -113,11 +112,10 @@ class EvaluationOutcome:
 
     @classmethod
     def from_episode(
-        cls, eval_id: int, score: float, episode: EpisodeResult, worker: str, started_at: float, finished_at: float
+        cls, eval_id: int, episode: EpisodeResult, worker: str, started_at: float, finished_at: float
     ) -> EvaluationOutcome:
         return cls(
             eval_id=eval_id,
-            score=float(score),
             success=bool(episode.success),
             walked_time_s=float(episode.walked_time_s),
             duration_s=float(episode.duration_s),
@@ -146,7 +144,7 @@ class EvaluationOutcome:
             distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0, failure_detail=detail,
         )
         now = time.time()
-        outcome = cls.from_episode(eval_id, get_objective(spec.objective)(episode), episode, worker, now, now)
+        outcome = cls.from_episode(eval_id, episode, worker, now, now)
         return _replace(outcome, failure=reason)
 
 
@@ -238,7 +236,6 @@ class EvaluationContext:
 
     def __init__(self, spec: EvaluationSpec) -> None:
         self.spec = spec
-        self.objective = get_objective(spec.objective)
         self.worker = f"{socket.gethostname()}:{os.getpid()}"
         self.robot: Any = None
         self.trajectory: Any = None
@@ -265,12 +262,11 @@ class EvaluationContext:
         return self.evaluate(job.eval_id, job.gains, job.perturbation)
 
     def evaluate(self, eval_id: int, gains_vector: Any, perturbation: Any = None) -> EvaluationOutcome:
-        """Simulate and score; an unexpected exception comes back as ``error`` (never raised)."""
+        """Simulate; an unexpected exception comes back as ``error`` (never raised)."""
         started = time.time()
         try:
             episode = self.episode(Gains.from_vector(gains_vector), perturbation)
-            score = self.objective(episode)
-            return EvaluationOutcome.from_episode(eval_id, score, episode, self.worker, started, time.time())
+            return EvaluationOutcome.from_episode(eval_id, episode, self.worker, started, time.time())
         except Exception:  # noqa: BLE001 - reported to the driver, which stops the study cleanly
             return _replace(
                 EvaluationOutcome.lost(eval_id, self.spec, self.worker, "error", ""),
@@ -290,7 +286,7 @@ def worker_context(spec: EvaluationSpec) -> EvaluationContext:
 
 
 def evaluate(spec: EvaluationSpec, eval_id: int, gains_vector: Any) -> EvaluationOutcome:
-    """Worker entry point: score one gain vector (14 gain values, paper order) under ``spec``."""
+    """Worker entry point: walk one gain vector (14 gain values, paper order) under ``spec``."""
     return worker_context(spec).evaluate(eval_id, gains_vector)
 
 

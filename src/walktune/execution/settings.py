@@ -16,6 +16,7 @@ import numpy as np
 from walktune.errors import ConfigurationError
 from walktune.execution.evaluation import EvaluationSpec
 from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
+from walktune.objectives import get_objective
 from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
 
 DEFAULT_ALGORITHM = "cma-ipop"
@@ -36,11 +37,12 @@ def walktune_version() -> str:
 
 @dataclass(frozen=True)
 class StudySettings(EvaluationSpec):
-    """Everything that defines a study: the walk it scores (``EvaluationSpec``'s fields: robot,
-    model, trajectory, duration, objective, problem, robust scoring) and how it searches
-    (popsize ``None`` = the algorithm's default)."""
+    """Everything that defines a study: the walk (``EvaluationSpec``'s fields: robot, model,
+    trajectory, duration, problem, robust walks), how it is scored (``objective``) and how it
+    searches (popsize ``None`` = the algorithm's default)."""
 
     algorithm: str = DEFAULT_ALGORITHM
+    objective: str = DEFAULT_OBJECTIVE
     budget: int = DEFAULT_BUDGET
     popsize: int | None = None
     seed: int = 0
@@ -51,6 +53,7 @@ class StudySettings(EvaluationSpec):
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize."""
         cls = optimiser_class(self.algorithm)  # unknown algorithm -> ConfigurationError
+        get_objective(self.objective)  # unknown objective -> ConfigurationError
         space = SearchSpace(self.lower, self.upper)
         self.evaluation_spec()
         resolved = dataclasses.replace(
