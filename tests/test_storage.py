@@ -65,8 +65,8 @@ def test_round_trip(filled: tuple[Path, list[dict]]) -> None:
     with StudyStore.open(path) as store:
         assert store.settings() == SETTINGS
         row = store.study_row()
-        assert (row["algorithm"], row["budget"], row["seed"], row["walktune_version"]) == ("ga", 10, 3, "0.1.0")
-        assert row["lower"] == [0.0] * 14 and row["options"] == {"k_tournament": 4}
+        assert (row.algorithm, row.budget, row.seed, row.walktune_version) == ("ga", 10, 3, "0.1.0")
+        assert row.lower == (0.0,) * 14 and row.options == {"k_tournament": 4} and row.status == "created"
         assert store.count() == 5
         assert [a.eval_id for a in store.asks()] == [0, 1, 2, 3, 4, 5]
         assert store.scores_in_tell_order() == [(r.eval_id, r.score) for r in rows]

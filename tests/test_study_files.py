@@ -177,7 +177,7 @@ def test_campaign_paths_stay_inside_the_folder(tmp_path: Path) -> None:
 def test_old_schema_1_studies_stay_readable_and_resume_after_migration(tmp_path: Path) -> None:
     original = RESULTS / "random-g2-run00.sqlite"
     with StudyStore.open(original, readonly=True) as store:
-        assert store.count() == store.study_row()["budget"]
+        assert store.count() == store.study_row().budget
     copy = tmp_path / "old.sqlite"
     shutil.copy(original, copy)
     result = cli("tune", "--resume", str(copy), "--out", str(tmp_path / "best.yaml"))

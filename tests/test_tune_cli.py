@@ -210,5 +210,5 @@ def test_paper_preset_sets_the_paper_settings_and_explicit_options_win(tmp_path:
 
     with StudyStore.open(study, readonly=True) as store:
         row = store.study_row()
-    assert (row["algorithm"], row["budget"], row["popsize"], row["duration_s"]) == ("cmaes", 4, 4, 20.0)
-    assert row["options"] == {"sigma0": 0.5}  # the paper's scale=10, in box widths
+    assert (row.algorithm, row.budget, row.popsize, row.duration_s) == ("cmaes", 4, 4, 20.0)
+    assert row.options == {"sigma0": 0.5}  # the paper's scale=10, in box widths

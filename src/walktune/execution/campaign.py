@@ -36,7 +36,7 @@ from walktune.errors import ConfigurationError, StudyError
 from walktune.execution import make_executor
 from walktune.execution.base import Executor
 from walktune.execution.evaluation import EvaluationOutcome, score_outcome
-from walktune.execution.manifest import (
+from walktune.storage.manifest import (
     CAMPAIGN_FILE,
     MANIFEST_KIND,
     MANIFEST_VERSION,

@@ -129,11 +129,10 @@ def load_study(path: Path, run: int | None = None) -> StudyData:
         frame = store.evaluations()
     frame = frame.sort_values("tell_index", kind="stable").reset_index(drop=True)
     return StudyData(
-        path=path, algorithm=str(row["algorithm"]), objective=str(row["objective"]).lower(),
-        run=int(run) if run is not None else -1, seed=int(row["seed"]), budget=int(row["budget"]),
-        popsize=int(row["popsize"]), duration_s=float(row["duration_s"]),
-        lower=np.asarray(row["lower"], dtype=float), upper=np.asarray(row["upper"], dtype=float),
-        status=str(row["status"]), evaluations=frame,
+        path=path, algorithm=row.algorithm, objective=row.objective.lower(),
+        run=int(run) if run is not None else -1, seed=row.seed, budget=row.budget, popsize=row.popsize,
+        duration_s=row.duration_s, lower=np.asarray(row.lower, dtype=float), upper=np.asarray(row.upper, dtype=float),
+        status=row.status.value, evaluations=frame,
     )
 
 
@@ -149,7 +148,7 @@ def load_campaign(directory: str | Path) -> CampaignData:
     manifest_file = directory / CAMPAIGN_FILE
     studies: list[StudyData] = []
     if manifest_file.is_file():
-        from walktune.execution.manifest import confined, read_manifest
+        from walktune.storage.manifest import confined, read_manifest
 
         manifest = read_manifest(directory)
         for entry in manifest["studies"]:

@@ -11,6 +11,7 @@ from walktune.storage.records import (
     LostAttempt,
     StudyStatus,
 )
+from walktune.storage.study_row import StudyRecord
 from walktune.storage.study_store import SCHEMA_VERSION, StudyStore
 
 
@@ -33,6 +34,7 @@ __all__ = [
     "EvaluationRecord",
     "Lease",
     "LostAttempt",
+    "StudyRecord",
     "StudyStatus",
     "StudyStore",
     "best_evaluation",

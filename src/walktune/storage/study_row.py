@@ -1,7 +1,8 @@
-"""The ``studies`` row of a study file: its columns and the rule of each, checked on read."""
+"""The ``studies`` row of a study file as a typed record, each value checked when it is read."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
 from typing import Any
 
 from walktune.gains import N_GAINS
@@ -11,34 +12,59 @@ STUDY_COLUMNS: tuple[str, ...] = (
     "algorithm", "objective", "budget", "popsize", "seed", "robot", "robot_model", "trajectory",
     "duration_s", "lower", "upper", "options", "problem", "walktune_version",
 )
-_TEXT = ("algorithm", "objective", "robot", "trajectory", "problem", "walktune_version")
+JSON_COLUMNS: tuple[str, ...] = ("lower", "upper", "options", "settings")
 
 
-def check_study_row(row: dict[str, Any]) -> dict[str, Any]:
-    """``row`` (JSON columns already parsed) if every value keeps its rule, else RecordError."""
-    for name in _TEXT:
-        check_text(name, row[name])
-    if row["robot_model"] is not None:
-        check_text("robot_model", row["robot_model"])
-    check_int("budget", row["budget"], 1)
-    check_int("popsize", row["popsize"], 1)
-    check_int("seed", row["seed"])
-    check_float("duration_s", row["duration_s"], 0.0)
-    for name in ("lower", "upper"):
-        values = row[name]
-        if not isinstance(values, list) or len(values) != N_GAINS:
-            raise RecordError(f"{name} must be a list of {N_GAINS} numbers, got {values!r}")
-        row[name] = [check_float(name, v) for v in values]
-    for name in ("options", "settings"):
-        if not isinstance(row[name], dict):
-            raise RecordError(f"{name} must be a JSON object, got {type(row[name]).__name__}")
-    try:
-        row["status"] = StudyStatus(row["status"]).value
-    except ValueError:
-        raise RecordError(f"status must be one of {', '.join(s.value for s in StudyStatus)}, got {row['status']!r}") from None
-    check_float("created_at", row["created_at"], 0.0)
-    check_float("updated_at", row["updated_at"], 0.0)
-    return row
+@dataclass(frozen=True)
+class StudyRecord:
+    """A study's row: the settings a report groups by, its status, and the full settings JSON
+    (``settings``: a JSON object whose meaning the engine checks, ``execution.study.stored_settings``)."""
+
+    algorithm: str
+    objective: str
+    budget: int
+    popsize: int
+    seed: int
+    robot: str
+    robot_model: str | None
+    trajectory: str
+    duration_s: float
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    options: dict[str, Any]
+    problem: str
+    walktune_version: str
+    settings: dict[str, Any]
+    status: StudyStatus
+    created_at: float
+    updated_at: float
+
+    def __post_init__(self) -> None:
+        for name in ("algorithm", "objective", "robot", "trajectory", "problem", "walktune_version"):
+            check_text(name, getattr(self, name))
+        if self.robot_model is not None:
+            check_text("robot_model", self.robot_model)
+        check_int("budget", self.budget, 1)
+        check_int("popsize", self.popsize, 1)
+        check_int("seed", self.seed)
+        check_float("duration_s", self.duration_s, 0.0)
+        for name in ("lower", "upper"):
+            values = getattr(self, name)
+            if not isinstance(values, (list, tuple)) or len(values) != N_GAINS:
+                raise RecordError(f"{name} must be a list of {N_GAINS} numbers, got {values!r}"[:200])
+            object.__setattr__(self, name, tuple(check_float(name, v) for v in values))
+        for name in ("options", "settings"):
+            if not isinstance(getattr(self, name), dict):
+                raise RecordError(f"{name} must be a JSON object, got {type(getattr(self, name)).__name__}")
+        try:
+            object.__setattr__(self, "status", StudyStatus(self.status))
+        except ValueError:
+            raise RecordError(f"status must be one of {', '.join(s.value for s in StudyStatus)}, "
+                              f"got {self.status!r}"[:200]) from None
+        check_float("created_at", self.created_at, 0.0)
+        check_float("updated_at", self.updated_at, 0.0)
 
 
-__all__ = ["STUDY_COLUMNS", "check_study_row"]
+RECORD_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(StudyRecord))
+
+__all__ = ["JSON_COLUMNS", "RECORD_COLUMNS", "STUDY_COLUMNS", "StudyRecord"]

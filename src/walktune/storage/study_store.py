@@ -50,7 +50,7 @@ from walktune.storage.records import (
     RecordError,
     StudyStatus,
 )
-from walktune.storage.study_row import STUDY_COLUMNS, check_study_row
+from walktune.storage.study_row import JSON_COLUMNS, RECORD_COLUMNS, STUDY_COLUMNS, StudyRecord
 
 SCHEMA_VERSION = 2
 READABLE_VERSIONS = ("1", "2")
@@ -253,21 +253,20 @@ class StudyStore:
 
         return self._read("SELECT settings FROM studies WHERE id = 1", convert)
 
-    def study_row(self) -> dict[str, Any]:
-        cursor_columns = [*STUDY_COLUMNS, "settings", "status", "created_at", "updated_at"]
-
-        def convert(rows: list[tuple]) -> dict[str, Any]:
+    def study_row(self) -> StudyRecord:
+        """The study's row (settings, status, times), checked."""
+        def convert(rows: list[tuple]) -> StudyRecord:
             if len(rows) != 1:
                 raise RecordError(f"the studies table must have one row, it has {len(rows)}")
-            row = dict(zip(cursor_columns, rows[0]))
-            for name in (*_JSON_STUDY_COLUMNS, "settings"):
+            row = dict(zip(RECORD_COLUMNS, rows[0]))
+            for name in JSON_COLUMNS:
                 row[name] = json.loads(row[name])
-            return check_study_row(row)
+            return StudyRecord(**row)
 
-        return self._read(f"SELECT {', '.join(cursor_columns)} FROM studies WHERE id = 1", convert)
+        return self._read(f"SELECT {', '.join(RECORD_COLUMNS)} FROM studies WHERE id = 1", convert)
 
     def status(self) -> StudyStatus:
-        return StudyStatus(self.study_row()["status"])
+        return self.study_row().status
 
     def count(self) -> int:
         return self._read("SELECT COUNT(*) FROM evaluations", lambda rows: int(rows[0][0]))

@@ -1,4 +1,4 @@
-"""A campaign folder's manifest, ``campaign.json``: its settings, its studies and its sessions.
+"""A campaign folder's manifest, ``campaign.json``: its settings, its studies, its sessions.
 
 A campaign folder may come from someone else, so the manifest is checked as data when read: every
 field has its type, and every study path stays inside the folder (relative, no ``..``, and no
