@@ -30,6 +30,34 @@ TrajectoryOption = Annotated[str, typer.Option("--trajectory", help="Trajectory 
 DurationOption = Annotated[Optional[float], typer.Option(
     "--duration", help="Simulated seconds (default: the trajectory's, 20 s).")]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
+BoundOption = Annotated[list[str], typer.Option("--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable).")]
+RobustOption = Annotated[Optional[int], typer.Option(
+    "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal].")]
+RobustPerturbOption = Annotated[Optional[str], typer.Option(
+    "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb.")]
+
+
+def parse_bounds(items: list[str]) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+    """--bound NAME=LOW:HIGH items -> (lower, upper) of the whole box, or None without items."""
+    if not items:
+        return None
+    from walktune.gains import GAIN_NAMES, LOWER_BOUNDS, UPPER_BOUNDS
+
+    lower, upper = LOWER_BOUNDS.copy(), UPPER_BOUNDS.copy()
+    for item in items:
+        name, sep, rng = item.partition("=")
+        low_text, sep2, high_text = rng.partition(":")
+        if not (sep and sep2):
+            raise ConfigurationError(f"--bound expects NAME=LOW:HIGH, got {item!r}")
+        if name not in GAIN_NAMES:
+            raise ConfigurationError(f"--bound: unknown gain {name!r}; valid names: {', '.join(GAIN_NAMES)}")
+        try:
+            low, high = float(low_text), float(high_text)
+        except ValueError:
+            raise ConfigurationError(f"--bound {item!r}: LOW and HIGH must be numbers") from None
+        index = GAIN_NAMES.index(name)
+        lower[index], upper[index] = low, high
+    return tuple(map(float, lower)), tuple(map(float, upper))
 
 
 def resolve_gains(text: str) -> tuple[str, Any]:

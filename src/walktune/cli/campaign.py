@@ -10,7 +10,16 @@ from typing import Any, Optional
 
 import typer
 
-from walktune.cli._options import check_executor, check_output_folder, check_walk
+from walktune.cli._options import (
+    BoundOption,
+    RobotModelOption,
+    RobustOption,
+    RobustPerturbOption,
+    check_executor,
+    check_output_folder,
+    check_walk,
+    parse_bounds,
+)
 from walktune.cli.main import StopFlag as _StopFlag
 from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
@@ -40,7 +49,11 @@ def campaign(
     address: Optional[str] = typer.Option(None, help="Ray cluster address (ray executor; none: a local Ray)."),
     duration: Optional[float] = typer.Option(None, help="Simulated seconds per walk \\[preset: 20]."),
     robot: Optional[str] = typer.Option(None, help="Robot profile \\[default: icub]."),
+    robot_model: RobotModelOption = None,
     trajectory: Optional[str] = typer.Option(None, help="Trajectory name \\[default: forward]."),
+    bound: BoundOption = [],  # noqa: B006 - typer's list default
+    robust: RobustOption = None,
+    robust_perturb: RobustPerturbOption = None,
     preset: Optional[str] = typer.Option(None, help="paper (10 runs x 30000 evaluations, pop 100) or laptop (5 x 40, pop 10) \\[default: laptop]."),
     resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out to its full budgets."),
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
@@ -53,9 +66,12 @@ def campaign(
         k: v for k, v in {
             "algorithms": _split(algos, "algos"), "objectives": _split(objectives, "objectives"), "runs": runs,
             "budget": budget, "popsize": popsize, "seed": seed, "duration_s": duration, "robot": robot,
-            "trajectory": trajectory,
+            "robot_model": robot_model, "trajectory": trajectory, "robust_k": robust, "robust_perturb": robust_perturb,
         }.items() if v is not None
     }
+    bounds = parse_bounds(bound)
+    if bounds is not None:
+        explicit["lower"], explicit["upper"] = bounds
     if problem != "walk":
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
     if resume:

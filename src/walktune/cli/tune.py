@@ -9,11 +9,10 @@ from typing import Any, Optional
 
 import typer
 
-from walktune.cli._options import check_executor, check_output, check_walk, parse_perturb
+from walktune.cli._options import check_executor, check_output, check_walk, parse_bounds, parse_perturb
 from walktune.cli.main import StopFlag as _StopFlag
 from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
-from walktune.gains import GAIN_NAMES
 
 
 
@@ -34,28 +33,6 @@ def _parse_options(items: list[str]) -> dict[str, Any]:
             raise ConfigurationError(f"--option expects KEY=VALUE, got {item!r}")
         options[key.strip()] = _parse_value(value.strip())
     return options
-
-
-def _parse_bounds(items: list[str]) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
-    if not items:
-        return None
-    from walktune.gains import LOWER_BOUNDS, UPPER_BOUNDS
-
-    lower, upper = LOWER_BOUNDS.copy(), UPPER_BOUNDS.copy()
-    for item in items:
-        name, sep, rng = item.partition("=")
-        low_text, sep2, high_text = rng.partition(":")
-        if not (sep and sep2):
-            raise ConfigurationError(f"--bound expects NAME=LOW:HIGH, got {item!r}")
-        if name not in GAIN_NAMES:
-            raise ConfigurationError(f"--bound: unknown gain {name!r}; valid names: {', '.join(GAIN_NAMES)}")
-        try:
-            low, high = float(low_text), float(high_text)
-        except ValueError:
-            raise ConfigurationError(f"--bound {item!r}: LOW and HIGH must be numbers") from None
-        index = GAIN_NAMES.index(name)
-        lower[index], upper[index] = low, high
-    return tuple(map(float, lower)), tuple(map(float, upper))
 
 
 def _default_study_path(algorithm: str, objective: str, seed: int) -> Path:
@@ -109,7 +86,7 @@ def tune(
             "robust_k": robust, "robust_perturb": robust_perturb,
         }.items() if v is not None
     }
-    bounds = _parse_bounds(bound)
+    bounds = parse_bounds(bound)
     if bounds is not None:
         explicit["lower"], explicit["upper"] = bounds
     options = _parse_options(option)
