@@ -14,6 +14,8 @@ with exactly its budget and no repeated point.
 
 from __future__ import annotations
 
+import os
+import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -138,7 +140,7 @@ class Scheduler:
         running = self._running.pop(outcome.eval_id)
         study = running.study
         if outcome.error is not None:
-            raise _raised(study, outcome)
+            raise _raised(study, running.ticket, outcome)
         if outcome.is_lost:
             final = running.attempt >= self.max_attempts
             study.record_lost(running.ticket, outcome, running.attempt, final)
@@ -153,15 +155,13 @@ class Scheduler:
             self.on_record(study, record)
 
 
-def _raised(study: Schedulable, outcome: EvaluationOutcome) -> EvaluationRaised:
+def _raised(study: Schedulable, ticket: Any, outcome: EvaluationOutcome) -> EvaluationRaised:
     last = (outcome.error or "").strip().splitlines()[-1:] or ["unknown error"]
-    if study.error_log is None:
-        return EvaluationRaised(f"an evaluation of {study.label} raised {last[0]} (run with WALKTUNE_DEBUG=1 for more)")
-    study.error_log.write_text(f"{study.label}, worker {outcome.worker}:\n{outcome.error}")
-    return EvaluationRaised(
-        f"an evaluation of {study.label} raised {last[0]} (traceback in {study.error_log}); the finished "
-        f"evaluations are saved: fix the cause and resume"
-    )
+    what = f"evaluation {getattr(ticket, 'id', ticket)} of {study.label}"  # a Candidate's id, or a walk's index
+    log = study.error_log or Path(tempfile.gettempdir()) / f"walktune-{os.getpid()}.error.log"
+    log.write_text(f"{what}, worker {outcome.worker}:\n{outcome.error}")
+    saved = "; the finished evaluations are saved: fix the cause and resume" if study.error_log else ""
+    return EvaluationRaised(f"{what} raised {last[0]} (traceback in {log}){saved}")
 
 
 __all__ = ["DEFAULT_MAX_ATTEMPTS", "EvaluationRaised", "Schedulable", "Scheduler"]
