@@ -17,10 +17,9 @@ import traceback
 from dataclasses import asdict, dataclass
 from typing import Any
 
-import numpy as np
-
 from walktune.errors import ConfigurationError
-from walktune.gains import GAIN_NAMES, Gains
+from walktune.execution.synthetic import _SYNTHETIC_OPTIMUM, _synthetic_episode, synthetic_walked_fraction  # noqa: F401 - re-exported
+from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.planning.trajectory import MAX_DURATION_S
 from walktune.simulation.result import EpisodeResult, Failure
@@ -175,59 +174,6 @@ class Job:
     eval_id: int
     gains: tuple[float, ...]
     perturbation: Any = None
-
-
-# --- the synthetic test problem --------------------------------------------------------------
-_SYNTHETIC_RNG = np.random.default_rng(20240918)
-_SYNTHETIC_OPTIMUM = _SYNTHETIC_RNG.uniform(0.2, 0.8, len(GAIN_NAMES))
-_SYNTHETIC_SCALES = _SYNTHETIC_RNG.uniform(0.4, 1.6, len(GAIN_NAMES))  # per-gain sensitivity
-_SYNTHETIC_TRAPS = _SYNTHETIC_RNG.uniform(0.0, 1.0, (6, len(GAIN_NAMES)))  # local optima
-
-
-def synthetic_walked_fraction(unit_vector: Any) -> float:
-    """Fraction of the episode a synthetic walk lasts, in [0, 1]: smooth and multimodal.
-
-    A broad basin around a fixed optimum (height 1.15, clipped at 1: a small region "walks the
-    full duration"), six narrower traps of height 0.45-0.7, and a ripple. Table I normalised
-    coordinates, so custom bounds see the same landscape.
-    """
-    u = np.asarray(unit_vector, dtype=float)
-    z = (u - _SYNTHETIC_OPTIMUM) * _SYNTHETIC_SCALES
-    value = 1.15 * math.exp(-float(z @ z) / (2 * 0.3**2))
-    for k, trap in enumerate(_SYNTHETIC_TRAPS):
-        d = u - trap
-        value = max(value, (0.45 + 0.05 * k) * math.exp(-float(d @ d) / (2 * 0.15**2)))
-    value += 0.03 * math.cos(12.0 * float(np.sum(u)))
-    return float(min(1.0, max(0.02, value)))
-
-
-def _synthetic_episode(gains: Gains, spec: EvaluationSpec) -> EpisodeResult:
-    started = time.perf_counter()
-    u = gains.to_normalised()
-    fraction = synthetic_walked_fraction(u)
-    success = fraction >= 1.0
-    cost_s = spec.synthetic_cost_s * fraction
-    if cost_s > 0:
-        if spec.synthetic_cost == "sleep":
-            time.sleep(cost_s)
-        else:
-            deadline = time.perf_counter() + cost_s
-            x = 0.0
-            while time.perf_counter() < deadline:
-                for _ in range(1000):
-                    x += 1e-9
-    torque = 40.0 + 60.0 * float(np.sum((u - 0.35) ** 2))
-    walked = spec.duration_s if success else fraction * spec.duration_s
-    return EpisodeResult(
-        success=success,
-        walked_time_s=walked,
-        duration_s=spec.duration_s,
-        failure=Failure.NONE if success else Failure.BASE_TOO_LOW,
-        distance_m=0.05 * walked,
-        mean_torque_norm_nm=torque,
-        wall_time_s=time.perf_counter() - started,
-        failure_detail="" if success else "synthetic fall",
-    )
 
 
 # --- the worker side -------------------------------------------------------------------------
