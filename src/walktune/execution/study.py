@@ -26,15 +26,17 @@ from walktune.execution.settings import StudySettings, walktune_version
 from walktune.gains import Gains
 from walktune.optimisers import Candidate, Optimiser, make_optimiser
 from walktune.storage import EvaluationRecord, LostAttempt, StudyStatus, StudyStore
+from walktune.storage.records import best_of
 
 
 class ReplayDiverged(StudyError):
     """Replaying a study's history did not regenerate one of its stored points."""
 
 
-def replay(optimiser: Optimiser, store: StudyStore) -> list[Candidate]:
-    """Bring a fresh optimiser up to the store's history; returns the asked-but-unfinished candidates."""
-    told = store.scores_in_tell_order()
+def replay(optimiser: Optimiser, store: StudyStore, records: list[EvaluationRecord] | None = None) -> list[Candidate]:
+    """Bring a fresh optimiser up to the store's history (``records``: the store's, if already read);
+    returns the asked-but-unfinished candidates."""
+    told = [(r.eval_id, r.score) for r in (store.records() if records is None else records)]
     next_tell = 0
 
     def tell_next() -> None:
@@ -73,12 +75,13 @@ class Study:
         self.settings = settings
         self.label = label or store.path.name
         self.optimiser = make_optimiser(settings.optimiser_settings())
-        self._rerun = list(reversed(replay(self.optimiser, store)))  # pop() takes the lowest id first
+        records = store.records()  # read (and checked) once
+        self._rerun = list(reversed(replay(self.optimiser, store, records)))  # pop() takes the lowest id first
         self._space = settings.search_space()
         self._gains: dict[int, Gains] = {}
-        self.done = store.count()
-        self.best = store.best()
-        self.walked = bool(self.done and store.evaluations()["success"].any())
+        self.done = len(records)
+        self.best = best_of(records)
+        self.walked = any(r.success for r in records)
         self.failed = False
         self.error_log: Path | None = store.path.with_suffix(store.path.suffix + ".error.log")
 

@@ -148,6 +148,11 @@ class EvaluationRecord:
         return dict(zip(EVALUATION_COLUMNS, self.row())) | {"success": self.success}
 
 
+def best_of(records: Sequence[EvaluationRecord]) -> EvaluationRecord | None:
+    """The best evaluation: the highest score, the earliest told on ties (None if there is none)."""
+    return max(records, key=lambda r: (r.score, -r.tell_index)) if records else None
+
+
 @dataclass(frozen=True)
 class LostAttempt:
     """An evaluation whose worker died: an infrastructure failure, never told to the optimiser."""
@@ -172,5 +177,5 @@ EVALUATION_COLUMNS: tuple[str, ...] = (*EvaluationRecord.SCALARS, *UNIT_COLUMNS,
 
 __all__ = [
     "EVALUATION_COLUMNS", "FAILURES", "GAIN_COLUMNS", "UNIT_COLUMNS", "AskRecord", "EvaluationRecord", "LostAttempt",
-    "RecordError", "StudyStatus",
+    "RecordError", "StudyStatus", "best_of",
 ]

@@ -49,6 +49,7 @@ from walktune.storage.records import (
     LostAttempt,
     RecordError,
     StudyStatus,
+    best_of,
 )
 from walktune.storage.study_row import JSON_COLUMNS, RECORD_COLUMNS, STUDY_COLUMNS, StudyRecord
 
@@ -324,10 +325,7 @@ class StudyStore:
 
     def best(self) -> EvaluationRecord | None:
         """The best finished evaluation (highest score; the earliest told on ties), or None."""
-        records = self.records()
-        if not records:
-            return None
-        return max(records, key=lambda r: (r.score, -r.tell_index))
+        return best_of(self.records())
 
     def lost_attempts(self) -> list[LostAttempt]:
         """Every lost attempt (worker died), in the order they happened; none in schema-1 files."""
