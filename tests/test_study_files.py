@@ -232,3 +232,16 @@ def test_two_concurrent_resumes_the_second_is_refused_and_the_first_ends_with_it
     frame = load_evaluations(study)
     assert len(frame) == 30 and sorted(frame.eval_id) == list(range(30))
     assert "(30/30 evaluations, finished)" in out
+
+
+def test_a_running_campaign_is_not_opened_twice(tmp_path: Path) -> None:
+    directory = tmp_path / "c"
+    run_campaign(directory, CampaignSettings.build(algorithms=("random",), objectives=("g1",), runs=1, budget=2,
+                                                   problem="synthetic"), executor="serial")
+    lease = Lease.acquire(directory / "campaign.json", what="campaign")  # as a running campaign holds it
+    try:
+        assert_one_line_error(cli("campaign", "--out", str(directory), "--resume", "--executor", "serial"),
+                              f"campaign '{directory / 'campaign.json'}' is open for writing by pid {os.getpid()}")
+    finally:
+        lease.release()
+    assert cli("campaign", "--out", str(directory), "--resume", "--executor", "serial").exit_code == 0

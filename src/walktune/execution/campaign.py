@@ -253,7 +253,7 @@ def _campaign_lease(directory: Path, manifest: dict[str, Any], pool: Executor, r
     if not resume:
         pool.start()
         directory.mkdir(parents=True, exist_ok=True)
-    lease = Lease.acquire(manifest_path(directory))
+    lease = Lease.acquire(manifest_path(directory), what="campaign")
     try:
         if not resume:
             write_manifest(directory, manifest)

@@ -33,21 +33,22 @@ class Lease:
         self._fd: int | None = fd
 
     @classmethod
-    def acquire(cls, study: Path) -> Lease:
-        """Take the lease of ``study`` at once, or raise StudyError naming the holder."""
+    def acquire(cls, study: Path, what: str = "study") -> Lease:
+        """Take the lease of ``study`` (a study file, or a campaign's manifest) at once, or raise
+        StudyError naming the holder."""
         path = lock_path(study)
         while True:
             try:
                 fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
             except OSError as exc:
-                raise StudyError(f"cannot open study {str(study)!r} for writing: {exc.strerror} ({path})") from None
+                raise StudyError(f"cannot open {what} {str(study)!r} for writing: {exc.strerror} ({path})") from None
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 holder = _read_holder(fd)
                 os.close(fd)
                 raise StudyError(
-                    f"study {str(study)!r} is open for writing by {holder}; wait for it to end or stop it"
+                    f"{what} {str(study)!r} is open for writing by {holder}; wait for it to end or stop it"
                 ) from None
             if _same_file(fd, path):
                 _write_holder(fd)
