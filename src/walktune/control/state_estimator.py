@@ -6,10 +6,10 @@ body that is merely late, and the robot overshoots sideways onto a foot edge), a
 stiff body on its soles (the ZMP follows the CoM acceleration, p = c - c''/omega^2, so a 5 Hz rocking
 enters it 50x amplified). Two stages, both Kalman filters with stationary gains:
 
-1. **CoM offset.** The measured CoM is the commanded (whole-body QP) CoM plus an offset d, modelled as
-   a random walk (compliance under load, drift): its stationary filter is a first-order low-pass of
-   (measured - commanded) with time constant ``com_offset_time_s``. The fused CoM is
-   commanded + d: the kinematics at high frequency, the sensors at low frequency.
+1. **CoM offset.** The measured CoM is the commanded (whole-body QP) CoM, delayed by the servos' first-order
+   lag (kv/kp), plus an offset d modelled as a random walk (a push, compliance under load, drift): its
+   stationary filter is a first-order low-pass of (measured - lagged commanded) with time constant
+   ``com_offset_time_s``. The fused CoM is commanded + d: where the body would be without the servo lag.
 2. **LIPM**, per horizontal axis (the axes are identical and decoupled, one 3x3 filter serves both):
 
        state   s = (c, c', p)        CoM position (m), velocity (m/s), ZMP (m)
@@ -39,7 +39,9 @@ class EstimatorSettings:
     zmp_noise_m: float = 0.02
     acceleration_noise_mps2: float = 1.0  # unmodelled CoM acceleration (angular momentum, swing leg)
     zmp_rate_noise_mps: float = 0.1  # how fast the ZMP may leave its plan
-    com_offset_time_s: float = 1.0  # stage 1: how slowly the measured CoM may leave the commanded one
+    com_offset_time_s: float = 0.3  # stage 1: how slowly the measured CoM may leave the (lagged) commanded one
+    # stage 1: the servos' lag behind the commanded posture (first order); None: kv / kp of the leg servos
+    servo_lag_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -70,7 +72,8 @@ class LipmEstimator:
     """Filters the measured CoM and ZMP; ``update`` returns the measurement with the estimates in it."""
 
     def __init__(self, com_height_m: float, gravity_mps2: float, dt_s: float,
-                 settings: EstimatorSettings | None = None) -> None:
+                 settings: EstimatorSettings | None = None, servo_lag_s: float = 0.0) -> None:
+        """``servo_lag_s`` is used where ``settings.servo_lag_s`` is None (the robot's own kv / kp)."""
         self.settings = settings or EstimatorSettings()
         self.omega_per_s = math.sqrt(gravity_mps2 / com_height_m)
         self.dt_s = dt_s
@@ -89,6 +92,10 @@ class LipmEstimator:
             self.posterior_covariance[name] = (np.eye(3) - gain @ h) @ p
         self._offset_blend = dt_s / (self.settings.com_offset_time_s + dt_s)
         self.com_offset_xy_m: np.ndarray | None = None  # stage 1
+        self._lagged: np.ndarray | None = None
+        lag = self.settings.servo_lag_s if self.settings.servo_lag_s is not None else servo_lag_s
+        self.servo_lag_s = float(lag)
+        self._lag_blend = dt_s / (self.servo_lag_s + dt_s)
         self.state: np.ndarray | None = None  # (3, 2): rows c, c', p; columns x, y
 
     @property
@@ -122,7 +129,12 @@ class LipmEstimator:
 
     def fuse_commanded(self, measured_com_xy_m: np.ndarray, commanded_com_xy_m: np.ndarray) -> np.ndarray:
         """Stage 1: the commanded CoM plus the low-passed offset of the measured one from it."""
-        offset = np.subtract(measured_com_xy_m[:2], commanded_com_xy_m[:2])
+        commanded = np.asarray(commanded_com_xy_m[:2], dtype=float)
+        if self._lagged is None:
+            self._lagged = commanded.copy()
+        else:
+            self._lagged += self._lag_blend * (commanded - self._lagged)
+        offset = np.subtract(measured_com_xy_m[:2], self._lagged)
         if self.com_offset_xy_m is None:
             self.com_offset_xy_m = offset
         else:

@@ -27,8 +27,9 @@ class ControllerSettings:
     control_period_s: float = 0.01
     mpc_period_s: float = 0.1
     use_mpc: bool = True
-    # The MPC starts each solve from the measured CoM state (True) or from its own integrated state.
-    mpc_measured_state: bool = False
+    # The MPC starts each solve from the estimated CoM state (True: the loop is closed at 10 Hz, a push
+    # moves the plan) or from its own integrated state (False: the paper's code).
+    mpc_measured_state: bool = True
     # The QP's CoM and torso errors use the measured state (True) or the QP's own state.
     qp_measured_feedback: bool = True
     # Footholds the MPC moves stop moving once the swing is this far along.
@@ -73,7 +74,8 @@ class WalkingController:
             from walktune.control.mpc_adapter import MpcLayer
 
             self.mpc = MpcLayer(robot, gains, plan, self.settings)
-        self.estimator = (LipmEstimator(plan.com_height_m, GRAVITY_MPS2, self.settings.control_period_s, self.settings.estimator)
+        self.estimator = (LipmEstimator(plan.com_height_m, GRAVITY_MPS2, self.settings.control_period_s,
+                                        self.settings.estimator, robot.leg_servo_lag_s)
                           if self.settings.estimator is not None else None)
         self.references: ControllerReferences | None = None
         self.timings_s = {"mpc": 0.0, "qp": 0.0}

@@ -63,6 +63,21 @@ class Robot:
     def nominal_joint_positions_rad(self) -> np.ndarray:
         return self.stance_qpos[self.qpos_indices]
 
+    @cached_property
+    def leg_servo_lag_s(self) -> float:
+        """kv / kp of the servos between the base and the feet (median): the first-order lag of a position
+        servo whose damping acts on the joint's own velocity, i.e. how far the legs trail their references."""
+        model = self.model
+        leg_joints = set()
+        for body in self.foot_body_ids.tolist():
+            while body > 0:
+                start, count = model.body_jntadr[body], model.body_jntnum[body]
+                leg_joints.update(range(start, start + count))
+                body = model.body_parentid[body]
+        lags = [-model.actuator_biasprm[a, 2] / model.actuator_gainprm[a, 0]
+                for a in range(model.nu) if model.actuator_trnid[a, 0] in leg_joints and model.actuator_gainprm[a, 0] > 0]
+        return float(np.median(lags)) if lags else 0.0
+
     def corner_offsets_m(self) -> np.ndarray:
         """(4, 2) corners of the contact rectangle in the contact-centre frame."""
         a, b = self.foot_half_extent_m

@@ -1,0 +1,15 @@
+# Speed ladder, iCub: 0.20 m/s: 0.5 s swing, 0.1 s double support, 0.25 m strides. The CoM advances half a stride per step,
+# so the speed over the walking phase (first lift-off to last touch-down, half strides first and last) is
+# (steps - 1) * stride / 2 / walking time. 20 s: the walk ends before 17 s, then the robot stands.
+name: walk-0.2
+description: "straight walk at 0.20 m/s (0.5 s swing, 0.1 s double support, 0.25 m strides)"
+duration_s: 20.0
+steps: 26
+first_swing_foot: left
+stride_m: 0.25
+initial_double_support_s: 1.0
+double_support_s: 0.1
+swing_s: 0.5
+swing_height_m: 0.03
+path: {kind: straight}
+arm_swing_rad: 0.0
