@@ -108,3 +108,32 @@ def test_a_point_lost_on_every_attempt_fails_its_study_and_resumes_later(tmp_pat
     resumed = run_study(tmp_path / "s.sqlite", resume=True, executor="serial")
     assert (resumed.status, resumed.done) == ("finished", SETTINGS.budget)
     assert load_evaluations(tmp_path / "s.sqlite")[COLUMNS].equals(reference)
+
+
+def test_a_killed_worker_in_a_campaign_costs_no_evaluation(tmp_path: Path) -> None:
+    """The campaign runs on the same scheduler: the lost evaluation is re-run in its own study."""
+    from walktune.execution.campaign import CampaignSettings, run_campaign
+
+    settings = CampaignSettings.build(algorithms=("random", "de"), objectives=("g1",), runs=1, budget=8, popsize=4,
+                                      problem="synthetic", synthetic_cost_s=0.8)
+    pool = ProcessExecutor(settings.study_settings(settings.studies()[0]).evaluation_spec(), n_workers=2)
+    state = {"killed": False}
+
+    def on_progress(progress) -> None:
+        busy = [w for w in pool._workers if w.job is not None]
+        if progress.done >= 3 and busy and not state["killed"]:
+            os.kill(busy[0].process.pid, signal.SIGKILL)
+            state["killed"] = True
+
+    try:
+        result = run_campaign(tmp_path / "c", settings, executor=pool, on_progress=on_progress)
+    finally:
+        pool.close()
+    assert state["killed"] and (result.status, result.done) == ("finished", 16)
+    lost = []
+    for entry in settings.studies():
+        frame = load_evaluations(tmp_path / "c" / entry.path)
+        assert sorted(frame.eval_id) == list(range(8)) and (frame.failure != "worker_lost").all()
+        with StudyStore.open(tmp_path / "c" / entry.path, readonly=True) as store:
+            lost += store.lost_attempts()
+    assert len(lost) == 1 and not lost[0].final
