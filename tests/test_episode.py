@@ -42,8 +42,9 @@ def test_standing_still_is_quiet(icub):
 
 
 def test_a_gait_beyond_the_robot_falls_and_says_why(icub):
-    sprint = TrajectorySpec(name="sprint", duration_s=6, steps=6, stride_m=0.3, initial_double_support_s=0.5,
-                            double_support_s=0.2, swing_s=0.4, swing_height_m=0.08)
+    # 0.44 m/s with 8 cm swings: past iCub's envelope (walk-0.35 already falls, README Envelope)
+    sprint = TrajectorySpec(name="sprint", duration_s=6, steps=10, stride_m=0.44, initial_double_support_s=0.5,
+                            double_support_s=0.1, swing_s=0.4, swing_height_m=0.08)
     result = simulate(icub, Gains.default(), sprint)
     assert not result.success
     assert result.failure in (Failure.TORSO_TILTED, Failure.BASE_TOO_LOW, Failure.SELF_FLOOR_CONTACT, Failure.IK_FAILED)
