@@ -1,7 +1,7 @@
 """Where does the controller walk? 20 s walks over a grid of swing time x double support x stride.
 
     python benchmarks/envelope.py [--robot icub] [--robot-model PATH] [--gains default --gains FILE ...]
-        [--swing 0.4,0.5,0.6,0.8] [--double-support 0.1,0.2,0.4,0.6] [--stride 0.16,0.24,0.32,0.40]
+        [--swing 0.3,0.4,0.5,0.6,0.8] [--double-support 0.1,0.2,0.4,0.6] [--stride 0.16,0.24,0.28,0.32,0.40,0.48]
         [--walk-end 17] [--workers N] [--out docs/envelope]
 
 One trajectory speaks for one gait only; the envelope says which gaits a gain set walks, and so
@@ -155,10 +155,14 @@ def heat_map(cells: list[CellResult], path: Path) -> None:
     swings = sorted({cell.swing_s for cell in cells})
     ds_values = sorted({cell.double_support_s for cell in cells})
     duration = 20.0
-    figure, axes = plt.subplots(1, len(strides), figsize=(3.3 * len(strides) + 1.2, 3.4), squeeze=False,
+    columns = min(3, len(strides))
+    rows = -(-len(strides) // columns)
+    figure, axes = plt.subplots(rows, columns, figsize=(3.4 * columns + 1.2, 3.2 * rows), squeeze=False,
                                 constrained_layout=True)
+    for axis in axes.flat[len(strides):]:
+        axis.set_visible(False)
     image = None
-    for axis, stride in zip(axes[0], strides):
+    for axis, stride in zip(axes.flat, strides):
         grid = np.full((len(swings), len(ds_values)), np.nan)
         for cell in cells:
             if cell.stride_m == stride:
@@ -170,9 +174,8 @@ def heat_map(cells: list[CellResult], path: Path) -> None:
         image = axis.imshow(grid, cmap="RdYlGn", vmin=0.0, vmax=duration, origin="lower", aspect="auto")
         axis.set(title=f"stride {stride:g} m", xlabel="double support [s]",
                  xticks=range(len(ds_values)), xticklabels=[f"{v:g}" for v in ds_values],
-                 yticks=range(len(swings)), yticklabels=[f"{v:g}" for v in swings])
-    axes[0][0].set_ylabel("swing [s]")
-    figure.colorbar(image, ax=axes[0].tolist(), label="walked time [s]")
+                 yticks=range(len(swings)), yticklabels=[f"{v:g}" for v in swings], ylabel="swing [s]")
+    figure.colorbar(image, ax=axes.ravel().tolist(), label="walked time [s]")
     first = cells[0]
     figure.suptitle(f"{first.robot}, {first.gains} gains: walked time of 20 s, speed", fontsize=9)
     figure.savefig(path, dpi=72)
@@ -191,9 +194,9 @@ def main() -> None:
     parser.add_argument("--robot", default="icub")
     parser.add_argument("--robot-model", default=None)
     parser.add_argument("--gains", action="append", default=None, help="GAINS as for `walktune evaluate`; repeatable")
-    parser.add_argument("--swing", type=_floats, default=[0.4, 0.5, 0.6, 0.8])
+    parser.add_argument("--swing", type=_floats, default=[0.3, 0.4, 0.5, 0.6, 0.8])
     parser.add_argument("--double-support", type=_floats, default=[0.1, 0.2, 0.4, 0.6])
-    parser.add_argument("--stride", type=_floats, default=[0.16, 0.24, 0.32, 0.40])
+    parser.add_argument("--stride", type=_floats, default=[0.16, 0.24, 0.28, 0.32, 0.40, 0.48])
     parser.add_argument("--walk-end", type=float, default=17.0, help="the last step lands by this time [s]")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--out", type=Path, default=Path("docs/envelope"))
