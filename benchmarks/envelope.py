@@ -18,7 +18,9 @@ one heat map ``envelope-ROBOT-GAINS.png`` per gain set. Not a timing benchmark.
 from __future__ import annotations
 
 import argparse
+import collections
 import csv
+import io
 import multiprocessing
 import os
 import sys
@@ -131,6 +133,9 @@ def markdown(cells: list[CellResult], robot: str) -> str:
             best = max(walking, key=lambda cell: cell.speed_mps or 0.0)
             lines.append(f"Fastest: {best.speed_mps:.2f} m/s (swing {best.swing_s:g} s, double support "
                          f"{best.double_support_s:g} s, stride {best.stride_m:g} m).")
+        falls = collections.Counter(cell.failure for cell in mine if not cell.success)
+        if falls:
+            lines.append("Falls: " + ", ".join(f"{kind} {count}" for kind, count in falls.most_common()) + ".")
         ds_values = sorted({cell.double_support_s for cell in mine})
         for stride in sorted({cell.stride_m for cell in mine}):
             lines += ["", f"stride {stride:g} m", "",
@@ -150,6 +155,7 @@ def heat_map(cells: list[CellResult], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from PIL import Image
 
     strides = sorted({cell.stride_m for cell in cells})
     swings = sorted({cell.swing_s for cell in cells})
@@ -161,6 +167,7 @@ def heat_map(cells: list[CellResult], path: Path) -> None:
                                 constrained_layout=True)
     for axis in axes.flat[len(strides):]:
         axis.set_visible(False)
+    colours = plt.get_cmap("RdYlGn", 10)  # 2 s bands: few colours, so the PNG packs into a small palette
     image = None
     for axis, stride in zip(axes.flat, strides):
         grid = np.full((len(swings), len(ds_values)), np.nan)
@@ -171,15 +178,17 @@ def heat_map(cells: list[CellResult], path: Path) -> None:
                 speed = cell.speed_mps if cell.success else cell.planned_speed_mps
                 note = f"{cell.walked_s:.1f} s\n{speed:.2f} m/s" + ("" if cell.success else "\n(plan)")
                 axis.text(j, i, note, ha="center", va="center", fontsize=7)
-        image = axis.imshow(grid, cmap="RdYlGn", vmin=0.0, vmax=duration, origin="lower", aspect="auto")
+        image = axis.imshow(grid, cmap=colours, vmin=0.0, vmax=duration, origin="lower", aspect="auto")
         axis.set(title=f"stride {stride:g} m", xlabel="double support [s]",
                  xticks=range(len(ds_values)), xticklabels=[f"{v:g}" for v in ds_values],
                  yticks=range(len(swings)), yticklabels=[f"{v:g}" for v in swings], ylabel="swing [s]")
     figure.colorbar(image, ax=axes.ravel().tolist(), label="walked time [s]")
     first = cells[0]
     figure.suptitle(f"{first.robot}, {first.gains} gains: walked time of 20 s, speed", fontsize=9)
-    figure.savefig(path, dpi=72)
+    buffer = io.BytesIO()
+    figure.savefig(buffer, dpi=72)
     plt.close(figure)
+    Image.open(buffer).convert("RGB").quantize(64).save(path, optimize=True)  # committed figures: keep them small
 
 
 def _floats(text: str) -> list[float]:

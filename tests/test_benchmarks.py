@@ -1,0 +1,52 @@
+"""The envelope and census benchmarks: bad input refused in one line before any walk; one real cell.
+
+The scripts' figures live in docs/envelope/; here only their mechanics, with walks that fall in
+about 2 s of simulated time.
+"""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def run_script(name: str, *args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, str(BENCHMARKS / name), *args], capture_output=True, text=True,
+                          timeout=300)
+
+
+@pytest.mark.parametrize("script, args, message", [
+    ("envelope.py", ["--gains", "no-such-gains.yaml"], "no-such-gains.yaml"),
+    ("envelope.py", ["--swing", "0.1"], "swing_s must be in"),
+    ("envelope.py", ["--swing", "4", "--walk-end", "6"], "fewer than 2 steps"),
+    ("envelope.py", ["--robot", "no-such-robot"], "no-such-robot"),
+    ("random_gains.py", ["--trajectory", "forward,no-such-walk"], "unknown trajectory 'no-such-walk'"),
+])
+def test_bad_input_is_one_line_and_exit_2(script: str, args: list[str], message: str, tmp_path: Path) -> None:
+    result = run_script(script, *args, *(["--out", str(tmp_path)] if script == "envelope.py" else []))
+    assert result.returncode == 2, result.stderr
+    assert message in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_envelope_cell_that_falls(tmp_path: Path) -> None:
+    """iCub with 0.48 m strides at 0.4 s swing falls within seconds: recorded, drawn, tabled."""
+    result = run_script("envelope.py", "--swing", "0.4", "--double-support", "0.1", "--stride", "0.48",
+                        "--workers", "1", "--out", str(tmp_path))
+    assert result.returncode == 0, result.stderr
+    with open(tmp_path / "envelope-icub.csv") as stream:
+        (row,) = list(csv.DictReader(stream))
+    assert row["success"] == "False" and 0 < float(row["walked_s"]) < 10
+    assert row["speed_mps"] == ""  # measured only for a complete walk
+    # 32 steps of 0.5 s (the last lands at 1 + 32 * 0.4 + 31 * 0.1 = 16.9 s, by --walk-end 17 s)
+    assert row["steps"] == "32" and float(row["walking_end_s"]) == pytest.approx(16.9)
+    assert float(row["planned_speed_mps"]) == pytest.approx(31 * 0.24 / 15.9, abs=1e-3)
+    assert "0 of 1 gaits walk 20 s" in result.stdout
+    assert (tmp_path / "envelope-icub-default.png").stat().st_size > 1000
