@@ -221,7 +221,11 @@ def test_an_edited_history_is_refused_and_the_file_stays_readable(tmp_path: Path
     on_progress, should_stop = _stop_after(20)
     run_study(tmp_path / "s.sqlite", settings, executor="serial", on_progress=on_progress, should_stop=should_stop)
     db = sqlite3.connect(tmp_path / "s.sqlite")
-    with db:  # as if the libraries had changed, or someone edited the file: the history no longer replays
+    with db:  # an evaluation's point edited alone: the file contradicts itself
+        db.execute("UPDATE evaluations SET u_00 = 0.123 WHERE eval_id = 3")
+    with pytest.raises(WalktuneError, match="evaluation 3 is not the point asked under its id"):
+        run_study(tmp_path / "s.sqlite", resume=True, executor="serial")
+    with db:  # and its ask too (as if other library versions had asked it): the history no longer replays
         db.execute("UPDATE asks SET u_00 = 0.123 WHERE eval_id = 3")
     db.close()
     with pytest.raises(WalktuneError, match="replaying its history does not reproduce evaluation 3: the file was edited"):

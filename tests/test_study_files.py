@@ -90,7 +90,7 @@ def test_a_crafted_study_runs_no_code_on_tune_resume_and_report(tmp_path: Path, 
     run_study(study, SETTINGS, executor="serial", on_progress=on_progress, should_stop=should_stop)
     craft(study, marker)
 
-    assert_one_line_error(cli("tune", "--resume", str(study)), "replaying its history does not reproduce evaluation 3")
+    assert_one_line_error(cli("tune", "--resume", str(study)), "evaluation 3 is not the point asked under its id")
     assert not marker.exists()
     assert_one_line_error(cli("report", str(study.parent), "--out", str(tmp_path / "report")),
                           "is inconsistent: evaluation 3 is not the point asked under its id")
@@ -108,7 +108,7 @@ def test_a_crafted_study_in_a_campaign_runs_no_code_on_campaign_resume_and_repor
     craft(directory / "studies" / "cmaes-g2-run00.sqlite", marker)
 
     assert_one_line_error(cli("campaign", "--out", str(directory), "--resume"),
-                          "replaying its history does not reproduce evaluation 3")
+                          "evaluation 3 is not the point asked under its id")
     assert not marker.exists()
     assert_one_line_error(cli("report", str(directory)), "evaluation 3 is not the point asked under its id")
     assert not marker.exists()
@@ -138,6 +138,7 @@ def test_stored_values_are_checked_on_read(tmp_path: Path) -> None:
         ("UPDATE evaluations SET score = 'nan-ish' WHERE eval_id = 2", "score must be a finite number"),
         ("UPDATE asks SET u_05 = 7.0 WHERE eval_id = 1", "u_05 must be a finite number in [0, 1]"),
         ("UPDATE evaluations SET tell_index = 9 WHERE eval_id = 0", "tell indexes must be 0, 1, 2"),
+        ("UPDATE evaluations SET u_02 = 0.5, k_zmp = 0.7 WHERE eval_id = 4", "evaluation 4 is not the point asked"),
         ("UPDATE studies SET settings = '{\"budget\": \"six\"}'", "setting 'budget' must be an integer"),
         ("CREATE TRIGGER t AFTER INSERT ON evaluations BEGIN DELETE FROM asks; END", "holds what no walktune study has (trigger t)"),
     ]

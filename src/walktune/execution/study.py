@@ -76,6 +76,7 @@ class Study:
         self.label = label or store.path.name
         self.optimiser = make_optimiser(settings.optimiser_settings())
         records = store.records()  # read (and checked) once
+        store.check(records)  # every stored value, and each evaluation is its ask's point
         self._rerun = list(reversed(replay(self.optimiser, store, records)))  # pop() takes the lowest id first
         self._space = settings.search_space()
         self._gains: dict[int, Gains] = {}

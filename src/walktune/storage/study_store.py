@@ -296,13 +296,14 @@ class StudyStore:
 
         return self._read(f"SELECT {', '.join(EVALUATION_COLUMNS)} FROM evaluations ORDER BY tell_index", convert)
 
-    def check(self) -> None:
+    def check(self, records: list[EvaluationRecord] | None = None) -> None:
         """Read and check everything (rows, asks, lost attempts), and that each finished evaluation
-        is the point that was asked under its id (StudyError naming what is wrong)."""
+        is the point that was asked under its id (StudyError naming what is wrong); ``records``:
+        the evaluations if already read."""
         self.study_row()
         asks = self.asks()
         self.lost_attempts()
-        for record in self.records():
+        for record in self.records() if records is None else records:
             if record.eval_id >= len(asks) or not np.allclose(record.unit_vector, asks[record.eval_id].unit_vector,
                                                               rtol=0, atol=1e-12):
                 raise StudyError(f"study {str(self.path)!r} is inconsistent: evaluation {record.eval_id} is not "
