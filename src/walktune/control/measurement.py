@@ -21,22 +21,30 @@ class Measurement:
     feet_xy_m: np.ndarray | None = None  # (2, 2) where the feet's contact centres are (the frame odometry anchors to)
 
 
-def anchored(measurement: Measurement, feet_xy_m: np.ndarray) -> Measurement:
-    """The measured CoM and ZMP moved from where the loaded feet really are to ``feet_xy_m`` (2, 2), where
+def anchor_shift(measurement: Measurement, feet_xy_m: np.ndarray) -> tuple[float, float]:
+    """How far to move the measured CoM and ZMP so that the loaded feet sit at ``feet_xy_m`` (2, 2), where
     the controller's kinematic model has them: the plan's world, in which every reference is expressed.
-    The shift is the feet's offsets weighted by their normal forces.
+    The feet's offsets weighted by their normal forces; (0, 0) when no foot is loaded.
 
     A real robot's leg odometry is anchored the same way. Without it the real footholds drift from the
     planned ones (6 cm in 10 s at 0.2 m/s on iCub) and the ZMP feedback reads that drift as a ZMP error."""
     if measurement.feet_xy_m is None:
-        return measurement
-    weights = [max(f, 0.0) for f in measurement.foot_forces_n[:, 2].tolist()]
-    total = weights[0] + weights[1]
+        return 0.0, 0.0
+    (lz, rz) = measurement.foot_forces_n[:, 2].tolist()
+    wl, wr = max(lz, 0.0), max(rz, 0.0)
+    total = wl + wr
     if total <= 0.0:
-        return measurement
-    offsets = np.asarray(feet_xy_m, dtype=float) - measurement.feet_xy_m
-    shift = (weights[0] * offsets[0] + weights[1] * offsets[1]) / total
+        return 0.0, 0.0
+    (kl, kr), (ml, mr) = np.asarray(feet_xy_m, dtype=float).tolist(), measurement.feet_xy_m.tolist()
+    return ((wl * (kl[0] - ml[0]) + wr * (kr[0] - mr[0])) / total,
+            (wl * (kl[1] - ml[1]) + wr * (kr[1] - mr[1])) / total)
+
+
+def anchored(measurement: Measurement, feet_xy_m: np.ndarray) -> Measurement:
+    """The measurement with its CoM and ZMP moved by ``anchor_shift``."""
+    sx, sy = anchor_shift(measurement, feet_xy_m)
     com = measurement.com_m.copy()
-    com[:2] += shift
-    zmp = None if measurement.zmp_m is None else measurement.zmp_m + shift
+    com[0] += sx
+    com[1] += sy
+    zmp = None if measurement.zmp_m is None else measurement.zmp_m + np.array([sx, sy])
     return replace(measurement, com_m=com, zmp_m=zmp, feet_xy_m=np.asarray(feet_xy_m, dtype=float))

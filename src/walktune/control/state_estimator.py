@@ -78,6 +78,7 @@ class LipmEstimator:
         self.omega_per_s = math.sqrt(gravity_mps2 / com_height_m)
         self.dt_s = dt_s
         self.transition = _lipm_transition(self.omega_per_s, dt_s)
+        self._a = self.transition.tolist()
         q = _process_noise(self.settings, dt_s)
         # two sensor sets: CoM and ZMP (a foot loaded), CoM only
         self._gains = {}
@@ -91,12 +92,15 @@ class LipmEstimator:
             self._gains[name] = (h, gain)
             self.posterior_covariance[name] = (np.eye(3) - gain @ h) @ p
         self._offset_blend = dt_s / (self.settings.com_offset_time_s + dt_s)
-        self.com_offset_xy_m: np.ndarray | None = None  # stage 1
-        self._lagged: np.ndarray | None = None
+        self._offset: list[float] | None = None  # stage 1
+        self._lagged: list[float] | None = None
         lag = self.settings.servo_lag_s if self.settings.servo_lag_s is not None else servo_lag_s
         self.servo_lag_s = float(lag)
         self._lag_blend = dt_s / (self.servo_lag_s + dt_s)
-        self.state: np.ndarray | None = None  # (3, 2): rows c, c', p; columns x, y
+        self._rows: list[list[float]] | None = None
+        both, com_only = self._gains["both"][1], self._gains["com"][1]
+        self._k_both = both.tolist()  # (3, 2): gains of the CoM and ZMP innovations
+        self._k_com = np.hstack([com_only, np.zeros((3, 1))]).tolist()
 
     @property
     def gains(self) -> dict[str, np.ndarray]:
@@ -104,56 +108,82 @@ class LipmEstimator:
 
     def reset(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None = None) -> None:
         state = np.zeros((3, 2))
-        state[0] = com_xy_m[:2]
-        state[2] = com_xy_m[:2] if zmp_xy_m is None else zmp_xy_m[:2]
+        state[0] = np.asarray(com_xy_m, dtype=float)[:2]
+        state[2] = state[0] if zmp_xy_m is None else np.asarray(zmp_xy_m, dtype=float)[:2]
         self.state = state
 
-    def step(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None,
-             zmp_shift_xy_m: np.ndarray | None = None) -> CentroidalEstimate:
-        """Predict over one period, then correct with this tick's sensors. ``zmp_shift_xy_m`` is how far the
-        planned ZMP moves over the period: the ZMP's random walk then models only its deviation from the plan."""
+    def step(self, com_xy_m, zmp_xy_m, zmp_shift_xy_m=None) -> CentroidalEstimate:  # noqa: ANN001
+        """Predict over one period, then correct with this tick's sensors (x, y pairs; ``zmp_xy_m`` None when no
+        foot is loaded). ``zmp_shift_xy_m`` is how far the planned ZMP moves over the period: the ZMP's random
+        walk then models only its deviation from the plan. Plain floats: this runs every control tick."""
         if self.state is None:
-            self.reset(com_xy_m, zmp_xy_m)
-        predicted = self.transition @ self.state
-        if zmp_shift_xy_m is not None:
-            predicted[2] += zmp_shift_xy_m[:2]
-        if zmp_xy_m is not None and np.all(np.isfinite(zmp_xy_m[:2])):
-            h, gain = self._gains["both"]
-            sensed = np.array([com_xy_m[:2], zmp_xy_m[:2]])
-        else:
-            h, gain = self._gains["com"]
-            sensed = np.asarray(com_xy_m[:2], dtype=float).reshape(1, 2)
-        self.state = predicted + gain @ (sensed - h @ predicted)
-        (cx, cy), (vx, vy), (px, py) = self.state.tolist()
+            self.reset(np.asarray(com_xy_m, dtype=float), None if zmp_xy_m is None else np.asarray(zmp_xy_m))
+        (a00, a01, a02), (a10, a11, a12), _ = self._a
+        (c, cy), (v, vy), (p, py) = self._rows
+        shift = (0.0, 0.0) if zmp_shift_xy_m is None else (float(zmp_shift_xy_m[0]), float(zmp_shift_xy_m[1]))
+        rows = [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
+        use_zmp = zmp_xy_m is not None and math.isfinite(zmp_xy_m[0]) and math.isfinite(zmp_xy_m[1])
+        k = self._k_both if use_zmp else self._k_com
+        for axis, (c, v, p) in enumerate(((c, v, p), (cy, vy, py))):
+            pc = a00 * c + a01 * v + a02 * p
+            pv = a10 * c + a11 * v + a12 * p
+            pp = p + shift[axis]
+            ec = float(com_xy_m[axis]) - pc
+            ep = float(zmp_xy_m[axis]) - pp if use_zmp else 0.0
+            for row, value in enumerate((pc, pv, pp)):
+                rows[row][axis] = value + k[row][0] * ec + (k[row][1] * ep if use_zmp else 0.0)
+        self._rows = rows
+        (cx, cy), (vx, vy), (px, py) = rows
         return CentroidalEstimate((cx, cy), (vx, vy), (px, py))
 
-    def fuse_commanded(self, measured_com_xy_m: np.ndarray, commanded_com_xy_m: np.ndarray) -> np.ndarray:
-        """Stage 1: the commanded CoM plus the low-passed offset of the measured one from it."""
-        commanded = np.asarray(commanded_com_xy_m[:2], dtype=float)
+    @property
+    def state(self) -> np.ndarray | None:
+        """(3, 2): rows c, c', p; columns x, y."""
+        return None if self._rows is None else np.array(self._rows)
+
+    @state.setter
+    def state(self, value: np.ndarray | None) -> None:
+        self._rows = None if value is None else np.asarray(value, dtype=float).tolist()
+
+    def fuse_commanded(self, measured_com_xy_m, commanded_com_xy_m) -> tuple[float, float]:  # noqa: ANN001
+        """Stage 1: the commanded CoM plus the low-passed offset of the measured one from the lagged commanded one."""
+        cx, cy = float(commanded_com_xy_m[0]), float(commanded_com_xy_m[1])
         if self._lagged is None:
-            self._lagged = commanded.copy()
+            self._lagged = [cx, cy]
         else:
-            self._lagged += self._lag_blend * (commanded - self._lagged)
-        offset = np.subtract(measured_com_xy_m[:2], self._lagged)
-        if self.com_offset_xy_m is None:
-            self.com_offset_xy_m = offset
+            b = self._lag_blend
+            self._lagged = [self._lagged[0] + b * (cx - self._lagged[0]), self._lagged[1] + b * (cy - self._lagged[1])]
+        ox, oy = float(measured_com_xy_m[0]) - self._lagged[0], float(measured_com_xy_m[1]) - self._lagged[1]
+        if self._offset is None:
+            self._offset = [ox, oy]
         else:
-            self.com_offset_xy_m += self._offset_blend * (offset - self.com_offset_xy_m)
-        return commanded_com_xy_m[:2] + self.com_offset_xy_m
+            b = self._offset_blend
+            self._offset = [self._offset[0] + b * (ox - self._offset[0]), self._offset[1] + b * (oy - self._offset[1])]
+        return cx + self._offset[0], cy + self._offset[1]
+
+    @property
+    def com_offset_xy_m(self) -> np.ndarray | None:
+        return None if self._offset is None else np.array(self._offset)
 
     def update(self, measurement: Measurement, commanded_com_xy_m: np.ndarray | None = None,
-               zmp_shift_xy_m: np.ndarray | None = None) -> Measurement:
+               zmp_shift_xy_m: np.ndarray | None = None, anchor_xy_m: tuple[float, float] = (0.0, 0.0)) -> Measurement:
         """The measurement with the estimated CoM (x, y), CoM velocity (x, y) and ZMP in place of the raw ones.
         ``commanded_com_xy_m`` (the whole-body QP's CoM) enables stage 1; ``zmp_shift_xy_m`` is the planned
-        ZMP's motion over the period."""
-        com = measurement.com_m
+        ZMP's motion over the period; ``anchor_xy_m`` moves the measured CoM and ZMP first
+        (``control.measurement.anchor_shift``)."""
+        raw = measurement.com_m
+        ax, ay = anchor_xy_m
+        com = (float(raw[0]) + ax, float(raw[1]) + ay)
+        zmp = measurement.zmp_m
+        if zmp is not None:
+            zmp = (float(zmp[0]) + ax, float(zmp[1]) + ay)
         if commanded_com_xy_m is not None:
-            com = np.array([*self.fuse_commanded(com, commanded_com_xy_m), com[2]])
-        estimate = self.step(com, measurement.zmp_m, zmp_shift_xy_m)
-        com = np.array([*estimate.com_xy_m, measurement.com_m[2]])
+            com = self.fuse_commanded(com, commanded_com_xy_m)
+        estimate = self.step(com, zmp, zmp_shift_xy_m)
         vz = float(measurement.com_velocity_mps[2]) if measurement.com_velocity_mps is not None else 0.0
-        velocity = np.array([*estimate.com_velocity_xy_mps, vz if math.isfinite(vz) else 0.0])
-        return replace(measurement, com_m=com, com_velocity_mps=velocity, zmp_m=np.array(estimate.zmp_xy_m))
+        return replace(measurement, com_m=np.array([*estimate.com_xy_m, raw[2]]),
+                       com_velocity_mps=np.array([*estimate.com_velocity_xy_mps, vz if math.isfinite(vz) else 0.0]),
+                       zmp_m=np.array(estimate.zmp_xy_m))
 
 
 __all__ = ["CentroidalEstimate", "EstimatorSettings", "LipmEstimator"]

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from walktune.control.measurement import Measurement, anchored
+from walktune.control.measurement import Measurement, anchor_shift, anchored
 from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
 from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, yaw_rotation
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
@@ -77,6 +77,7 @@ class WalkingController:
         self.estimator = (LipmEstimator(plan.com_height_m, GRAVITY_MPS2, self.settings.control_period_s,
                                         self.settings.estimator, robot.leg_servo_lag_s)
                           if self.settings.estimator is not None else None)
+        self._foot_sites = robot.foot_site_ids
         self.references: ControllerReferences | None = None
         self.timings_s = {"mpc": 0.0, "qp": 0.0}
 
@@ -84,10 +85,13 @@ class WalkingController:
         """One control tick: joint position references (n_joints,) in rad."""
         t = measurement.time_s
         dt = self.settings.control_period_s
-        if self.settings.anchor_to_kinematic_feet and measurement.feet_xy_m is not None:
-            measurement = anchored(measurement, self.qp.data.site_xpos[self.robot.foot_site_ids, :2])
+        feet = self.qp.data.site_xpos[self._foot_sites, :2] if self.settings.anchor_to_kinematic_feet else None
         if self.estimator is not None:
-            measurement = self.estimator.update(measurement, self.qp.com_m, self.plan.zmp(t) - self.plan.zmp(t - dt))
+            shift = (0.0, 0.0) if feet is None else anchor_shift(measurement, feet)
+            measurement = self.estimator.update(measurement, self.qp.com_m, self.plan.zmp(t) - self.plan.zmp(t - dt),
+                                                shift)
+        elif feet is not None:
+            measurement = anchored(measurement, feet)
         if self.mpc is not None:
             if self._tick % self._ticks_per_mpc == 0:
                 start = time.perf_counter()

@@ -38,23 +38,27 @@ def leg_odometry_com(robot: Robot, data: mujoco.MjData, normal_forces_n: list[fl
     A foot rolling on its edge tilts the whole robot; leg odometry does not see that tilt, the true CoM
     does. Feedback on the true CoM then moves the body against a rotation it cannot undo, and rolls
     the foot further (see the Envelope notes in the README)."""
-    com = data.subtree_com[0]
     weights = [max(f, 0.0) for f in normal_forces_n]
     total = weights[0] + weights[1]
     if total < 2 * CONTACT_FORCE_THRESHOLD_N:
-        return com.copy()
-    out = np.zeros(3)
+        return data.subtree_com[0].copy()
+    # plain floats: this runs every control tick, where numpy's per-call cost dominates
+    cx, cy, cz = data.subtree_com[0].tolist()
+    out = [0.0, 0.0, 0.0]
+    positions, rotations = data.site_xpos[robot.foot_site_ids].tolist(), data.site_xmat[robot.foot_site_ids].tolist()
     for foot, weight in enumerate(weights):
         if weight <= 0.0:
             continue
-        site = robot.foot_site_ids[foot]
-        position, rotation = data.site_xpos[site], data.site_xmat[site].reshape(3, 3)
-        yaw = math.atan2(rotation[1, 0], rotation[0, 0])
-        flat = np.array([[math.cos(yaw), -math.sin(yaw), 0.0], [math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
-        # T_flat * T_foot^-1 applied to the CoM
-        corrected = flat @ (rotation.T @ (com - position)) + np.array([position[0], position[1], 0.0])
-        out += (weight / total) * corrected
-    return out
+        (px, py, pz), (r00, r01, r02, r10, r11, r12, r20, r21, r22) = positions[foot], rotations[foot]
+        dx, dy, dz = cx - px, cy - py, cz - pz
+        lx, ly, lz = r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz, r02 * dx + r12 * dy + r22 * dz
+        yaw = math.atan2(r10, r00)
+        c, s = math.cos(yaw), math.sin(yaw)
+        w = weight / total  # T_flat * T_foot^-1 applied to the CoM
+        out[0] += w * (c * lx - s * ly + px)
+        out[1] += w * (s * lx + c * ly + py)
+        out[2] += w * lz
+    return np.array(out)
 
 
 def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measurement:

@@ -1,0 +1,88 @@
+"""The controller's envelope on iCub with the default gains: floors, model errors, pushes, noise, speed.
+
+Each case is a full 20 s walk; the thresholds are the Envelope issue's (README, Envelope).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import mujoco
+import numpy as np
+import pytest
+
+from walktune import Gains, load_trajectory, simulate
+from walktune.simulation.perturbations import Perturbation
+
+pytestmark = pytest.mark.slow
+
+
+class _PlantMassError:
+    """The plant's bodies heavier or lighter than the controller's model (which stays nominal)."""
+
+    def __init__(self, body_names: tuple[str, ...], factor: float) -> None:
+        self.body_names, self.factor = body_names, factor
+
+    def apply_model(self, robot):  # noqa: ANN001, ANN201
+        model = copy.deepcopy(robot.model)
+        for name in self.body_names:
+            body = model.body(name).id
+            model.body_mass[body] *= self.factor
+            model.body_inertia[body] *= self.factor
+        mujoco.mj_setConst(model, mujoco.MjData(model))
+        return model
+
+    def corrupt(self, measurement, t):  # noqa: ANN001, ANN201
+        return measurement
+
+    def before_step(self, data, t) -> None:  # noqa: ANN001
+        pass
+
+
+@pytest.mark.parametrize("factor", [0.3, 0.5, 0.7, 1.0, 1.3, 1.6, 2.0])
+def test_the_paper_walk_on_floors_from_ice_to_rubber(icub, factor):
+    """Every geom's friction scaled, plant and controller alike (the controller never reads friction)."""
+    model = icub.model
+    nominal = model.geom_friction.copy()
+    try:
+        model.geom_friction[:] = nominal * factor
+        result = simulate(icub, Gains.default(), "forward")
+    finally:
+        model.geom_friction[:] = nominal
+    assert result.success, f"friction x{factor}: {result.failure_detail} at {result.walked_time_s} s"
+
+
+@pytest.mark.parametrize(("bodies", "factor"), [
+    (("torso_1", "torso_2", "chest"), 1.2),
+    (("torso_1", "torso_2", "chest"), 0.8),
+    (tuple(f"{side}_{part}" for side in "lr" for part in ("shoulder_1", "shoulder_2", "shoulder_3", "upper_arm",
+                                                         "elbow_1", "forearm", "wrist_1", "hand")), 1.5),
+])
+def test_mass_errors_the_controller_does_not_know(icub, bodies, factor):
+    result = simulate(icub, Gains.default(), "forward", perturbation=_PlantMassError(bodies, factor))
+    assert result.success, result.failure_detail
+
+
+def test_pushes_of_40_n_on_the_chest_at_random_phases_and_directions(icub):
+    """40 N for 0.1 s (0.12 m/s of CoM velocity on 33 kg): at least 8 of 10 walks complete."""
+    outcomes = [simulate(icub, Gains.default(), "forward", perturbation=Perturbation.draw("push=40", icub, "forward",
+                                                                                             seed=seed)).success
+                for seed in range(10)]
+    assert sum(outcomes) >= 8, outcomes
+
+
+def test_five_millimetres_of_com_noise(icub):
+    outcomes = [simulate(icub, Gains.default(), "forward", perturbation=Perturbation.draw("noise=0.005", icub,
+                                                                                             "forward", seed=seed)).success
+                for seed in range(10)]
+    assert sum(outcomes) >= 9, outcomes
+
+
+def test_the_default_gains_walk_at_two_tenths_of_a_metre_per_second(icub):
+    """walk-0.2: 20 s complete, and at least 0.2 m/s of average forward speed over the walking phase."""
+    spec = load_trajectory("walk-0.2")
+    result = simulate(icub, Gains.default(), spec)
+    assert result.success, result.failure_detail
+    speed = result.distance_m / (spec.walking_end_s - spec.initial_double_support_s)
+    assert speed >= 0.2, speed
+    assert np.isfinite(result.mean_torque_norm_nm)
