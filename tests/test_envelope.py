@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from walktune import Gains, load_trajectory, simulate
+from walktune.errors import InvalidGainsError
+from walktune.gains import tuned_gains_names
 from walktune.simulation.perturbations import Perturbation
 
 pytestmark = pytest.mark.slow
@@ -86,3 +88,16 @@ def test_the_default_gains_walk_at_two_tenths_of_a_metre_per_second(icub):
     speed = result.distance_m / (spec.walking_end_s - spec.initial_double_support_s)
     assert speed >= 0.2, speed
     assert np.isfinite(result.mean_torque_norm_nm)
+
+
+@pytest.mark.parametrize("name", [n for n in tuned_gains_names() if n.startswith("icub-")])
+def test_every_shipped_icub_gain_set_walks_its_rung(icub, name):
+    """Shipped tuned gains are named <robot>-<trajectory>; each walks its trajectory 20 s."""
+    result = simulate(icub, Gains.named(name), name.split("-", 1)[1])
+    assert result.success, f"{name}: {result.failure_detail} at {result.walked_time_s} s"
+
+
+def test_shipped_gains_are_named_and_unknown_names_are_refused():
+    assert {"icub-walk-0.2", "icub-walk-0.3"} <= set(tuned_gains_names())
+    with pytest.raises(InvalidGainsError, match="shipped"):
+        Gains.named("icub-walk-9")

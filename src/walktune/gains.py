@@ -163,6 +163,17 @@ class Gains:
             data = parse_json(text, origin, InvalidGainsError)
         return cls.from_dict(data)
 
+    @classmethod
+    def named(cls, name: str) -> Gains:
+        """A tuned set shipped with walktune (``walktune/tuned/<name>.yaml``, see ``tuned_gains_names``)."""
+        names = tuned_gains_names()
+        if name not in names:
+            raise InvalidGainsError(f"no shipped gains {name!r}; shipped: {', '.join(names)}")
+        from importlib import resources
+
+        text = (resources.files("walktune") / "tuned" / f"{name}.yaml").read_text(encoding="utf-8")
+        return cls.from_dict(parse_yaml(text, f"shipped gains {name!r}", InvalidGainsError))
+
     # --- factories ---------------------------------------------------------------------------
     @classmethod
     def default(cls) -> Gains:
@@ -180,6 +191,15 @@ class Gains:
     @classmethod
     def centre(cls) -> Gains:
         return cls.from_vector(0.5 * (LOWER_BOUNDS + UPPER_BOUNDS))
+
+
+def tuned_gains_names() -> list[str]:
+    """Names of the tuned gain sets shipped as package data: ``<robot>-<trajectory>``, each found by
+    ``walktune tune`` (the command is in the file's header and in the README)."""
+    from importlib import resources
+
+    folder = resources.files("walktune") / "tuned"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".yaml")) if folder.is_dir() else []
 
 
 def gain_names() -> tuple[str, ...]:

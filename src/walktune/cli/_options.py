@@ -17,7 +17,8 @@ import typer
 
 from walktune.errors import ConfigurationError, InvalidGainsError
 
-GAINS_HELP = "Gains: 'default', 'random:SEED' (uniform in the Table I box) or a YAML/JSON gains file."
+GAINS_HELP = ("Gains: 'default', 'random:SEED' (uniform in the Table I box), a shipped tuned set "
+              "(e.g. 'icub-walk-0.3', see the README) or a YAML/JSON gains file.")
 MAX_SEED = 2**32 - 1  # numpy's legacy seeds (pygad, pycma) take 32 bits
 MAX_WORKERS = 256
 
@@ -73,7 +74,11 @@ def resolve_gains(text: str) -> tuple[str, Any]:
             raise InvalidGainsError(f"GAINS random:SEED needs a seed in [0, {MAX_SEED}], got {text!r}")
         return f"random-{int(seed_text)}", Gains.random(int(seed_text))
     if not word:
-        raise InvalidGainsError("GAINS is empty: give 'default', 'random:SEED' or a gains file")
+        raise InvalidGainsError("GAINS is empty: give 'default', 'random:SEED', a shipped name or a gains file")
+    from walktune.gains import tuned_gains_names
+
+    if word in tuned_gains_names():
+        return word, Gains.named(word)
     path = Path(text)
     return path.stem, Gains.load(path)
 
