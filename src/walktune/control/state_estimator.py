@@ -22,6 +22,7 @@ enters it 50x amplified). Two stages, both Kalman filters with stationary gains:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, replace
 
@@ -68,6 +69,23 @@ def _process_noise(settings: EstimatorSettings, dt: float) -> np.ndarray:
                      [0.0, 0.0, qp * dt]])
 
 
+@functools.lru_cache(maxsize=16)
+def _stationary_filters(settings: EstimatorSettings, omega: float, dt: float
+                        ) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], dict[str, np.ndarray]]:
+    """(H, K) and the posterior covariance of each sensor set; cached: every episode of a study asks the same."""
+    transition, q = _lipm_transition(omega, dt), _process_noise(settings, dt)
+    gains, covariances = {}, {}
+    for name, rows, noise in (("both", [0, 2], [settings.com_noise_m, settings.zmp_noise_m]),
+                              ("com", [0], [settings.com_noise_m])):
+        h = np.eye(3)[rows]
+        r = np.diag(np.square(noise))
+        p = solve_discrete_are(transition.T, h.T, q, r)  # prior covariance
+        gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + r)
+        gains[name] = (h, gain)
+        covariances[name] = (np.eye(3) - gain @ h) @ p
+    return gains, covariances
+
+
 class LipmEstimator:
     """Filters the measured CoM and ZMP; ``update`` returns the measurement with the estimates in it."""
 
@@ -79,18 +97,8 @@ class LipmEstimator:
         self.dt_s = dt_s
         self.transition = _lipm_transition(self.omega_per_s, dt_s)
         self._a = self.transition.tolist()
-        q = _process_noise(self.settings, dt_s)
-        # two sensor sets: CoM and ZMP (a foot loaded), CoM only
-        self._gains = {}
-        self.posterior_covariance: dict[str, np.ndarray] = {}  # stationary, per sensor set
-        for name, rows, noise in (("both", [0, 2], [self.settings.com_noise_m, self.settings.zmp_noise_m]),
-                                  ("com", [0], [self.settings.com_noise_m])):
-            h = np.eye(3)[rows]
-            r = np.diag(np.square(noise))
-            p = solve_discrete_are(self.transition.T, h.T, q, r)  # prior covariance
-            gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + r)
-            self._gains[name] = (h, gain)
-            self.posterior_covariance[name] = (np.eye(3) - gain @ h) @ p
+        # two sensor sets: CoM and ZMP (a foot loaded), CoM only; stationary, per sensor set
+        self._gains, self.posterior_covariance = _stationary_filters(self.settings, round(self.omega_per_s, 9), dt_s)
         self._offset_blend = dt_s / (self.settings.com_offset_time_s + dt_s)
         self._offset: list[float] | None = None  # stage 1
         self._lagged: list[float] | None = None

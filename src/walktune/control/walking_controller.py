@@ -78,6 +78,7 @@ class WalkingController:
                                         self.settings.estimator, robot.leg_servo_lag_s)
                           if self.settings.estimator is not None else None)
         self._foot_sites = robot.foot_site_ids
+        self._planned_zmp: np.ndarray | None = None
         self.references: ControllerReferences | None = None
         self.timings_s = {"mpc": 0.0, "qp": 0.0}
 
@@ -88,8 +89,10 @@ class WalkingController:
         feet = self.qp.data.site_xpos[self._foot_sites, :2] if self.settings.anchor_to_kinematic_feet else None
         if self.estimator is not None:
             shift = (0.0, 0.0) if feet is None else anchor_shift(measurement, feet)
-            measurement = self.estimator.update(measurement, self.qp.com_m, self.plan.zmp(t) - self.plan.zmp(t - dt),
-                                                shift)
+            planned_zmp = self.plan.zmp(t)
+            zmp_shift = planned_zmp - (self._planned_zmp if self._planned_zmp is not None else self.plan.zmp(t - dt))
+            self._planned_zmp = planned_zmp
+            measurement = self.estimator.update(measurement, self.qp.com_m, zmp_shift, shift)
         elif feet is not None:
             measurement = anchored(measurement, feet)
         if self.mpc is not None:
