@@ -36,7 +36,7 @@ class RungCensus:
     walked_s: np.ndarray  # per seed
     complete: np.ndarray  # per seed, bool
     failures: collections.Counter[str]
-    correlation: dict[str, float]  # of each normalised gain with walked time
+    correlation: dict[str, float]  # of each normalised gain with walked time (empty if all walked alike)
 
     @property
     def percentiles(self) -> tuple[float, float, float, float]:
@@ -58,8 +58,8 @@ def walk_rung(spec: EvaluationSpec, gains: list[Gains], workers: int) -> RungCen
     ordered = [outcomes[i] for i in range(len(gains))]
     walked = np.array([o.walked_time_s for o in ordered])
     units = np.array([g.to_normalised() for g in gains])
-    correlation = {name: float(np.corrcoef(units[:, j], walked)[0, 1]) if np.ptp(walked) else 0.0
-                   for j, name in enumerate(GAIN_NAMES)}
+    correlation = ({name: float(np.corrcoef(units[:, j], walked)[0, 1]) for j, name in enumerate(GAIN_NAMES)}
+                   if np.ptp(walked) else {})  # every vector walked alike: no gain decides anything
     return RungCensus(
         trajectory=load_trajectory(spec.trajectory).name,
         walked_s=walked,
@@ -77,7 +77,8 @@ def describe(census: RungCensus) -> str:
         f"{census.trajectory}: complete {census.complete.mean():.0%} of {census.complete.size}",
         f"  walked time: 10th pct {q10:.1f} s, quartiles {q25:.1f} / {q50:.1f} / {q75:.1f} s",
         "  failures: " + (", ".join(f"{name} {count}" for name, count in census.failures.most_common()) or "none"),
-        "  correlation with walked time: " + ", ".join(f"{name} {value:+.2f}" for name, value in ranked[:5]),
+        "  correlation with walked time: "
+        + (", ".join(f"{name} {value:+.2f}" for name, value in ranked[:5]) or "none (all walked alike)"),
     ])
 
 

@@ -50,3 +50,16 @@ def test_envelope_cell_that_falls(tmp_path: Path) -> None:
     assert float(row["planned_speed_mps"]) == pytest.approx(31 * 0.24 / 15.9, abs=1e-3)
     assert "0 of 1 gaits walk 20 s" in result.stdout
     assert (tmp_path / "envelope-icub-default.png").stat().st_size > 1000
+
+
+def test_census_table_has_a_row_per_rung(tmp_path: Path) -> None:
+    """Two seeds on the fastest rung (random gains fall there within seconds): one row, its counts."""
+    table = tmp_path / "census.md"
+    result = run_script("random_gains.py", "-n", "2", "--workers", "1", "--trajectory", "walk-0.35",
+                        "--markdown", str(table))
+    assert result.returncode == 0, result.stderr
+    rows = [line for line in table.read_text().splitlines() if line.startswith("| walk-0.35 |")]
+    assert len(rows) == 1
+    walks = int(rows[0].split("|")[2].split("/")[0])
+    assert rows[0].split("|")[2].strip().startswith(f"{walks}/2 ({walks / 2:.0%})")
+    assert "seeds 0..1" in table.read_text()
