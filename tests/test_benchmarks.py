@@ -53,12 +53,12 @@ def test_envelope_cell_that_falls(tmp_path: Path) -> None:
 
 
 def test_census_table_has_a_row_per_rung(tmp_path: Path) -> None:
-    """Two seeds on the fastest rung (random gains fall there within seconds): one row, its counts."""
+    """Two seeds on walk-0.3 (most random gains fall there within seconds): one row, its counts."""
     table = tmp_path / "census.md"
-    result = run_script("random_gains.py", "-n", "2", "--workers", "1", "--trajectory", "walk-0.35",
+    result = run_script("random_gains.py", "-n", "2", "--workers", "1", "--trajectory", "walk-0.3",
                         "--markdown", str(table))
     assert result.returncode == 0, result.stderr
-    rows = [line for line in table.read_text().splitlines() if line.startswith("| walk-0.35 |")]
+    rows = [line for line in table.read_text().splitlines() if line.startswith("| walk-0.3 |")]
     assert len(rows) == 1
     walks = int(rows[0].split("|")[2].split("/")[0])
     assert rows[0].split("|")[2].strip().startswith(f"{walks}/2 ({walks / 2:.0%})")
