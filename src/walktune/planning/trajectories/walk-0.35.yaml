@@ -1,0 +1,17 @@
+# Speed ladder, iCub: 0.35 m/s: 0.3 s swing, 0.1 s double support, 0.28 m strides (a fast cadence of short
+# steps: the same speed with 0.4 s swings and 0.36 m strides falls at 2.4 s). The CoM advances half a stride
+# per step, so the speed over the walking phase (first lift-off to last touch-down, half strides first and
+# last) is (steps - 1) * stride / 2 / walking time = 0.343 m/s. 20 s: the walk ends before 17 s, then the
+# robot stands.
+name: walk-0.35
+description: "straight walk at 0.35 m/s (0.3 s swing, 0.1 s double support, 0.28 m strides)"
+duration_s: 20.0
+steps: 40
+first_swing_foot: left
+stride_m: 0.28
+initial_double_support_s: 1.0
+double_support_s: 0.1
+swing_s: 0.3
+swing_height_m: 0.03
+path: {kind: straight}
+arm_swing_rad: 0.0
