@@ -80,13 +80,14 @@ def test_five_millimetres_of_com_noise(icub):
     assert sum(outcomes) >= 9, outcomes
 
 
-def test_the_default_gains_walk_at_two_tenths_of_a_metre_per_second(icub):
-    """walk-0.2: 20 s complete, and at least 0.2 m/s of average forward speed over the walking phase."""
-    spec = load_trajectory("walk-0.2")
+@pytest.mark.parametrize(("trajectory", "speed_mps"), [("walk-0.2", 0.2), ("walk-0.35", 0.34)])
+def test_the_default_gains_walk_the_fast_rungs(icub, trajectory, speed_mps):
+    """20 s complete, at the rung's average forward speed over the walking phase (0.34 m/s: the real iCub's)."""
+    spec = load_trajectory(trajectory)
     result = simulate(icub, Gains.default(), spec)
     assert result.success, result.failure_detail
     speed = result.distance_m / (spec.walking_end_s - spec.initial_double_support_s)
-    assert speed >= 0.2, speed
+    assert speed >= speed_mps, speed
     assert np.isfinite(result.mean_torque_norm_nm)
 
 
