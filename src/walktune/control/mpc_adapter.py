@@ -85,10 +85,7 @@ class MpcLayer:
     def solve(self, t: float, measurement: Measurement) -> None:
         """Plan from the state at time t; raises MpcFailure."""
         if self.settings.mpc_measured_state:
-            # CoM and its velocity estimated; the angular momentum the MPC predicted (the robot's own, from the
-            # joint velocities, rings with every impact and is not what the ZMP-CoM and QP layers follow)
-            angular = np.zeros(3) if self.last_solution is None else self.last_solution.angular_momentum[1]
-            state = CentroidalState(measurement.com_m, measurement.com_velocity_mps, angular)
+            state = CentroidalState(measurement.com_m, measurement.com_velocity_mps, measurement.angular_momentum)
         elif self.last_solution is None:  # episodes start at rest
             state = CentroidalState(measurement.com_m, np.zeros(3), np.zeros(3))
         else:

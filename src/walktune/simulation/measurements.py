@@ -62,8 +62,8 @@ def leg_odometry_com(robot: Robot, data: mujoco.MjData, normal_forces_n: list[fl
 
 
 def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measurement:
-    """``centroidal=False`` skips the CoM velocity and angular momentum (left as NaN): only the signal log
-    reads them (the estimator makes its own velocity, the MPC keeps its predicted angular momentum)."""
+    """``centroidal=False`` skips the CoM velocity and angular momentum (left as NaN): only the
+    MPC in measured-state mode and the signal log read them."""
     if centroidal:
         mujoco.mj_subtreeVel(robot.model, data)
     points, forces, torques = foot_wrenches(robot, data)
