@@ -32,7 +32,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per walk: the pool pro
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from walktune import Gains, Robot, WalktuneError, load_robot, load_trajectory, simulate  # noqa: E402
-from walktune.cli._options import resolve_gains  # noqa: E402 - the GAINS argument of every command
+from walktune.gains import resolve_gains  # noqa: E402 - the GAINS argument of every command
 from walktune.errors import TrajectoryError  # noqa: E402
 from walktune.planning import TrajectorySpec  # noqa: E402
 from walktune.robot import check_robot_source  # noqa: E402

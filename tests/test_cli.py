@@ -91,7 +91,7 @@ def test_debug_shows_the_traceback():
 
 def test_the_same_gains_argument_on_every_command(tmp_path):
     """default, random:SEED and a file mean the same to evaluate, validate, render and plot-tracking."""
-    from walktune.cli._options import resolve_gains
+    from walktune.gains import resolve_gains
     from walktune.gains import Gains
 
     assert resolve_gains("random:7") == ("random-7", Gains.random(7))

@@ -193,6 +193,28 @@ class Gains:
         return cls.from_vector(0.5 * (LOWER_BOUNDS + UPPER_BOUNDS))
 
 
+MAX_SEED = 2**32 - 1  # numpy's legacy seeds (pygad, pycma) take 32 bits
+
+
+def resolve_gains(text: str) -> tuple[str, Gains]:
+    """(label, Gains) of the GAINS argument every command takes: ``default``, ``random:SEED``, the name of
+    a shipped tuned set, or a YAML/JSON gains file."""
+    word = text.strip()
+    if word.lower() == "default":
+        return "default", Gains.default()
+    if word.lower().startswith("random:"):
+        seed_text = word.split(":", 1)[1].strip()
+        if not (seed_text.isascii() and seed_text.isdigit()) or int(seed_text) > MAX_SEED:
+            raise InvalidGainsError(f"GAINS random:SEED needs a seed in [0, {MAX_SEED}], got {text!r}")
+        return f"random-{int(seed_text)}", Gains.random(int(seed_text))
+    if not word:
+        raise InvalidGainsError("GAINS is empty: give 'default', 'random:SEED', a shipped name or a gains file")
+    if word in tuned_gains_names():
+        return word, Gains.named(word)
+    path = Path(text)
+    return path.stem, Gains.load(path)
+
+
 def tuned_gains_names() -> list[str]:
     """Names of the tuned gain sets shipped as package data: ``<robot>-<trajectory>``, each found by
     ``walktune tune`` (the command is in the file's header and in the README)."""

@@ -15,11 +15,11 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from walktune.errors import ConfigurationError, InvalidGainsError
+from walktune.errors import ConfigurationError
+from walktune.gains import MAX_SEED, resolve_gains  # noqa: F401 - the GAINS argument of every command
 
 GAINS_HELP = ("Gains: 'default', 'random:SEED' (uniform in the Table I box), a shipped tuned set "
               "(e.g. 'icub-walk-0.3', see the README) or a YAML/JSON gains file.")
-MAX_SEED = 2**32 - 1  # numpy's legacy seeds (pygad, pycma) take 32 bits
 MAX_WORKERS = 256
 
 GainsArgument = Annotated[str, typer.Argument(metavar="GAINS", help=GAINS_HELP)]
@@ -59,28 +59,6 @@ def parse_bounds(items: list[str]) -> tuple[tuple[float, ...], tuple[float, ...]
         index = GAIN_NAMES.index(name)
         lower[index], upper[index] = low, high
     return tuple(map(float, lower)), tuple(map(float, upper))
-
-
-def resolve_gains(text: str) -> tuple[str, Any]:
-    """(label, Gains) of a GAINS argument."""
-    from walktune.gains import Gains
-
-    word = text.strip()
-    if word.lower() == "default":
-        return "default", Gains.default()
-    if word.lower().startswith("random:"):
-        seed_text = word.split(":", 1)[1].strip()
-        if not (seed_text.isascii() and seed_text.isdigit()) or int(seed_text) > MAX_SEED:
-            raise InvalidGainsError(f"GAINS random:SEED needs a seed in [0, {MAX_SEED}], got {text!r}")
-        return f"random-{int(seed_text)}", Gains.random(int(seed_text))
-    if not word:
-        raise InvalidGainsError("GAINS is empty: give 'default', 'random:SEED', a shipped name or a gains file")
-    from walktune.gains import tuned_gains_names
-
-    if word in tuned_gains_names():
-        return word, Gains.named(word)
-    path = Path(text)
-    return path.stem, Gains.load(path)
 
 
 def check_count(name: str, value: int | None, low: int, high: int | None = None) -> None:
