@@ -27,7 +27,7 @@ def anchor_shift(measurement: Measurement, feet_xy_m: np.ndarray) -> tuple[float
     The feet's offsets weighted by their normal forces; (0, 0) when no foot is loaded.
 
     A real robot's leg odometry is anchored the same way. Without it the real footholds drift from the
-    planned ones (6 cm in 10 s at 0.2 m/s on iCub) and the ZMP feedback reads that drift as a ZMP error."""
+    planned ones (6 cm in 10 s at 0.1 m/s on iCub) and the ZMP feedback reads that drift as a ZMP error."""
     if measurement.feet_xy_m is None:
         return 0.0, 0.0
     (lz, rz) = measurement.foot_forces_n[:, 2].tolist()

@@ -71,8 +71,9 @@ def _process_noise(settings: EstimatorSettings, dt: float) -> np.ndarray:
 
 @functools.lru_cache(maxsize=16)
 def _stationary_filters(settings: EstimatorSettings, omega: float, dt: float
-                        ) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], dict[str, np.ndarray]]:
-    """(H, K) and the posterior covariance of each sensor set; cached: every episode of a study asks the same."""
+                        ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """The Kalman gain and the posterior covariance of each sensor set; cached: every episode of a study asks
+    the same."""
     transition, q = _lipm_transition(omega, dt), _process_noise(settings, dt)
     gains, covariances = {}, {}
     for name, rows, noise in (("both", [0, 2], [settings.com_noise_m, settings.zmp_noise_m]),
@@ -81,7 +82,7 @@ def _stationary_filters(settings: EstimatorSettings, omega: float, dt: float
         r = np.diag(np.square(noise))
         p = solve_discrete_are(transition.T, h.T, q, r)  # prior covariance
         gain = p @ h.T @ np.linalg.inv(h @ p @ h.T + r)
-        gains[name] = (h, gain)
+        gains[name] = gain
         covariances[name] = (np.eye(3) - gain @ h) @ p
     return gains, covariances
 
@@ -98,7 +99,7 @@ class LipmEstimator:
         self.transition = _lipm_transition(self.omega_per_s, dt_s)
         self._a = self.transition.tolist()
         # two sensor sets: CoM and ZMP (a foot loaded), CoM only; stationary, per sensor set
-        self._gains, self.posterior_covariance = _stationary_filters(self.settings, round(self.omega_per_s, 9), dt_s)
+        gains, self.posterior_covariance = _stationary_filters(self.settings, round(self.omega_per_s, 9), dt_s)
         self._offset_blend = dt_s / (self.settings.com_offset_time_s + dt_s)
         self._offset: list[float] | None = None  # stage 1
         self._lagged: list[float] | None = None
@@ -106,13 +107,8 @@ class LipmEstimator:
         self.servo_lag_s = float(lag)
         self._lag_blend = dt_s / (self.servo_lag_s + dt_s)
         self._rows: list[list[float]] | None = None
-        both, com_only = self._gains["both"][1], self._gains["com"][1]
-        self._k_both = both.tolist()  # (3, 2): gains of the CoM and ZMP innovations
-        self._k_com = np.hstack([com_only, np.zeros((3, 1))]).tolist()
-
-    @property
-    def gains(self) -> dict[str, np.ndarray]:
-        return {name: gain for name, (_, gain) in self._gains.items()}
+        self._k_both = gains["both"].tolist()  # (3, 2): gains of the CoM and ZMP innovations
+        self._k_com = np.hstack([gains["com"], np.zeros((3, 1))]).tolist()
 
     def reset(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None = None) -> None:
         state = np.zeros((3, 2))
@@ -139,7 +135,7 @@ class LipmEstimator:
             ec = float(com_xy_m[axis]) - pc
             ep = float(zmp_xy_m[axis]) - pp if use_zmp else 0.0
             for row, value in enumerate((pc, pv, pp)):
-                rows[row][axis] = value + k[row][0] * ec + (k[row][1] * ep if use_zmp else 0.0)
+                rows[row][axis] = value + k[row][0] * ec + k[row][1] * ep  # CoM-only gains: zero ZMP column
         self._rows = rows
         (cx, cy), (vx, vy), (px, py) = rows
         return CentroidalEstimate((cx, cy), (vx, vy), (px, py))
@@ -168,10 +164,6 @@ class LipmEstimator:
             b = self._offset_blend
             self._offset = [self._offset[0] + b * (ox - self._offset[0]), self._offset[1] + b * (oy - self._offset[1])]
         return cx + self._offset[0], cy + self._offset[1]
-
-    @property
-    def com_offset_xy_m(self) -> np.ndarray | None:
-        return None if self._offset is None else np.array(self._offset)
 
     def update(self, measurement: Measurement, commanded_com_xy_m: np.ndarray | None = None,
                zmp_shift_xy_m: np.ndarray | None = None, anchor_xy_m: tuple[float, float] = (0.0, 0.0)) -> Measurement:

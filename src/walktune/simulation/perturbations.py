@@ -30,7 +30,8 @@ noise     white Gaussian noise of std ``s`` (in metres, ``s <= 0.1``) added ever
           delay: CoM position, ZMP and torso height ``s`` m; torso and pelvis orientation a random
           rotation of ``s`` rad per axis (1 rad per metre); foot forces ``s * m g / 1 m`` N per
           component (0.01 -> 3.2 N on iCub); CoM velocity ``s / 1 s`` m/s and angular momentum
-          ``s / 1 s * m * z_com`` (only the measured-state MPC and the log read those two). Each
+          ``s / 1 s * m * z_com`` (the log reads both, the measured-state MPC the angular momentum and,
+          without the estimator, the velocity). Each
           field gets independent noise; the ZMP is not recomputed from the noisy forces.
 push      a horizontal force of exactly ``s`` N (``s <= 2000``) on the torso (the ``torso_frame``
           body, at its centre of mass) for 0.1 s, in a direction ``U(0, 2 pi)`` and starting at a
