@@ -25,11 +25,10 @@ from walktune.execution.campaign import (
     PRESETS,
     CampaignSettings,
     read_manifest,
-    rescore,
     run_campaign,
     run_seed,
 )
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, evaluate
+from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, evaluate, score_outcome
 from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.simulation.result import EpisodeResult, Failure
@@ -92,7 +91,7 @@ def test_presets() -> None:
 
 
 # --- one executor for every study --------------------------------------------------------------
-def test_rescore_equals_what_a_worker_of_that_objective_computes() -> None:
+def test_a_study_scores_a_walk_as_a_worker_of_that_objective_would() -> None:
     gains = np.linspace(0.1, 0.9, 14)
     vector = Gains.from_normalised(gains).to_vector()
     spec = EvaluationSpec(problem="synthetic")
@@ -100,11 +99,11 @@ def test_rescore_equals_what_a_worker_of_that_objective_computes() -> None:
     episode = EpisodeResult(outcome.success, outcome.walked_time_s, outcome.duration_s, Failure(outcome.failure),
                             outcome.distance_m, outcome.mean_torque_norm_nm, 0.0)
     for objective in ("g1", "g2"):
-        assert rescore(outcome, objective) == get_objective(objective)(episode)
+        assert score_outcome(outcome, objective) == get_objective(objective)(episode)
     lost = EvaluationOutcome.lost(3, spec, "w", "worker_lost", "died")  # a worker died: no walk to score
     assert lost.is_lost and not outcome.is_lost
     with pytest.raises(ValueError):
-        rescore(lost, "g2")
+        score_outcome(lost, "g2")
 
 
 @pytest.fixture(scope="module")
@@ -139,7 +138,7 @@ def test_every_study_reaches_its_budget_with_its_own_seed_and_objective(serial_c
         # and a fresh walk of the stored gains scores the same with that objective
         row = frame.iloc[0]
         walk = evaluate(EvaluationSpec(problem="synthetic"), 0, row[list(GAIN_COLUMNS)].to_numpy(float))
-        assert rescore(walk, objective) == row.score
+        assert score_outcome(walk, objective) == row.score
 
 
 def test_studies_are_interleaved_over_the_executor(serial_campaign) -> None:

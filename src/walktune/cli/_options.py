@@ -149,11 +149,10 @@ def check_walk(trajectory: str, duration_s: float | None, robot: str, robot_mode
 
 
 def check_executor(executor: str, workers: int | None, address: str | None) -> None:
-    """The executor exists, its worker count is sane and a Ray address is reachable."""
-    from walktune.execution import EXECUTORS
+    """The executor exists (the engine's own check), its worker count is sane and a Ray address is reachable."""
+    from walktune.execution.tuning import check_executor as check_executor_name
 
-    if executor not in EXECUTORS:
-        raise ConfigurationError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
+    check_executor_name(executor, None)
     check_workers(workers)
     if address is not None:
         if executor != "ray":

@@ -41,7 +41,6 @@ from walktune.execution.campaign_settings import (
     run_seed,
     study_filename,
 )
-from walktune.execution.evaluation import EvaluationOutcome, score_outcome
 from walktune.execution.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
 from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
 from walktune.execution.settings import walktune_version
@@ -67,11 +66,6 @@ def campaign_settings(directory: str | Path) -> CampaignSettings:
         return CampaignSettings.from_dict(data["settings"]).resolved()
     except (ConfigurationError, KeyError, TypeError, ValueError) as exc:
         raise StudyError(f"campaign {str(directory)!r} has unusable settings: {exc}") from None
-
-
-def rescore(outcome: EvaluationOutcome, objective: str) -> float:
-    """``objective``'s score of an evaluated walk (what each study of a campaign records)."""
-    return score_outcome(outcome, objective)
 
 
 # --- results -----------------------------------------------------------------------------------
@@ -330,7 +324,6 @@ __all__ = [
     "campaign_wall_time_s",
     "manifest_path",
     "read_manifest",
-    "rescore",
     "run_campaign",
     "run_seed",
 ]
