@@ -8,7 +8,7 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "walktune"
 
 # low -> high; the package root is the public facade (robot, planning, simulation, objectives)
-LAYERS = ["errors", "files", "gains", "robot", "planning", "control", "simulation", "objectives", "rendering",
+LAYERS = ["errors", "files", "gains", "robot", "planning", "control", "simulation", "objectives", "tasks", "rendering",
           "optimisers", "storage", "execution", "validation", "reports", "cli"]
 RANK = {name: i for i, name in enumerate(LAYERS)}
 RANK["walktune"] = RANK["objectives"]

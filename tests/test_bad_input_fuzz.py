@@ -115,6 +115,36 @@ def trajectory_files() -> Iterator[tuple[str, bytes]]:
     yield "path-extra.yaml", dump(base | {"path": {"kind": "straight", "radius": 2}}, ".yaml")
 
 
+def task_files() -> Iterator[tuple[str, bytes]]:
+    """Task files from the built-in ``robust`` one: broken, each key of a wrong type or value."""
+    from importlib import resources
+
+    base = yaml.safe_load((resources.files("walktune.tasks") / "builtin" / "robust.yaml").read_text())
+    for index, content in enumerate(broken_texts()):
+        yield f"broken{index}.yaml", content
+    for key in base:
+        for index, value in enumerate([True, None, [], {}, -1, float("nan"), 10**9, "x"]):
+            if (key in ("description", "name") and index == 7) or (key == "seed" and index == 6):
+                continue  # free text; a valid seed
+            yield f"{key}-{index}.yaml", dump(base | {key: value}, ".yaml")
+    yield "unknown-key.yaml", dump(base | {"speed": 1.0}, ".yaml")
+    yield "no-name.yaml", dump({k: v for k, v in base.items() if k != "name"}, ".yaml")
+    yield "trajectory-unknown.yaml", dump(base | {"trajectories": ["moonwalk"]}, ".yaml")
+    yield "trajectory-file-missing.yaml", dump(base | {"trajectories": ["/nonexistent/walk.yaml"]}, ".yaml")
+    yield "trajectories-empty.yaml", dump(base | {"trajectories": []}, ".yaml")
+    yield "trajectories-number.yaml", dump(base | {"trajectories": [3]}, ".yaml")
+    for index, perturb in enumerate(["mass=abc", "bogus=1", "push=1e999", "mass=-1", "mass", "push=10,push=20"]):
+        yield f"perturb-{index}.yaml", dump(base | {"perturb": perturb}, ".yaml")
+    for index, trials in enumerate([0, -1, 101, 1.5, "8"]):
+        yield f"trials-{index}.yaml", dump(base | {"trials": trials}, ".yaml")
+    yield "trials-nominal.yaml", dump(base | {"perturb": "none", "trials": 4}, ".yaml")
+    yield "seed-big.yaml", dump(base | {"seed": 2**32}, ".yaml")
+    yield "objective-unknown.yaml", dump(base | {"objective": "g3"}, ".yaml")
+    yield "duration-short.yaml", dump(base | {"duration_s": 0.5}, ".yaml")
+    yield "duration-long.yaml", dump(base | {"duration_s": 601}, ".yaml")
+    yield "a-list.yaml", dump([base], ".yaml")
+
+
 def profile_files() -> Iterator[tuple[str, bytes]]:
     from importlib import resources
 
@@ -181,6 +211,11 @@ def broken_studies(folder: Path, valid: Path) -> list[Path]:
         "score-inf": "UPDATE evaluations SET score = 1e999",
         "gain-out-of-box": "UPDATE evaluations SET k_zmp = 1e300",
         "unit-text": "UPDATE asks SET u_00 = 'x'",
+        "settings-task": "UPDATE studies SET settings = json_set(settings, '$.task', json('{\"name\": \"x\", \"trials\": -1}'))",
+        "settings-task-type": "UPDATE studies SET settings = json_set(settings, '$.task', 'paper')",
+        "trial-text": "UPDATE trials SET walked_time_s = 'long'",
+        "trial-failure": "UPDATE trials SET failure = 'exploded'",
+        "trial-tracking-nan": "UPDATE trials SET com_tracking_rms_m = -1",
     }
     for name, sql in edits.items():
         path = folder / f"{name}.sqlite"
@@ -217,6 +252,7 @@ class Fixtures:
     gains: list[Path]
     trajectories: list[Path]
     profiles: list[Path]
+    tasks: list[Path]
     models: list[Path]
     studies: list[Path]
     campaigns: list[Path]
@@ -269,6 +305,10 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         ["--robust", "-1"], ["--robust", "abc"], ["--robust", "2", "--robust-perturb", ""],
         ["--robust", "2", "--robust-perturb", "mass=abc"], ["--robust", "2", "--robust-perturb", "bogus=1"],
         ["--problem", "nope"], ["--problem", "synthetic", "--synthetic-cost", "-1"],
+        ["--task", "nope"], ["--task", ""], ["--task", str(f.root / "nope.yaml")], ["--task", str(f.root)],
+        ["--task", "paper", "--trajectory", "curved"], ["--task", "fast", "--duration", "4"],
+        ["--task", "robust", "--robust", "3"], ["--task", "robust", "--robust-perturb", "push=10"],
+        ["--task", "paper", "--robust", "2"], ["--task", "robust", "--objective", "g3"],
     ]
     for args in tune_bad:
         yield ["tune", "--executor", "serial", *study, *args] if "--executor" not in args else ["tune", *study, *args]
@@ -287,7 +327,8 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         *[["--runs", v] for v in ["0", "-1", "abc"]], *[["--budget", v] for v in ["0", "-1", "1000000000000"]],
         *[["--popsize", v] for v in ["0", "100000000"]], ["--seed", "-1"], ["--workers", "0"], ["--executor", "dask"],
         *[["--duration", v] for v in ["0", "601", "nan", "0.001"]], ["--robot", "asimo"], ["--trajectory", "moonwalk"],
-        ["--preset", "fast"],
+        ["--preset", "fast"], ["--task", "nope"], ["--task", "paper", "--trajectory", "curved"],
+        ["--task", "robust", "--robust", "2"], ["--task", "fast", "--objectives", "g1,g3"],
     ]
     for args in campaign_bad:
         yield ["campaign", "--executor", "serial", *campaign_out, *args]
@@ -300,13 +341,18 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
     yield ["report", str(f.gains[0])]
     yield ["report", str(f.valid_campaign), "--out", str(f.gains[0])]
     yield ["report", str(f.valid_campaign), "--out", UNWRITABLE]
+    yield ["report", str(f.valid_campaign), "--task", "nope"]
+    yield ["report", str(f.valid_campaign), "--task", "robust"]  # no study of that task
+    yield ["tune", "--resume", str(f.valid_study), "--task", "paper"]  # made without a task
     # validate / plot-tracking / render
     for args in [*[["--trials", v] for v in ["0", "-1", "abc", "1000000000"]], ["--seed", "-1"], ["--workers", "0"],
                  *[["--perturb", v] for v in ["", " ", "mass=abc", "bogus=1", "mass", "mass=0.1,mass=0.2", "mass=-1",
                                               "mass=nan", "push=1e999"]],
                  *[["--zoom", v] for v in ["", "6", "11,6", "a,b", "-1,2", "nan,1", "1,inf"]],
                  *[["--duration", v] for v in durations], *walk,
-                 ["--plot", str(out)], ["--plot", UNWRITABLE + ".png"]]:
+                 ["--plot", str(out)], ["--plot", UNWRITABLE + ".png"],
+                 ["--task", "nope"], ["--task", "robust", "--trials", "3"], ["--task", "fast", "--trajectory", "curved"],
+                 ["--task", "robust", "--perturb", "push=10"], ["--task", "paper", "--duration", "4"]]:
         yield ["validate", "default", *args]
     for args in [["--trials", "-1"], ["--trials", "2"], ["--perturb", ""], ["--zoom", "b"], ["--out", str(out)],
                  ["--out", UNWRITABLE + ".png"], ["--duration", "0"], ["--duration", "601"]]:
@@ -359,6 +405,12 @@ def file_cases(f: Fixtures) -> Iterator[list[str]]:
     for path in f.trajectories[::5]:
         yield ["tune", "--executor", "serial", "--trajectory", str(path), "--study", str(f.outputs / "t.sqlite")]
         yield ["validate", "default", "--trajectory", str(path)]
+    for path in f.tasks:
+        yield ["tune", "--executor", "serial", "--task", str(path), "--study", str(f.outputs / "k.sqlite")]
+    for path in f.tasks[::3]:
+        yield ["campaign", "--executor", "serial", "--task", str(path), "--out", str(f.outputs / "kc")]
+        yield ["validate", "default", "--task", str(path)]
+        yield ["report", str(f.valid_campaign), "--task", str(path)]
     for path in f.profiles:
         yield ["evaluate", "--robot", str(path)]
     for path in f.profiles[::4]:
@@ -387,6 +439,7 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
         gains=write_all(root / "gains", gains_files()),
         trajectories=write_all(root / "trajectories", trajectory_files()),
         profiles=write_all(root / "profiles", profile_files()),
+        tasks=write_all(root / "tasks", task_files()),
         models=write_all(root / "models", model_files()),
         studies=studies,
         campaigns=broken_campaigns(root / "campaigns", valid_campaign),

@@ -185,9 +185,9 @@ def test_old_schema_1_studies_stay_readable_and_resume_after_migration(tmp_path:
     assert result.exit_code == 0, result.stderr
     db = sqlite3.connect(copy)
     tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-    assert db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == ("2",)
+    assert db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == ("3",)
     db.close()
-    assert "snapshots" not in tables and "lost_attempts" in tables
+    assert "snapshots" not in tables and {"lost_attempts", "trials"} <= tables
 
 
 # --- one writer per study ------------------------------------------------------------------------

@@ -34,8 +34,20 @@ JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object.
 BoundOption = Annotated[list[str], typer.Option("--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable).")]
 RobustOption = Annotated[Optional[int], typer.Option(
     "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal].")]
+TaskOption = Annotated[Optional[str], typer.Option(
+    "--task", help="Task: paper, fast, robust, fast-robust or a task YAML file (trajectories, perturbations, "
+                   "trials, objective). A --trajectory/--duration/--robust/--robust-perturb that differs is an error.")]
 RobustPerturbOption = Annotated[Optional[str], typer.Option(
     "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb.")]
+
+
+def load_task_option(task: str | None) -> Any:
+    """The ``--task`` option's Task (None without one); a bad task is a one-line error."""
+    if task is None:
+        return None
+    from walktune.tasks import load_task
+
+    return load_task(task)
 
 
 def parse_bounds(items: list[str]) -> tuple[tuple[float, ...], tuple[float, ...]] | None:

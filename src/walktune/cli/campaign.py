@@ -15,9 +15,11 @@ from walktune.cli._options import (
     RobotModelOption,
     RobustOption,
     RobustPerturbOption,
+    TaskOption,
     check_executor,
     check_output_folder,
     check_walk,
+    load_task_option,
     parse_bounds,
 )
 from walktune.cli.main import StopFlag as _StopFlag
@@ -54,6 +56,7 @@ def campaign(
     bound: BoundOption = [],  # noqa: B006 - typer's list default
     robust: RobustOption = None,
     robust_perturb: RobustPerturbOption = None,
+    task: TaskOption = None,
     preset: Optional[str] = typer.Option(None, help="paper (10 runs x 30000 evaluations, pop 100) or laptop (5 x 40, pop 10) \\[default: laptop]."),
     resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out to its full budgets."),
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
@@ -61,6 +64,7 @@ def campaign(
 ) -> None:
     """Run the comparison: every algorithm x objective x run as a study, all scheduled over one executor."""
     from walktune.execution.campaign import CampaignSettings, run_campaign
+    from walktune.execution.settings import apply_task
 
     explicit: dict[str, Any] = {
         k: v for k, v in {
@@ -74,6 +78,7 @@ def campaign(
         explicit["lower"], explicit["upper"] = bounds
     if problem != "walk":
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
+    explicit = apply_task(load_task_option(task), explicit, objective_key=None if resume else "objectives")
     if resume:
         settings = None
         requested = dict(explicit)
@@ -82,7 +87,8 @@ def campaign(
     else:
         settings = CampaignSettings.from_preset(preset, **explicit)
         walk = settings.study  # what every study of the campaign walks
-        check_walk(walk.trajectory, walk.duration_s, walk.robot, walk.robot_model, walk.problem)
+        for trajectory in walk.trajectories:
+            check_walk(trajectory, walk.duration_s, walk.robot, walk.robot_model, walk.problem)
         requested = None
     check_executor(executor, workers, address)
     check_output_folder(out, "--out")

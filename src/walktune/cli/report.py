@@ -15,11 +15,18 @@ from walktune.cli.main import app, handles_errors
 def report(
     directory: Path = typer.Argument(..., metavar="DIR", help="Campaign folder, or any folder of study files."),
     out: Optional[Path] = typer.Option(None, "--out", help="Report folder \\[default: DIR/report]."),
+    task: Optional[str] = typer.Option(None, "--task", help="Only the studies of this task (NAME or task file; "
+                                                            "paper also takes studies made before tasks)."),
 ) -> None:
     """Write Fig. 4 (G1, G2), the mean/std tables, evaluations to a full walk and the tuned-gain spread."""
     from walktune.reports.report import build_report
 
-    result = build_report(directory, out)
+    name = None
+    if task is not None:
+        from walktune.cli._options import load_task_option
+
+        name = load_task_option(task).name
+    result = build_report(directory, out, name)
     typer.echo(f"report: {result.report} ({len(result.files)} files)")
 
 

@@ -9,7 +9,15 @@ from typing import Any, Optional
 
 import typer
 
-from walktune.cli._options import check_executor, check_output, check_walk, parse_bounds, parse_perturb
+from walktune.cli._options import (
+    TaskOption,
+    check_executor,
+    check_output,
+    check_walk,
+    load_task_option,
+    parse_bounds,
+    parse_perturb,
+)
 from walktune.cli.main import StopFlag as _StopFlag
 from walktune.cli.main import app, handles_errors
 from walktune.errors import ConfigurationError
@@ -64,12 +72,14 @@ def tune(
     export: bool = typer.Option(False, "--export", help="Also write <study>.csv and <study>.parquet at the end."),
     robust: Optional[int] = typer.Option(None, "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal]."),
     robust_perturb: Optional[str] = typer.Option(None, "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb \\[default: mass=0.1,friction=0.1,latency=0.02,noise=0.003,push=25]."),
+    task: TaskOption = None,
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
     """Tune the 14 gains: run (or --resume) a study, then write the best gains file."""
     from walktune.execution.presets import preset as check_preset
     from walktune.execution.presets import study_preset
+    from walktune.execution.settings import apply_task
     from walktune.execution.tuning import StudySettings, run_study
 
     if study_argument is not None and study is not None and study_argument != study:
@@ -92,20 +102,22 @@ def tune(
     options = _parse_options(option)
     if options:
         explicit["options"] = options
+    if robust_perturb is not None:
+        parse_perturb(robust_perturb, "--robust-perturb")
+    explicit = apply_task(load_task_option(task), explicit, objective_key=None if resume else "objective")
     explicit = study_preset(preset, explicit)
     if problem != "walk":
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
 
     check_executor(executor, workers, address)
-    if robust_perturb is not None:
-        parse_perturb(robust_perturb, "--robust-perturb")
     if resume:
         if path is None:
             raise ConfigurationError("--resume needs the study file: walktune tune --resume STUDY")
         settings = None
     else:
         settings = StudySettings(**explicit).resolved()
-        check_walk(settings.trajectory, settings.duration_s, settings.robot, settings.robot_model, settings.problem)
+        for walk in settings.trajectories:
+            check_walk(walk, settings.duration_s, settings.robot, settings.robot_model, settings.problem)
         if path is None:
             path = _default_study_path(settings.algorithm, settings.objective, settings.seed)
         check_output(path, "--study")
@@ -167,8 +179,9 @@ class _ProgressDisplay:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
         console = Console(stderr=True)
+        task = f"task {settings.task['name']}, " if settings.task else ""
         typer.echo(
-            f"{settings.algorithm} on {settings.objective}, {settings.budget} evaluations "
+            f"{settings.algorithm} on {task}{settings.objective}, {settings.budget} evaluations "
             f"(popsize {settings.popsize}, seed {settings.seed}), {settings.duration_s:g} s walks"
             + (f"; resuming at {done}" if done else ""),
             err=True,

@@ -20,6 +20,7 @@ from walktune.cli._options import (
     JsonOption,
     RobotModelOption,
     RobotOption,
+    TaskOption,
     TrajectoryOption,
     check_count,
     check_duration,
@@ -27,6 +28,7 @@ from walktune.cli._options import (
     check_robot,
     check_seed,
     check_workers,
+    load_task_option,
     parse_perturb,
     resolve_gains,
 )
@@ -62,14 +64,35 @@ def _plot(runs: list, path: Path, zoom: tuple[float, float], title: str, include
     return plot_tracking(data, path), data
 
 
+def _task_defaults(task: Any, trajectory: str | None, perturb: str | None, trials: int | None,
+                   duration: float | None) -> tuple[str, str, int, float | None]:
+    """validate's walk: the explicit options, else the task's, else validate's defaults."""
+    if task is None:
+        return ("curved" if trajectory is None else trajectory,
+                "mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40" if perturb is None else perturb,
+                10 if trials is None else trials, duration)
+    if len(task.trajectories) != 1:
+        fail(f"task {task.name!r} has {len(task.trajectories)} trajectories; validate walks one: "
+             "give --trajectory T and --perturb SPEC instead of --task")
+    fixed = {"--trajectory": (trajectory, task.trajectories[0]), "--trials": (trials, max(task.trials, 1)),
+             "--duration": (duration, task.duration_s),
+             "--perturb": (None if perturb is None else str(parse_perturb(perturb)), task.perturb)}
+    for option, (given, value) in fixed.items():
+        if given is not None and given != value:
+            fail(f"{option} {given} conflicts with task {task.name!r} (it has {value}): drop {option} or write a task file")
+    return task.trajectories[0], task.perturb, max(task.trials, 1), task.duration_s
+
+
 @app.command()
 @handles_errors
 def validate(
     gains_arg: GainsArgument,
-    trajectory: TrajectoryOption = "curved",
-    perturb: str = typer.Option("mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40", "--perturb",
-                                help="Sizes: mass (relative), friction (relative), latency (s), noise (m), push (N); 'none' for nominal only."),
-    trials: int = typer.Option(10, "--trials", help="Trials per kind of perturbation, and again with all kinds combined."),
+    trajectory: Optional[str] = typer.Option(None, "--trajectory", help="Trajectory name or YAML file \\[default: curved, or the task's]."),
+    perturb: Optional[str] = typer.Option(None, "--perturb",
+                                help="Sizes: mass (relative), friction (relative), latency (s), noise (m), push (N); 'none' for nominal only "
+                                     "\\[default: mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40, or the task's]."),
+    trials: Optional[int] = typer.Option(None, "--trials", help="Trials per kind of perturbation, and again with all kinds combined \\[default: 10, or the task's K]."),
+    task: TaskOption = None,
     seed: int = typer.Option(0, "--seed", help="Seed of the random perturbations."),
     robot: RobotOption = "icub",
     robot_model: RobotModelOption = None,
@@ -80,10 +103,14 @@ def validate(
     zoom: str = typer.Option("6,11", "--zoom", help="Zoomed window of the plot, START,END s."),
     as_json: JsonOption = False,
 ) -> None:
-    """Success rate overall and per kind of perturbation, walked time and torque."""
+    """Success rate overall and per kind of perturbation, walked time and torque.
+
+    With --task: the task's trajectory, duration, perturbation sizes and K trials, drawn from the
+    validation stream (never the draws the task tunes on); a differing explicit option is an error."""
     from walktune import load_robot, load_trajectory
     from walktune.validation import validate as run_validation
 
+    trajectory, perturb, trials, duration = _task_defaults(load_task_option(task), trajectory, perturb, trials, duration)
     _check_counts(trials, seed, workers)
     spec = parse_perturb(perturb)
     zoom_s = parse_zoom(zoom)

@@ -47,22 +47,27 @@ class EvaluationSpec:
         synthetic_cost_s: wall time one *complete* synthetic walk costs, in [s]; a synthetic
             fall costs in proportion to its walked time, as a real falling walk returns early.
         synthetic_cost: ``sleep`` (frees the core) or ``cpu`` (busy loop, occupies the core).
-        robust_k: 0 scores the nominal walk; K > 0 scores the mean of K perturbed walks
-            (``walktune.simulation.perturbations.robust_episode``, the same K perturbations for
-            every gain set of the study).
+        extra_trajectories: further trajectories of a task, walked after ``trajectory`` with the
+            same draws (``walktune.tasks.plan_trials``).
+        robust_k: 0 scores the nominal walk; K > 0 scores K perturbed walks per trajectory (a
+            task's trials; the same K perturbations for every gain set of the study); the study's
+            objective scores them (G1/G2: their mean walk, as ``robust_episode``).
         robust_perturb: the perturbation sizes of the robust objective.
+        robust_seed: the seed the K perturbations are drawn from (a task's ``seed``).
         log_signals: return each walk's logged signals (CoM, ZMP, forces...) with its outcome.
     """
 
     robot: str = "icub"
     robot_model: str | None = None
     trajectory: str = "forward"
+    extra_trajectories: tuple[str, ...] = ()
     duration_s: float = 20.0
     problem: str = "walk"
     synthetic_cost_s: float = 0.0
     synthetic_cost: str = "sleep"
     robust_k: int = 0
     robust_perturb: str = ROBUST_PERTURB_DEFAULT
+    robust_seed: int = 0
     log_signals: bool = False
 
     def __post_init__(self) -> None:
@@ -80,6 +85,10 @@ class EvaluationSpec:
             raise ConfigurationError(f"log_signals must be true or false, got {self.log_signals!r}")
         if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or self.robust_k < 0:
             raise ConfigurationError(f"--robust K must be an integer >= 0, got {self.robust_k!r}")
+        if isinstance(self.robust_seed, bool) or not isinstance(self.robust_seed, int) or not 0 <= self.robust_seed < 2**32:
+            raise ConfigurationError(f"the perturbation seed must be an integer in [0, 2**32), got {self.robust_seed!r}")
+        if not isinstance(self.extra_trajectories, tuple) or not all(isinstance(t, str) for t in self.extra_trajectories):
+            raise ConfigurationError(f"extra_trajectories must be a tuple of trajectory names, got {self.extra_trajectories!r}")
         if self.robust_k:
             from walktune.simulation.perturbations import PerturbationSpec
 
@@ -87,6 +96,16 @@ class EvaluationSpec:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+    @property
+    def trajectories(self) -> tuple[str, ...]:
+        return (self.trajectory, *self.extra_trajectories)
+
+    def trials(self) -> tuple[Any, ...]:
+        """The walks that score a gain vector (``walktune.tasks.Trial``, in their fixed order)."""
+        from walktune.tasks import plan_trials
+
+        return plan_trials(self.trajectories, self.robust_k, self.robust_seed)
 
 
 @dataclass(frozen=True)
@@ -108,6 +127,8 @@ class EvaluationOutcome:
     finished_at: float
     error: str | None = None  # traceback of an unexpected exception; the other fields are then void
     signals: dict[str, Any] | None = None  # the walk's logged signals (``EvaluationSpec.log_signals``)
+    com_tracking_rms_m: float = 0.0
+    trials: tuple[EpisodeResult, ...] = ()  # one walk per trial of a task of several (none: a single walk)
 
     @classmethod
     def from_episode(
@@ -128,6 +149,8 @@ class EvaluationOutcome:
             started_at=started_at,
             finished_at=finished_at,
             signals=episode.signals,
+            com_tracking_rms_m=float(episode.com_tracking_rms_m),
+            trials=episode.trials,
         )
 
     @property
@@ -158,6 +181,7 @@ def episode_of(outcome: EvaluationOutcome) -> EpisodeResult:
         failure=Failure(outcome.failure), distance_m=outcome.distance_m,
         mean_torque_norm_nm=outcome.mean_torque_norm_nm, wall_time_s=outcome.sim_wall_time_s,
         failure_detail=outcome.failure_detail, signals=outcome.signals,
+        com_tracking_rms_m=outcome.com_tracking_rms_m, trials=outcome.trials,
     )
 
 
@@ -190,19 +214,29 @@ class EvaluationContext:
             from walktune.planning import load_trajectory
 
             self.robot = walktune.load_robot(spec.robot, model_path=spec.robot_model)
-            self.trajectory = load_trajectory(spec.trajectory)
+            self.trajectories = {name: load_trajectory(name) for name in spec.trajectories}
+            self.trajectory = self.trajectories[spec.trajectory]
             self._simulate = walktune.simulate
+        self.trials = spec.trials()
 
     def episode(self, gains: Gains, perturbation: Any = None) -> EpisodeResult:
+        """The walk that scores ``gains``: a single walk, or the mean of the task's trials (each kept
+        in ``trials``); ``perturbation`` (a validation trial) walks ``trajectory`` under it alone."""
         if self.spec.problem == "synthetic":
             return _synthetic_episode(gains, self.spec)
-        if self.spec.robust_k:
-            from walktune.simulation.perturbations import robust_episode
+        if perturbation is None and (len(self.trials) > 1 or self.trials[0].seed is not None):
+            from walktune.simulation.perturbations import combine_results
 
-            return robust_episode(self.robot, gains, self.trajectory, self.spec.duration_s,
-                                  self.spec.robust_perturb, self.spec.robust_k, seed=0)
+            return combine_results(self.walk_trials(gains))
         return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s,
                               log_signals=self.spec.log_signals, perturbation=perturbation)
+
+    def walk_trials(self, gains: Gains, start: int = 0, stop: int | None = None) -> list[EpisodeResult]:
+        """Walk trials ``[start, stop)`` of the spec's task (multi-fidelity scores a prefix)."""
+        from walktune.tasks import walk_trials
+
+        return walk_trials(self.robot, gains, self.trials, self.spec.robust_perturb, self.spec.duration_s,
+                           self.trajectories, start, stop, log_signals=self.spec.log_signals)
 
     def run(self, job: Job) -> EvaluationOutcome:
         return self.evaluate(job.eval_id, job.gains, job.perturbation)
@@ -236,6 +270,18 @@ def evaluate(spec: EvaluationSpec, eval_id: int, gains_vector: Any) -> Evaluatio
     return worker_context(spec).evaluate(eval_id, gains_vector)
 
 
+def evaluate_trials(spec: EvaluationSpec, eval_id: int, gains_vector: Any, start: int = 0,
+                    stop: int | None = None) -> EvaluationOutcome:
+    """Walk trials ``[start, stop)`` of ``spec``'s task for one gain vector: an outcome whose fields
+    are those trials' mean walk and whose ``trials`` are each of them (a multi-fidelity rung)."""
+    from walktune.simulation.perturbations import combine_results
+
+    context = worker_context(spec)
+    started = time.time()
+    episode = combine_results(context.walk_trials(Gains.from_vector(gains_vector), start, stop))
+    return EvaluationOutcome.from_episode(eval_id, episode, context.worker, started, time.time())
+
+
 __all__ = [
     "EvaluationContext",
     "EvaluationOutcome",
@@ -243,6 +289,7 @@ __all__ = [
     "Job",
     "episode_of",
     "evaluate",
+    "evaluate_trials",
     "score_outcome",
     "synthetic_walked_fraction",
     "worker_context",

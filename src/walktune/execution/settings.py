@@ -14,10 +14,11 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError
-from walktune.execution.evaluation import EvaluationSpec
+from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationSpec
 from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
 from walktune.objectives import get_objective
 from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
+from walktune.tasks import Task
 
 DEFAULT_ALGORITHM = "cma-ipop"
 DEFAULT_BUDGET = 300  # ~10 min of 20 s walks on 2 cores; the first full walk comes within the first minute
@@ -39,7 +40,8 @@ def walktune_version() -> str:
 class StudySettings(EvaluationSpec):
     """Everything that defines a study: the walk (``EvaluationSpec``'s fields: robot, model,
     trajectory, duration, problem, robust walks), how it is scored (``objective``) and how it
-    searches (popsize ``None`` = the algorithm's default)."""
+    searches (popsize ``None`` = the algorithm's default). ``task``: the task it was made from
+    (``Task.to_dict``; its walk fields are then the task's, checked), or None."""
 
     algorithm: str = DEFAULT_ALGORITHM
     objective: str = DEFAULT_OBJECTIVE
@@ -49,6 +51,7 @@ class StudySettings(EvaluationSpec):
     lower: tuple[float, ...] = tuple(LOWER_BOUNDS)
     upper: tuple[float, ...] = tuple(UPPER_BOUNDS)
     options: dict[str, Any] = field(default_factory=dict)
+    task: dict[str, Any] | None = None
 
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize."""
@@ -56,6 +59,11 @@ class StudySettings(EvaluationSpec):
         get_objective(self.objective)  # unknown objective -> ConfigurationError
         space = SearchSpace(self.lower, self.upper)
         self.evaluation_spec()
+        if self.task is not None:
+            task = Task.from_dict(self.task, origin="the study's task")
+            differing = [name for name, value in task_settings(task).items() if getattr(self, name) != value]
+            if differing:
+                raise ConfigurationError(f"settings {', '.join(differing)} differ from those of task {task.name!r}")
         resolved = dataclasses.replace(
             self,
             algorithm=cls.name,
@@ -88,7 +96,7 @@ class StudySettings(EvaluationSpec):
         """Settings from stored JSON: every known field must have its type (ConfigurationError)."""
         known = {f.name: f for f in dataclasses.fields(cls)}
         values = {k: _checked(k, v) for k, v in data.items() if k in known}
-        for name in ("lower", "upper"):
+        for name in ("lower", "upper", "extra_trajectories"):
             if name in values:
                 values[name] = tuple(values[name])
         return cls(**values)
@@ -106,13 +114,53 @@ class StudySettings(EvaluationSpec):
                 same = str(value).lower() == stored
             else:
                 same = value == stored
-            if not same:
+            if not same and name == "task":
+                out.append(f"task {_task_name(value)} (the study has {_task_name(stored)})")
+            elif not same:
                 out.append(f"{name} {value!r} (the study has {stored!r})")
         return out
 
 
+def task_settings(task: Task) -> dict[str, Any]:
+    """The settings a task fixes (what is walked, and the task itself); the objective is its default."""
+    return {"task": task.to_dict(), "trajectory": task.trajectories[0], "extra_trajectories": task.trajectories[1:],
+            "duration_s": task.duration_s, "robust_k": task.trials,
+            "robust_perturb": task.perturb if task.trials else ROBUST_PERTURB_DEFAULT, "robust_seed": task.seed}
+
+
+# how the command line spells the settings a task fixes
+TASK_OPTIONS = {"trajectory": "--trajectory", "duration_s": "--duration", "robust_k": "--robust",
+                "robust_perturb": "--robust-perturb"}
+
+
+def apply_task(task: Task | None, explicit: dict[str, Any], objective_key: str | None = "objective") -> dict[str, Any]:
+    """``explicit`` settings with ``task``'s: an explicit walk option that differs from the task's is a
+    ConfigurationError (one that agrees is fine); the task's objective fills a missing
+    ``objective_key`` (``objectives`` for a campaign; None on resume, where the stored one stands)."""
+    if task is None:
+        return explicit
+    from walktune.simulation.perturbations import PerturbationSpec
+
+    fixed = task_settings(task)
+    for name, option in TASK_OPTIONS.items():
+        given = explicit.get(name)
+        if name == "robust_perturb" and given is not None:
+            given = str(PerturbationSpec.parse(given))
+        if name in explicit and given != fixed[name]:
+            raise ConfigurationError(f"{option} {explicit[name]} conflicts with task {task.name!r} "
+                                     f"(it has {fixed[name]}): drop {option} or write a task file")
+    merged = {**explicit, **fixed}
+    if objective_key is not None and objective_key not in merged:
+        merged[objective_key] = task.objective if objective_key == "objective" else (task.objective,)
+    return merged
+
+
+def _task_name(task: dict[str, Any] | None) -> str:
+    return "none" if task is None else repr(task.get("name")) if isinstance(task, dict) else repr(task)
+
+
 _TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "robust_perturb")
-_INT_FIELDS = ("budget", "seed", "robust_k")
+_INT_FIELDS = ("budget", "seed", "robust_k", "robust_seed")
 _FLOAT_FIELDS = ("duration_s", "synthetic_cost_s")
 
 
@@ -137,6 +185,12 @@ def _checked(name: str, value: Any) -> Any:
     elif name == "log_signals":
         if not isinstance(value, bool):
             raise wrong("true or false")
+    elif name == "extra_trajectories":
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise wrong("a list of trajectory names")
+    elif name == "task":
+        if value is not None:
+            Task.from_dict(value, origin="the study's task")
     elif name == "options":
         if not isinstance(value, dict) or not all(_is_plain(v) for v in value.values()):
             raise wrong("an object of numbers, texts and lists")
@@ -149,4 +203,5 @@ def _is_plain(value: Any) -> bool:
     return value is None or isinstance(value, (bool, int, float, str))
 
 
-__all__ = ["DEFAULT_ALGORITHM", "DEFAULT_BUDGET", "DEFAULT_OBJECTIVE", "StudySettings", "walktune_version"]
+__all__ = ["DEFAULT_ALGORITHM", "DEFAULT_BUDGET", "DEFAULT_OBJECTIVE", "TASK_OPTIONS", "StudySettings", "apply_task",
+           "task_settings", "walktune_version"]

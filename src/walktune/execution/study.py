@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError, StudyError
-from walktune.execution.evaluation import EvaluationOutcome, score_outcome
+from walktune.execution.evaluation import EvaluationOutcome, episode_of, score_outcome
 from walktune.execution.settings import StudySettings, walktune_version
 from walktune.gains import Gains
 from walktune.optimisers import Candidate, Optimiser, make_optimiser
-from walktune.storage import EvaluationRecord, LostAttempt, StudyStatus, StudyStore
+from walktune.storage import EvaluationRecord, LostAttempt, StudyStatus, StudyStore, TrialRecord
 from walktune.storage.records import best_of
 
 
@@ -177,7 +177,7 @@ class Study:
             started_at=outcome.started_at, finished_at=outcome.finished_at,
             unit_vector=tuple(map(float, candidate.unit_vector)), gains=tuple(map(float, gains.to_vector())),
         )
-        self.store.add_evaluation(record)
+        self.store.add_evaluation(record, trial_records(candidate.id, outcome))
         self.optimiser.tell(candidate, score)
         self.done += 1
         self.walked = self.walked or record.success
@@ -212,6 +212,15 @@ class Study:
         self.store.close()
 
 
+def trial_records(eval_id: int, outcome: EvaluationOutcome) -> list[TrialRecord]:
+    """The rows of an outcome's trials (one row for a single walk)."""
+    return [
+        TrialRecord(eval_id, i, t.success, t.walked_time_s, t.duration_s, t.mean_torque_norm_nm,
+                    t.com_tracking_rms_m, t.failure.value)
+        for i, t in enumerate(episode_of(outcome).trial_results)
+    ]
+
+
 def stored_settings(store: StudyStore) -> StudySettings:
     """The settings stored in a study file, checked like new ones (StudyError if unusable)."""
     try:
@@ -220,4 +229,4 @@ def stored_settings(store: StudyStore) -> StudySettings:
         raise StudyError(f"study {str(store.path)!r} has unusable settings: {exc}") from None
 
 
-__all__ = ["ReplayDiverged", "Study", "replay", "stored_settings"]
+__all__ = ["ReplayDiverged", "Study", "replay", "stored_settings", "trial_records"]

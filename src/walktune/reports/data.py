@@ -38,6 +38,7 @@ class StudyData:
     upper: np.ndarray
     status: str
     evaluations: pd.DataFrame = field(repr=False)
+    task: str = ""  # the name of the study's task ("" for a study made without --task)
 
     @property
     def n_done(self) -> int:
@@ -124,22 +125,31 @@ def load_study(path: Path, run: int | None = None) -> StudyData:
 
     with StudyStore.open(path, readonly=True) as store:
         store.check()
-        stored_settings(store)
         row = store.study_row()
         frame = store.evaluations()
+        trials = store.trials()
+        task = stored_settings(store).task
+    # share of each evaluation's trials walked to the end (a single walk: its success; older files
+    # have no trial rows, so a robust study's evaluation counts as walked only if all its walks did)
+    frame["trial_share"] = [
+        float(np.mean([t.success for t in trials[e]])) if e in trials else float(s)
+        for e, s in zip(frame["eval_id"], frame["success"])
+    ]
     frame = frame.sort_values("tell_index", kind="stable").reset_index(drop=True)
     return StudyData(
         path=path, algorithm=row.algorithm, objective=row.objective.lower(),
         run=int(run) if run is not None else -1, seed=row.seed, budget=row.budget, popsize=row.popsize,
         duration_s=row.duration_s, lower=np.asarray(row.lower, dtype=float), upper=np.asarray(row.upper, dtype=float),
-        status=row.status.value, evaluations=frame,
+        status=row.status.value, evaluations=frame, task=str(task["name"]) if task else "",
     )
 
 
-def load_campaign(directory: str | Path) -> CampaignData:
+def load_campaign(directory: str | Path, task: str | None = None) -> CampaignData:
     """Read a campaign folder (its manifest's studies) or any folder of study files.
 
-    Without a manifest, the runs of each (algorithm, objective) are numbered by seed.
+    Without a manifest, the runs of each (algorithm, objective) are numbered by seed. ``task``: only
+    the studies of that task (by name; ``paper`` also takes the studies made before tasks, which
+    walked the paper's nominal forward walk).
     """
     directory = Path(directory)
     if not directory.is_dir():
@@ -164,6 +174,10 @@ def load_campaign(directory: str | Path) -> CampaignData:
         studies = loaded
     if not studies:
         raise StudyError(f"no study files (*.sqlite) in {str(directory)!r}")
+    if task is not None:
+        studies = [s for s in studies if s.task == task or (task == "paper" and not s.task)]
+        if not studies:
+            raise StudyError(f"no study of task {task!r} in {str(directory)!r}")
     studies = [s for s in studies if s.n_done > 0]  # a study not yet started has nothing to plot
     if not studies:
         raise StudyError(f"no finished evaluation in the studies of {str(directory)!r}: nothing to report yet")

@@ -66,8 +66,8 @@ class ReportResult:
     data: ReportData | None = None
 
 
-def compute_report(directory: str | Path) -> ReportData:
-    data = load_campaign(directory)
+def compute_report(directory: str | Path, task: str | None = None) -> ReportData:
+    data = load_campaign(directory, task)
     spread = gain_spread_table(data)
     return ReportData(
         data=data, runs=runs_table(data), best=best_objective_table(data), first_walk=first_walk_table(data),
@@ -76,10 +76,11 @@ def compute_report(directory: str | Path) -> ReportData:
     )
 
 
-def build_report(directory: str | Path, out: str | Path | None = None) -> ReportResult:
+def build_report(directory: str | Path, out: str | Path | None = None, task: str | None = None) -> ReportResult:
+    """The report of a folder's studies (``task``: only that task's, by name)."""
     directory = Path(directory)
     out = Path(out) if out is not None else directory / "report"
-    rd = compute_report(directory)  # before anything is written: a bad DIR leaves no trace
+    rd = compute_report(directory, task)  # before anything is written: a bad DIR leaves no trace
     out.mkdir(parents=True, exist_ok=True)
     data = rd.data
     files: list[Path] = []

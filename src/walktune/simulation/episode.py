@@ -62,6 +62,10 @@ def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_b
     return Failure.NONE, ""
 
 
+def _finite_or_zero(value: float) -> float:
+    return value if math.isfinite(value) else 0.0
+
+
 def simulate(
     robot: Robot,
     gains: Gains,
@@ -108,6 +112,7 @@ def simulate(
         act = slice(None)  # every actuator: a plain copy instead of a scatter
     com_start = data.subtree_com[0][:2].copy()
     torque_norm_sum = 0.0
+    com_error_sq_sum = 0.0  # horizontal CoM tracking error (true CoM vs reference), squared, summed
     # geoms other than the floor and the foot boxes
     body_geoms = frozenset(range(model.ngeom)) - {robot.floor_geom_id, *robot.foot_geom_ids}
     failure, detail = Failure.NONE, ""
@@ -139,6 +144,8 @@ def simulate(
         physics_s += time.perf_counter() - physics_start
         force = data.actuator_force
         torque_norm_sum += math.sqrt(force @ force)
+        com, com_ref = data.subtree_com[0], controller.references.com_m
+        com_error_sq_sum += (com[0] - com_ref[0]) ** 2 + (com[1] - com_ref[1]) ** 2
         ticks_done += 1
         if log is not None:
             log.record(tick, t, data, robot, measurement, controller,
@@ -156,6 +163,7 @@ def simulate(
         failure_detail=detail,
         distance_m=distance,
         mean_torque_norm_nm=torque_norm_sum / max(ticks_done, 1),
+        com_tracking_rms_m=_finite_or_zero(math.sqrt(com_error_sq_sum / max(ticks_done, 1))),
         wall_time_s=time.perf_counter() - wall_start,
         signals=log.arrays() if log is not None else None,
         timings_s=controller.timings_s | {"physics": physics_s},

@@ -436,7 +436,7 @@ def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", durati
 
 
 def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
-    """The mean episode of several (see ``robust_episode``)."""
+    """The mean episode of several (see ``robust_episode``); ``trials`` keeps each one (no signals)."""
     if not results:
         raise ConfigurationError("no episodes to combine")
     fell = [r for r in results if not r.success]
@@ -460,6 +460,8 @@ def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
         mean_torque_norm_nm=float(np.mean([r.mean_torque_norm_nm for r in results])),
         wall_time_s=float(sum(r.wall_time_s for r in results)),
         failure_detail=detail,
+        com_tracking_rms_m=float(np.mean([r.com_tracking_rms_m for r in results])),
+        trials=tuple(replace(r, signals=None, trials=()) for r in results),
         timings_s=timings,
     )
 

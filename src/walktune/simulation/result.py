@@ -33,9 +33,20 @@ class EpisodeResult:
     mean_torque_norm_nm: float
     wall_time_s: float
     failure_detail: str = ""
+    # RMS of the horizontal distance between the true CoM and the controller's CoM reference over the
+    # walked ticks, in [m] (0 for a state that diverged to NaN: such a walk is a failure anyway)
+    com_tracking_rms_m: float = 0.0
+    # the walks this result summarises, one per trial of a task (``perturbations.combine_results``);
+    # empty for a single walk, which is its own only trial
+    trials: tuple[EpisodeResult, ...] = field(default=(), repr=False, compare=False)
     signals: dict[str, np.ndarray] | None = field(default=None, repr=False, compare=False)
     # wall seconds spent in each part: "mpc", "qp", "physics" (the rest is glue and sensing)
     timings_s: dict[str, float] = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def trial_results(self) -> tuple[EpisodeResult, ...]:
+        """The per-trial walks (this one alone when it is a single walk)."""
+        return self.trials or (self,)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (signals left out)."""
@@ -47,5 +58,6 @@ class EpisodeResult:
             "failure_detail": self.failure_detail,
             "distance_m": self.distance_m,
             "mean_torque_norm_Nm": self.mean_torque_norm_nm,
+            "com_tracking_rms_m": self.com_tracking_rms_m,
             "wall_time_s": self.wall_time_s,
         }

@@ -10,6 +10,7 @@ from walktune.storage.records import (
     EvaluationRecord,
     LostAttempt,
     StudyStatus,
+    TrialRecord,
 )
 from walktune.storage.study_row import StudyRecord
 from walktune.storage.study_store import SCHEMA_VERSION, StudyStore
@@ -37,6 +38,7 @@ __all__ = [
     "StudyRecord",
     "StudyStatus",
     "StudyStore",
+    "TrialRecord",
     "best_evaluation",
     "export_study",
     "load_evaluations",

@@ -154,6 +154,38 @@ def best_of(records: Sequence[EvaluationRecord]) -> EvaluationRecord | None:
 
 
 @dataclass(frozen=True)
+class TrialRecord:
+    """One trial (walk) of an evaluation on a task of several trials: trial ``trial`` of the task's
+    plan (``walktune.tasks.plan_trials``), the same draw for every evaluation of the study."""
+
+    eval_id: int
+    trial: int
+    success: bool
+    walked_time_s: float
+    duration_s: float
+    mean_torque_norm_nm: float
+    com_tracking_rms_m: float
+    failure: str
+
+    def __post_init__(self) -> None:
+        check_int("eval_id", self.eval_id)
+        check_int("trial", self.trial)
+        if not isinstance(self.success, bool) and self.success not in (0, 1):
+            raise RecordError(f"trial success must be 0 or 1, got {self.success!r}")
+        object.__setattr__(self, "success", bool(self.success))
+        for name in ("walked_time_s", "duration_s", "mean_torque_norm_nm", "com_tracking_rms_m"):
+            object.__setattr__(self, name, check_float(f"trial {name}", getattr(self, name), 0.0))
+        if self.failure not in FAILURES:
+            raise RecordError(f"trial failure must be one of {', '.join(sorted(FAILURES))}, got {self.failure!r}")
+
+    COLUMNS = ("eval_id", "trial", "success", "walked_time_s", "duration_s", "mean_torque_norm_nm",
+               "com_tracking_rms_m", "failure")
+
+    def row(self) -> tuple[Any, ...]:
+        return tuple(int(self.success) if name == "success" else getattr(self, name) for name in self.COLUMNS)
+
+
+@dataclass(frozen=True)
 class LostAttempt:
     """An evaluation whose worker died: an infrastructure failure, never told to the optimiser."""
 
@@ -177,5 +209,5 @@ EVALUATION_COLUMNS: tuple[str, ...] = (*EvaluationRecord.SCALARS, *UNIT_COLUMNS,
 
 __all__ = [
     "EVALUATION_COLUMNS", "FAILURES", "GAIN_COLUMNS", "UNIT_COLUMNS", "AskRecord", "EvaluationRecord", "LostAttempt",
-    "RecordError", "StudyStatus", "best_of",
+    "RecordError", "TrialRecord", "StudyStatus", "best_of",
 ]

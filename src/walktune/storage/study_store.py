@@ -11,6 +11,8 @@ Tables (schema version ``SCHEMA_VERSION``, checked on open):
   * ``evaluations``: one row per finished evaluation, committed as soon as it finishes: eval id,
     tell index, unit vector and gains, score, walked time, torque, distance, success, failure,
     generation, worker, wall time, timestamps.
+  * ``trials`` (schema 3): one row per walk of an evaluation (its task's trials: success, walked
+    time, torque, CoM tracking), so objectives and reports see each trial, not only their mean.
   * ``lost_attempts``: every evaluation whose worker died (an infrastructure failure: the point is
     evaluated again, and never told to the optimiser as a fall).
 
@@ -22,8 +24,9 @@ while a study runs. One writer at a time: opening for writing takes the study's 
 A study file is data only. Nothing in it is executed or unpickled: every value read back is
 checked (``walktune.storage.records``), and a file holding triggers or views is refused, so a study
 received from someone else can at worst be refused with a one-line error. Schema 1 files (before
-version 2 added ``lost_attempts``) are read as they are; opening one for writing migrates it in
-place and drops its ``snapshots`` table, a pickled optimiser state that is never read.
+version 2 added ``lost_attempts``) and schema 2 files (before 3 added ``trials``) are read as they
+are; opening one for writing migrates it in place (and drops a schema-1 ``snapshots`` table, a
+pickled optimiser state that is never read).
 """
 
 from __future__ import annotations
@@ -49,18 +52,24 @@ from walktune.storage.records import (
     LostAttempt,
     RecordError,
     StudyStatus,
+    TrialRecord,
     best_of,
 )
 from walktune.storage.study_row import JSON_COLUMNS, RECORD_COLUMNS, STUDY_COLUMNS, StudyRecord
 
-SCHEMA_VERSION = 2
-READABLE_VERSIONS = ("1", "2")
+SCHEMA_VERSION = 3
+READABLE_VERSIONS = ("1", "2", "3")
 _JSON_STUDY_COLUMNS = ("lower", "upper", "options")
 T = TypeVar("T")
 
 _LOST_TABLE = """CREATE TABLE IF NOT EXISTS lost_attempts (
     eval_id INTEGER NOT NULL REFERENCES asks(eval_id), attempt INTEGER NOT NULL, worker TEXT NOT NULL,
     detail TEXT NOT NULL, lost_at REAL NOT NULL, final INTEGER NOT NULL
+);"""
+_TRIALS_TABLE = """CREATE TABLE IF NOT EXISTS trials (
+    eval_id INTEGER NOT NULL REFERENCES evaluations(eval_id), trial INTEGER NOT NULL, success INTEGER NOT NULL,
+    walked_time_s REAL NOT NULL, duration_s REAL NOT NULL, mean_torque_norm_nm REAL NOT NULL,
+    com_tracking_rms_m REAL NOT NULL, failure TEXT NOT NULL, PRIMARY KEY (eval_id, trial)
 );"""
 _SCHEMA = f"""
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -86,9 +95,10 @@ CREATE TABLE evaluations (
 );
 CREATE INDEX evaluations_score ON evaluations(score DESC);
 {_LOST_TABLE}
+{_TRIALS_TABLE}
 """
 # What a study file may hold: these tables and indexes (``snapshots``: schema 1), nothing else.
-_TABLES = {"meta", "studies", "asks", "evaluations", "lost_attempts", "snapshots"}
+_TABLES = {"meta", "studies", "asks", "evaluations", "lost_attempts", "trials", "snapshots"}
 _INDEXES = {"evaluations_score"}
 
 
@@ -193,11 +203,12 @@ class StudyStore:
         return str(version), {str(name) for kind, name in objects if kind == "table"}
 
     def _migrate(self) -> None:
-        """Schema 1 -> 2: add ``lost_attempts``, drop the never-read pickled ``snapshots`` (also from a
-        schema-2 file someone added it to)."""
+        """Schema 1 -> 2 -> 3: add ``lost_attempts`` and ``trials``, drop the never-read pickled
+        ``snapshots`` (also from a later file someone added it to)."""
         with self._db:
             self._db.execute("DROP TABLE IF EXISTS snapshots")
             self._db.execute(_LOST_TABLE)
+            self._db.execute(_TRIALS_TABLE)
             self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
     @staticmethod
@@ -303,6 +314,7 @@ class StudyStore:
         self.study_row()
         asks = self.asks()
         self.lost_attempts()
+        self.trials()
         for record in self.records() if records is None else records:
             if record.eval_id >= len(asks) or not np.allclose(record.unit_vector, asks[record.eval_id].unit_vector,
                                                               rtol=0, atol=1e-12):
@@ -328,10 +340,26 @@ class StudyStore:
         """The best finished evaluation (highest score; the earliest told on ties), or None."""
         return best_of(self.records())
 
+    def _has_table(self, name: str) -> bool:
+        return name in self._read("SELECT name FROM sqlite_master WHERE type = 'table'", lambda rows: {r[0] for r in rows})
+
+    def trials(self) -> dict[int, tuple[TrialRecord, ...]]:
+        """eval_id -> its trials in trial order (none in files before schema 3, nor for lost work)."""
+        if not self._has_table("trials"):
+            return {}
+
+        def convert(rows: list[tuple]) -> dict[int, tuple[TrialRecord, ...]]:
+            out: dict[int, list[TrialRecord]] = {}
+            for row in rows:
+                record = TrialRecord(*row)
+                out.setdefault(record.eval_id, []).append(record)
+            return {eval_id: tuple(trials) for eval_id, trials in out.items()}
+
+        return self._read(f"SELECT {', '.join(TrialRecord.COLUMNS)} FROM trials ORDER BY eval_id, trial", convert)
+
     def lost_attempts(self) -> list[LostAttempt]:
         """Every lost attempt (worker died), in the order they happened; none in schema-1 files."""
-        tables = self._read("SELECT name FROM sqlite_master WHERE type = 'table'", lambda rows: {r[0] for r in rows})
-        if "lost_attempts" not in tables:
+        if not self._has_table("lost_attempts"):
             return []
         return self._read(
             "SELECT eval_id, attempt, worker, detail, lost_at, final FROM lost_attempts ORDER BY lost_at, eval_id, attempt",
@@ -352,13 +380,15 @@ class StudyStore:
         with self._db:
             self._db.executemany(f"INSERT INTO asks VALUES ({', '.join('?' * (4 + N_GAINS))})", rows)
 
-    def add_evaluation(self, record: EvaluationRecord) -> None:
-        """Commit one finished evaluation."""
+    def add_evaluation(self, record: EvaluationRecord, trials: Iterable[TrialRecord] = ()) -> None:
+        """Commit one finished evaluation and its trials, in one transaction."""
         with self._db:
             self._db.execute(
                 f"INSERT INTO evaluations ({', '.join(EVALUATION_COLUMNS)}) VALUES ({', '.join('?' * len(EVALUATION_COLUMNS))})",
                 record.row(),
             )
+            self._db.executemany(f"INSERT INTO trials VALUES ({', '.join('?' * len(TrialRecord.COLUMNS))})",
+                                 [t.row() for t in trials])
 
     def add_lost_attempt(self, lost: LostAttempt) -> None:
         with self._db:
