@@ -292,3 +292,41 @@ def test_report_bad_input_exits_2(tmp_path: Path) -> None:
     (junk / "x.sqlite").write_text("not a study " * 20)
     result = runner.invoke(app, ["report", str(junk)])
     assert result.exit_code == 2 and "not a walktune study file" in result.stderr
+
+
+def test_report_of_a_task_study_counts_the_share_of_trials_walked_and_cpu_seconds(tmp_path: Path) -> None:
+    """A task of 2 perturbed trials: each evaluation's share of trials walked is that of its stored
+    trials, the CPU-seconds are the summed evaluation wall times, and --task selects its studies."""
+    from walktune.execution.settings import apply_task
+    from walktune.reports.effort import cpu_seconds, effort_table
+    from walktune.reports.report import compute_report
+    from walktune.storage import StudyStore
+    from walktune.tasks import load_task
+
+    task_file = tmp_path / "pushed.yaml"
+    task_file.write_text("name: pushed\ntrajectories: [forward]\nduration_s: 2.5\nperturb: push=400\ntrials: 2\n"
+                         "objective: success\n")
+    folder = tmp_path / "studies"
+    settings = StudySettings(**apply_task(load_task(task_file), {"algorithm": "random", "budget": 3, "seed": 1}))
+    run_study(folder / "task.sqlite", settings, executor="serial")
+    run_study(folder / "plain.sqlite", StudySettings(algorithm="random", budget=2, duration_s=2.5,
+                                                     problem="synthetic"), executor="serial")
+    with pytest.raises(Exception, match="no study of task 'other'"):
+        compute_report(folder, "other")
+    rd = compute_report(folder, "pushed")
+    (study,) = rd.data.studies
+    with StudyStore.open(folder / "task.sqlite", readonly=True) as store:
+        trials = store.trials()
+    assert [len(trials[e]) for e in study.evaluations["eval_id"]] == [2, 2, 2]
+    expected = [np.mean([t.success for t in trials[e]]) for e in study.evaluations["eval_id"]]
+    assert study.evaluations["trial_share"].tolist() == expected
+    row = effort_table(rd.data).iloc[0]
+    assert row["cpu_s_total_median"] == pytest.approx(study.evaluations["wall_time_s"].sum())
+    assert row["best_share_median"] == max(expected)
+    assert np.all(np.diff(cpu_seconds(study)) > 0)
+    out = tmp_path / "report"
+    result = runner.invoke(app, ["report", str(folder), "--out", str(out), "--task", str(task_file)])
+    assert result.exit_code == 0, result.stderr
+    text = (out / "report.md").read_text()
+    assert "## Success rate and CPU-seconds" in text and "- task: pushed" in text
+    assert (out / "success_rate.png").stat().st_size > 0 and (out / "effort.csv").is_file()

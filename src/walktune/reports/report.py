@@ -25,6 +25,7 @@ from walktune.reports.convergence import (
     plot_median_convergence,
 )
 from walktune.reports.data import CampaignData, load_campaign, manifest_summary
+from walktune.reports.effort import TARGET_FRACTION, effort_markdown, effort_table, plot_success_curves
 from walktune.reports.gain_spread import HIGHLIGHT, plot_gain_spread
 from walktune.reports.tables import (
     BEST_DIGITS,
@@ -56,6 +57,7 @@ class ReportData:
     focus: pd.DataFrame
     torque: pd.DataFrame
     summary: dict[str, Any]
+    effort: pd.DataFrame = field(default_factory=pd.DataFrame)
 
 
 @dataclass
@@ -72,7 +74,7 @@ def compute_report(directory: str | Path, task: str | None = None) -> ReportData
     return ReportData(
         data=data, runs=runs_table(data), best=best_objective_table(data), first_walk=first_walk_table(data),
         spread=spread, focus=gain_focus_table(spread), torque=gain_torque_table(data),
-        summary=manifest_summary(data.manifest),
+        summary=manifest_summary(data.manifest), effort=effort_table(data),
     )
 
 
@@ -89,6 +91,7 @@ def build_report(directory: str | Path, out: str | Path | None = None, task: str
         figures[f"fig4_{objective}"] = plot_fig4(data, objective, out / f"fig4_{objective}")
     figures["convergence_median"] = plot_median_convergence(data, out / "convergence_median")
     figures["first_walk"] = plot_first_walk_ecdf(data, out / "first_walk")
+    figures["success_rate"] = plot_success_curves(data, out / "success_rate")
     figures["gains_spread"] = plot_gain_spread(rd.spread, data.algorithms, data.objectives, out / "gains_spread")
     for paths in figures.values():
         files.extend(paths)
@@ -99,6 +102,7 @@ def build_report(directory: str | Path, out: str | Path | None = None, task: str
         write_csv(rd.spread, out / "gains_best.csv"),
         write_csv(rd.focus, out / "gains_focus.csv"),
         write_csv(rd.torque, out / "gains_torque.csv"),
+        write_csv(rd.effort, out / "effort.csv"),
     ]
     best_md = "\n\n".join(
         f"**{objective_label(o).strip('$').replace('_', '')}**\n\n{best_objective_markdown(rd.best, o)}"
@@ -137,6 +141,8 @@ def _settings_lines(rd: ReportData) -> list[str]:
         + (f" ({settings.get('robot')}, trajectory {settings.get('trajectory')})" if settings else ""),
         f"- evaluations: {done} of {total} ({len(studies)} studies, {sum(st.complete for st in studies)} complete)",
     ]
+    tasks = sorted({st.task or "none (made before tasks)" for st in studies})
+    lines.append(f"- task: {', '.join(tasks)}")
     if settings:
         lines.append(f"- preset: {settings.get('preset') or 'none'}; campaign seed: {settings.get('seed')}"
                      + (f"; options: {settings.get('options')}" if settings.get("options") else ""))
@@ -295,6 +301,19 @@ def _report_markdown(rd: ReportData, out: Path, figures: dict[str, list[Path]]) 
         first_walk_markdown(rd.first_walk),
         "",
         _img(figures["first_walk"][0], out, "share of runs with a full walk"),
+        "",
+        "## Success rate and CPU-seconds",
+        "",
+        "The best share of a task's trials walked to the end so far (a nominal walk: 0 or 1), median run "
+        "and interquartile band, against evaluations and against CPU-seconds (the sum of the evaluations' "
+        "wall times, each on one core). The table gives the CPU-seconds to the first full walk and to "
+        f"{TARGET_FRACTION:.0%} of the best score any run of this folder reached under that objective "
+        "(medians over runs; 'never' once half the runs never got there; [`effort.csv`](effort.csv)). "
+        "Significance against random search is the Mann–Whitney U row of the best-objective tables above.",
+        "",
+        effort_markdown(rd.effort),
+        "",
+        _img(figures["success_rate"][0], out, "share of trials walked"),
         "",
         "## Spread of the tuned gains",
         "",
