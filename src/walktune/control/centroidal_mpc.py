@@ -294,6 +294,19 @@ class _Pattern:
         self.matrix.data = coo_values[self.perm]
         return self.matrix
 
+    def copy(self) -> _Pattern:
+        """The same pattern with a matrix of its own (``with_values`` writes into it)."""
+        twin = object.__new__(_Pattern)
+        twin.perm, twin.matrix = self.perm, self.matrix.copy()
+        return twin
+
+
+# The constraint pattern depends on the mass and the settings only, not on the gains: built once per process
+# (13 ms) for every episode of a study. The ``CentroidalQp`` attributes it sets; the layouts, oldest first:
+_LAYOUT_FIELDS = ("_off_pairs", "_dl_pairs", "_sl_lever", "_sl_com", "_sl_delta", "_sl_friction", "_A_pattern",
+                  "_A_values")
+_CONSTRAINT_LAYOUTS: dict[tuple[float, MpcSettings], dict[str, object]] = {}
+
 
 @dataclass
 class QpData:
@@ -355,7 +368,16 @@ class CentroidalQp:
         self.n_fz = N_FEET * N_CORNERS * n
         self.n_bounds = self.n_fz + 2 * N_FEET
         self.n_rows = self.n_eq + self.n_friction + self.n_bounds
-        self._build_constraint_pattern()
+        layout = _CONSTRAINT_LAYOUTS.get((self.mass_kg, settings))
+        if layout is None:
+            self._build_constraint_pattern()
+            layout = {name: getattr(self, name) for name in _LAYOUT_FIELDS}
+            if len(_CONSTRAINT_LAYOUTS) >= 8:
+                _CONSTRAINT_LAYOUTS.pop(next(iter(_CONSTRAINT_LAYOUTS)))
+            _CONSTRAINT_LAYOUTS[(self.mass_kg, settings)] = layout
+        for name, value in layout.items():
+            setattr(self, name, value)
+        self._A_pattern = self._A_pattern.copy()  # its matrix takes each solve's values
         self._build_cost()
         self._build_shifts()
         self._corners_of: tuple[ContactSchedule, np.ndarray] | None = None  # last schedule, its nominal corners
@@ -434,6 +456,7 @@ class CentroidalQp:
         add(r0 + self.n_fz + np.arange(4), self.n_u + self.n_s + np.arange(4), np.ones(4))
         rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(const_vals)
         self._A_pattern = _Pattern((self.n_rows, self.n_vars), rows, cols)
+        vals.setflags(write=False)  # shared by the episodes of a process (``_CONSTRAINT_LAYOUTS``)
         self._A_values = vals
 
     def _build_shifts(self) -> None:
@@ -453,42 +476,39 @@ class CentroidalQp:
 
     # --- P, constant part of q ---------------------------------------------------------------------------------------
     def _build_cost(self) -> None:
+        """P in the scaled variables, with and without the link of u_0 to the previous force. Built dense
+        (0.4 ms instead of 12 ms for a sparse matrix filled entry by entry: every episode builds its own)."""
         n, w, s = self.n, self.weights, self.settings
         nv = self.n_vars
-        H = sp.lil_matrix((nv, nv))
+        H = np.zeros((nv, nv))
         rate = np.array([w.w_force_rate_xy, w.w_force_rate_xy, w.w_force_rate_z])
         sym = np.eye(4) - np.full((4, 4), 0.25)  # (I - 11'/4)'(I - 11'/4)
-        for k in range(n):
-            for f in range(2):
-                for a in range(3):
-                    idx = [self.u_index(k, f, c, a) for c in range(4)]
-                    block = w.w_force * (sym / self.sym_scale**2 + s.even_split_ratio * np.eye(4))
-                    # (u_k - u_{k-1}) for k >= 1 and (u_{k+1} - u_k) for k <= N-2; the k = 0 link is added below
-                    block += np.eye(4) * rate[a] * ((k > 0) + (k < n - 1))
-                    H[np.ix_(idx, idx)] = block
-                    if k < n - 1:
-                        for c in range(4):
-                            H[self.u_index(k, f, c, a), self.u_index(k + 1, f, c, a)] = -rate[a]
-                            H[self.u_index(k + 1, f, c, a), self.u_index(k, f, c, a)] = -rate[a]
-        for k in range(1, n + 1):
-            factor = s.terminal_weight_factor if k == n else 1.0
-            pos = np.array([w.w_linear_momentum_xy, w.w_linear_momentum_xy, w.w_linear_momentum_z])
-            for j in range(3):
-                H[self.s_index(k, j), self.s_index(k, j)] = factor * pos[j]
-                H[self.s_index(k, 3 + j), self.s_index(k, 3 + j)] = factor * s.velocity_tracking_ratio * pos[j]
-                H[self.s_index(k, 6 + j), self.s_index(k, 6 + j)] = w.w_angular_momentum
-        for i in range(4):
-            H[self.delta_index(i // 2, i % 2), self.delta_index(i // 2, i % 2)] = w.w_contact_position
+        # the forces of one (knot, foot, axis) over the four corners: u_index(k, f, c, a), shape (n, 2, 3, 4)
+        u = (np.arange(n)[:, None, None, None] * FORCES_PER_KNOT + np.arange(2)[None, :, None, None] * 12
+             + np.arange(3)[None, None, :, None] + np.arange(4)[None, None, None, :] * 3)
+        # (u_k - u_{k-1}) for k >= 1 and (u_{k+1} - u_k) for k <= N-2; the k = 0 link is added below
+        links = (np.arange(n) > 0).astype(int) + (np.arange(n) < n - 1)
+        blocks = (w.w_force * (sym / self.sym_scale**2 + s.even_split_ratio * np.eye(4))
+                  + np.eye(4) * (rate[None, :, None, None] * links[:, None, None, None]))  # (n, 3, 4, 4)
+        H[u[..., :, None], u[..., None, :]] = blocks[:, None]
+        minus_rate = np.broadcast_to(-rate[None, None, :, None], u[:-1].shape)
+        H[u[:-1], u[1:]] = minus_rate
+        H[u[1:], u[:-1]] = minus_rate
+        pos = np.array([w.w_linear_momentum_xy, w.w_linear_momentum_xy, w.w_linear_momentum_z])
+        factor = np.where(np.arange(1, n + 1) == n, s.terminal_weight_factor, 1.0)[:, None]  # (n, 1)
+        state = self.n_u + np.arange(n)[:, None] * STATES_PER_KNOT + np.arange(3)  # s_index(k, j), k = 1..n
+        H[state, state] = factor * pos
+        H[state + 3, state + 3] = factor * s.velocity_tracking_ratio * pos
+        H[state + 6, state + 6] = w.w_angular_momentum
+        deltas = self.n_u + self.n_s + np.arange(2 * N_FEET)
+        H[deltas, deltas] = w.w_contact_position
         P = sp.triu(sp.csc_matrix(2.0 * H), format="csc")
         P.sort_indices()
         self._P_no_link = P.data.copy()
         # link u_0 - u_prev: adds rate[a] on the diagonal of u_0
-        link = sp.lil_matrix((nv, nv))
-        for f in range(2):
-            for c in range(4):
-                for a in range(3):
-                    link[self.u_index(0, f, c, a), self.u_index(0, f, c, a)] = rate[a]
-        P_link = sp.triu(sp.csc_matrix(2.0 * (H + link)), format="csc")
+        u0 = np.arange(FORCES_PER_KNOT)
+        H[u0, u0] += np.tile(rate, 8)
+        P_link = sp.triu(sp.csc_matrix(2.0 * H), format="csc")
         P_link.sort_indices()
         if P_link.nnz != P.nnz or np.any(P_link.indices != P.indices):
             raise AssertionError("link term changed the P pattern")

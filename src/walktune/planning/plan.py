@@ -15,6 +15,8 @@ from walktune.planning.trajectory import TrajectorySpec
 
 PLAN_DT_S = 0.01
 PLAN_MARGIN_S = 3.0  # references beyond the duration, for the MPC horizon
+_REFERENCES: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}  # WalkingPlan._references, oldest first
+_REFERENCES_KEPT = 16
 
 
 @dataclass(frozen=True)
@@ -56,9 +58,21 @@ class WalkingPlan:
         self.offsets_m = np.zeros((len(self.footsteps), 2))
         self.horizon_end_s = spec.duration_s + PLAN_MARGIN_S
         self.times_s = np.arange(0.0, self.horizon_end_s + 1e-9, PLAN_DT_S)
-        self.zmp_ref_m = np.array([self._nominal_zmp(t) for t in self.times_s])
-        self.com_ref_m = lipm_com_reference(self.zmp_ref_m, PLAN_DT_S, com_height_m, gravity_mps2)
-        self.com_vel_ref_mps = np.gradient(self.com_ref_m, PLAN_DT_S, axis=0)
+        self.zmp_ref_m, self.com_ref_m, self.com_vel_ref_mps = self._references(gravity_mps2)
+
+    def _references(self, gravity_mps2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """ZMP, CoM and CoM velocity references (copies: a plan may change its own). Cached per trajectory,
+        stance and height: every episode of a study builds the same ones, and they cost 20-30 ms."""
+        key = (repr(self.spec), self.initial_feet_xy_m.tobytes(), self.com_height_m, float(gravity_mps2))
+        references = _REFERENCES.get(key)
+        if references is None:
+            zmp = np.array([self._nominal_zmp(t) for t in self.times_s])
+            com = lipm_com_reference(zmp, PLAN_DT_S, self.com_height_m, gravity_mps2)
+            references = (zmp, com, np.gradient(com, PLAN_DT_S, axis=0))
+            if len(_REFERENCES) >= _REFERENCES_KEPT:
+                _REFERENCES.pop(next(iter(_REFERENCES)))
+            _REFERENCES[key] = references
+        return tuple(array.copy() for array in references)
 
     # --- footholds ------------------------------------------------------------------------------
     def _stance_before(self, foot: int, t: float) -> tuple[tuple[float, float], float, Footstep | None]:
