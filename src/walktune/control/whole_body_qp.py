@@ -14,6 +14,7 @@ CoM and ZMP. Solved by daqp (dense active set; 37 us for this size, see design/c
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 
 import daqp
@@ -48,6 +49,13 @@ class QpGains:
     k_com_per_s: float
     k_torso_height_per_s: float
     k_torso_angular_per_s: float
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """``indices`` as the slice that picks the same entries when they are consecutive, else unchanged."""
+    if indices.size and np.array_equal(indices, np.arange(indices[0], indices[0] + indices.size)):
+        return slice(int(indices[0]), int(indices[0]) + indices.size)
+    return indices
 
 
 @functools.lru_cache(maxsize=64)
@@ -112,6 +120,9 @@ class WholeBodyQP:
         self._posture_weight[self._joint_dofs] = POSTURE_WEIGHT
         self._posture_matrix = np.diag(self._posture_weight + REGULARISATION)  # posture weights + regulariser
         self._joint_qpos = np.asarray(robot.qpos_indices)
+        # the joints' qpos and dofs as slices where they are contiguous (every robot here): a slice costs a third
+        # of an index array, and the posture term and the returned references take both every tick
+        self._joint_qpos_at, self._joint_dofs_at = (_as_slice(self._joint_qpos), _as_slice(self._joint_dofs))
         self._b_feet = self._b_eq[2:14].reshape(2, 2, 3)
         self._rotation_currents = np.zeros((4, 3, 3))
         self._rotation_targets = np.zeros((4, 3, 3))
@@ -220,16 +231,16 @@ class WholeBodyQP:
         hessian = weighted @ self._a_task
         gradient = weighted @ b_task
         # posture task: velocity -K_s (q - q*) on the joints, weight POSTURE_WEIGHT
-        gradient[self._joint_dofs] += self._posture_coefficient * (d.qpos[self._joint_qpos] - posture_rad)
+        gradient[self._joint_dofs_at] += self._posture_coefficient * (d.qpos[self._joint_qpos_at] - posture_rad)
         hessian += self._posture_matrix
         self._eq_upper[:] = self._b_eq
         self._eq_lower[:] = self._b_eq
         nu, _, exitflag, _ = daqp.solve(hessian, gradient, self._a_eq, self._upper, self._lower, self._sense)
-        if exitflag not in _DAQP_OK or not np.isfinite(nu).all():
+        if exitflag not in _DAQP_OK or not math.isfinite(nu.sum()):  # NaN or inf anywhere
             raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)
         # --- integrate ------------------------------------------------------------------------
         self.com_integral_xy_m = self.com_integral_xy_m + dt_s * com_velocity_xy_mps
         mujoco.mj_integratePos(m, d.qpos, nu, dt_s)
         d.qvel[:] = nu
         self._update_kinematics()
-        return d.qpos[self._joint_qpos]
+        return d.qpos[self._joint_qpos_at].copy()

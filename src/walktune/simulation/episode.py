@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 import time
 from dataclasses import dataclass
 
@@ -32,16 +33,17 @@ class FallCriteria:
     max_tilt_rad: float = 0.6
 
 
-# MuJoCo's warnings for NaN or huge positions, velocities, accelerations (it then resets the state)
-_BAD_STATE_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                                             mujoco.mjtWarning.mjWARN_BADQACC))
+# MuJoCo's warnings for NaN or huge positions, velocities, accelerations (it then resets the state): their
+# counters, picked from the list of all counters in one call
+_bad_state_counts = operator.itemgetter(*(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
+                                                            mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                            mujoco.mjtWarning.mjWARN_BADQACC)))
 
 
 def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_base_z: float,
                 body_geoms: frozenset[int]) -> tuple[Failure, str]:
     """Plain Python on a few scalars: this runs after every control tick."""
-    warnings = data.warning.number
-    if any(warnings[w] for w in _BAD_STATE_WARNINGS):
+    if any(_bad_state_counts(data.warning.number.tolist())):
         return Failure.NAN, "non-finite or diverging state (MuJoCo reset it)"
     base_z = float(data.qpos[2])
     if not math.isfinite(base_z):
@@ -52,13 +54,12 @@ def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_b
     zz = float(data.xmat[robot.pelvis_body_id, 8])
     if zz < math.cos(criteria.max_tilt_rad):
         return Failure.TORSO_TILTED, f"pelvis tilted {math.degrees(math.acos(min(max(zz, -1.0), 1.0))):.0f} deg"
-    ncon = data.ncon
-    if ncon:
-        for pair in data.contact.geom[:ncon].tolist():
-            for geom in pair:
-                if geom in body_geoms:
-                    body = robot.model.geom_bodyid[geom]
-                    return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
+    if data.ncon:
+        touching = data.contact.geom.ravel().tolist()  # the geoms of the ncon contacts, pair by pair
+        if not body_geoms.isdisjoint(touching):
+            geom = next(g for g in touching if g in body_geoms)
+            body = robot.model.geom_bodyid[geom]
+            return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
     return Failure.NONE, ""
 
 
