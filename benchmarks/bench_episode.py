@@ -1,12 +1,19 @@
 """Time one 20 s episode with the default gains against the physics alone, on one core.
 
-    python benchmarks/bench_episode.py [--robot icub] [--robot-model PATH] [--repeats 3]
+    python benchmarks/bench_episode.py [--robot icub] [--robot-model PATH] [--repeats 3] [--trajectory forward]
+                                       [--layers]
 
 The physics-alone run uses the same model, timestep, duration and 10 ms control loop, with the
 robot held in its stance by its servos. Figures are medians over the repeats; the ratio is the
 median over back-to-back (physics, episode) pairs, with its range, because the speed of a shared
-machine drifts by tens of percent between runs. The machine is printed with them. Peak memory is the resident set of a fresh process that builds the robot and
-runs one evaluation.
+machine drifts by tens of percent between runs. The machine and its load average (other processes
+competing for the cores) are printed with them. Peak memory is the resident set of a fresh process
+that builds the robot and runs one evaluation.
+
+``--layers`` then runs three more episodes with a timer around each layer's functions and prints
+where a control tick's time goes (microseconds per 10 ms tick, the MPC's 10 Hz solves spread over
+the ticks), splitting the MPC and the whole-body QP into their solvers' C code and the Python
+around them. The timers add about 0.3 us per call; their total is printed too.
 """
 
 from __future__ import annotations
@@ -36,6 +43,89 @@ def physics_alone(robot, duration_s: float) -> float:  # noqa: ANN001
     return time.perf_counter() - start
 
 
+def layer_costs(robot, gains, trajectory: str, duration_s: float, repeats: int = 3) -> None:  # noqa: ANN001
+    """Print the per-tick cost of each layer: timers wrapped around the functions that make it up."""
+    import collections
+    import functools
+
+    import daqp
+    import mujoco
+    import osqp
+
+    import walktune as w
+    from walktune.control import mpc_adapter, state_estimator, walking_controller, whole_body_qp
+    from walktune.planning import plan
+    from walktune.simulation import episode
+
+    spent: dict[str, float] = collections.defaultdict(float)
+    restore = []
+
+    def timed(owner, name: str, label: str) -> None:  # noqa: ANN001
+        original = getattr(owner, name)
+
+        @functools.wraps(original)
+        def wrapper(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+            start = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                spent[label] += time.perf_counter() - start
+
+        restore.append((owner, name, original))
+        setattr(owner, name, wrapper)
+
+    # (owner, function, label); labels that nest are subtracted from their parents below
+    for owner, name, label in [
+        (episode, "WalkingPlan", "setup"), (episode, "WalkingController", "setup"),
+        (episode, "measure", "sensing"), (episode, "_check_fall", "fall check"),
+        (walking_controller.WalkingController, "update", "controller"),
+        (state_estimator.LipmEstimator, "update", "estimator"), (walking_controller, "anchor_shift", "estimator"),
+        (mpc_adapter.MpcLayer, "solve", "mpc"), (osqp.OSQP, "update", "mpc: OSQP"),
+        (osqp.OSQP, "solve", "mpc: OSQP"), (osqp.OSQP, "warm_start", "mpc: OSQP"),
+        (mpc_adapter.MpcLayer, "reference", "planner lookups"), (plan.WalkingPlan, "feet", "planner lookups"),
+        (plan.WalkingPlan, "zmp", "planner lookups"), (plan.WalkingPlan, "arm_swing", "planner lookups"),
+        (walking_controller, "zmp_com_velocity", "ZMP-CoM"),
+        (whole_body_qp.WholeBodyQP, "step", "qp"), (daqp, "solve", "qp: daqp"),
+        *((mujoco, f, "qp: MuJoCo kinematics") for f in ("mj_jacSubtreeCom", "mj_jacSite", "mj_jacBody",
+                                                          "mj_integratePos", "mj_kinematics", "mj_comPos")),
+    ]:
+        timed(owner, name, label)
+    walls, physics = [], []
+    try:
+        for _ in range(repeats):
+            result = w.simulate(robot, gains, trajectory, duration_s)
+            walls.append(result.wall_time_s)
+            physics.append(result.timings_s["physics"])
+    finally:
+        for owner, name, original in reversed(restore):
+            setattr(owner, name, original)
+    ticks = repeats * int(round(duration_s / 0.01))
+    per_tick = {label: 1e6 * value / ticks for label, value in spent.items()}
+    per_tick["physics"] = 1e6 * sum(physics) / ticks
+    wall = 1e6 * sum(walls) / ticks
+    mpc_python = per_tick["mpc"] - per_tick["mpc: OSQP"]
+    qp_python = per_tick["qp"] - per_tick["qp: daqp"] - per_tick["qp: MuJoCo kinematics"]
+    controller_rest = per_tick["controller"] - sum(per_tick[k] for k in (
+        "mpc", "qp", "estimator", "planner lookups", "ZMP-CoM"))
+    loop_rest = wall - sum(per_tick[k] for k in ("physics", "controller", "sensing", "fall check", "setup"))
+    rows = [("physics (mj_step)", per_tick["physics"]),
+            ("MPC: OSQP (C)", per_tick["mpc: OSQP"]), ("MPC: Python (schedule, QP assembly, unpack)", mpc_python),
+            ("whole-body QP: daqp (C)", per_tick["qp: daqp"]),
+            ("whole-body QP: MuJoCo Jacobians, kinematics (C)", per_tick["qp: MuJoCo kinematics"]),
+            ("whole-body QP: Python/numpy", qp_python),
+            ("sensing (FT wrenches, ZMP, leg odometry)", per_tick["sensing"]),
+            ("estimator (anchor, fusion, Kalman)", per_tick["estimator"]),
+            ("planner lookups (feet, ZMP, MPC reference)", per_tick["planner lookups"]),
+            ("ZMP-CoM law", per_tick["ZMP-CoM"]), ("fall check", per_tick["fall check"]),
+            ("controller glue", controller_rest), ("episode setup (plan, controller), spread", per_tick["setup"]),
+            ("episode loop rest", loop_rest)]
+    print(f"per-layer cost, {trajectory}, {repeats} instrumented episodes ({wall * ticks / repeats / 1e6:.3f} s "
+          f"each): us per 10 ms tick")
+    for label, value in rows:
+        print(f"  {label:<50s} {value:7.1f} us  ({100 * value / wall:4.1f} %)")
+    print(f"  {'total':<50s} {wall:7.1f} us")
+
+
 def peak_memory_mb(robot: str, robot_model: str | None, duration: float) -> float:
     code = (
         "import resource, walktune as w;"
@@ -53,6 +143,8 @@ def main() -> None:
     parser.add_argument("--robot-model", default=None)
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--trajectory", default="forward")
+    parser.add_argument("--layers", action="store_true", help="then time each layer (instrumented episodes)")
     args = parser.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
@@ -61,11 +153,13 @@ def main() -> None:
 
     robot = w.load_robot(args.robot, args.robot_model)
     gains = w.Gains.default()
-    w.simulate(robot, gains, "forward", 2.0)  # warm caches and imports
+    w.simulate(robot, gains, args.trajectory, 2.0)  # warm caches and imports
+    load_before = os.getloadavg()[0]
     episodes, physics = [], []
     for _ in range(args.repeats):
         physics.append(physics_alone(robot, args.duration))
-        episodes.append(w.simulate(robot, gains, "forward", args.duration))
+        episodes.append(w.simulate(robot, gains, args.trajectory, args.duration))
+    load_after = os.getloadavg()[0]
     result = min(episodes, key=lambda r: abs(r.wall_time_s - statistics.median(e.wall_time_s for e in episodes)))
     episode_s = statistics.median(e.wall_time_s for e in episodes)
     physics_s = statistics.median(physics)
@@ -75,7 +169,8 @@ def main() -> None:
     cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
                platform.processor()) if os.path.exists("/proc/cpuinfo") else platform.processor()
     print(f"machine: {cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, run on 1 core")
-    print(f"robot {robot.name}, timestep {robot.timestep_s * 1e3:g} ms, {args.duration:g} s episode, "
+    print(f"load average (1 min): {load_before:.1f} before, {load_after:.1f} after, on {os.cpu_count()} cores")
+    print(f"robot {robot.name}, trajectory {args.trajectory}, timestep {robot.timestep_s * 1e3:g} ms, {args.duration:g} s episode, "
           f"success={result.success}, walked {result.walked_time_s:g} s")
     print(f"episode (default gains)   : {episode_s:.3f} s wall  ({args.duration / episode_s:.1f}x real time)")
     print(f"physics alone (held pose) : {physics_s:.3f} s wall")
@@ -86,6 +181,8 @@ def main() -> None:
     rest = result.wall_time_s - sum(parts.values())
     print(f"  share other   : {rest:.3f} s  ({100 * rest / result.wall_time_s:.0f} %)  (planner, sensing, ZMP-CoM, checks)")
     print(f"peak memory of an evaluation process: {peak_memory_mb(args.robot, args.robot_model, args.duration):.0f} MB")
+    if args.layers:
+        layer_costs(robot, gains, args.trajectory, args.duration)
 
 
 if __name__ == "__main__":

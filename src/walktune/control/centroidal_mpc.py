@@ -262,10 +262,17 @@ class MpcSolution:
 # ------------------------------------------------------------------------------------------------------------------
 
 
-def _skew_entries(v: np.ndarray, pairs: np.ndarray) -> np.ndarray:
-    """Entries (i, j) of skew(v) for each row of ``pairs`` (P, 2): (..., 3) -> (..., P), without the 3x3."""
+def _skew_table(pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For ``_skew_entries``: which component of v, and with which sign, is entry (i, j) of skew(v), for each row
+    of ``pairs`` (P, 2)."""
     source = np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])[pairs[:, 0], pairs[:, 1]]
     sign = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])[pairs[:, 0], pairs[:, 1]]
+    return source, sign
+
+
+def _skew_entries(v: np.ndarray, table: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Entries of skew(v) at the pairs of ``table`` (``_skew_table``): (..., 3) -> (..., P), without the 3x3."""
+    source, sign = table
     return v[..., source] * sign
 
 
@@ -303,7 +310,7 @@ class _Pattern:
 
 # The constraint pattern depends on the mass and the settings only, not on the gains: built once per process
 # (13 ms) for every episode of a study. The ``CentroidalQp`` attributes it sets; the layouts, oldest first:
-_LAYOUT_FIELDS = ("_off_pairs", "_dl_pairs", "_sl_lever", "_sl_com", "_sl_delta", "_sl_friction", "_A_pattern",
+_LAYOUT_FIELDS = ("_off_skew", "_dl_skew", "_sl_lever", "_sl_com", "_sl_delta", "_sl_friction", "_A_pattern",
                   "_A_values")
 _CONSTRAINT_LAYOUTS: dict[tuple[float, MpcSettings], dict[str, object]] = {}
 
@@ -422,7 +429,7 @@ class CentroidalQp:
         n_const = sum(len(r) for r in rows)
         # L rows x forces: off-diagonal skew entries, order (k, foot, corner, j, a) with a != j
         off = [(j, a) for j in range(3) for a in range(3) if a != j]
-        self._off_pairs = np.array(off)
+        self._off_skew = _skew_table(np.array(off))
         for k in range(n):
             for f, c in corner_ids:
                 add([9 * k + 6 + j for j, _ in off], [self.u_index(k, f, c, a) for _, a in off], np.zeros(6))
@@ -433,11 +440,12 @@ class CentroidalQp:
             add([9 * k + 6 + j for j, _ in off], [self.s_index(k, a) for _, a in off], np.zeros(6))
         self._sl_com = slice(start, start + (n - 1) * 6)
         # L rows x foothold: skew(F)[:, :2] nonzeros (0,1), (1,0), (2,0), (2,1)
-        self._dl_pairs = np.array([(0, 1), (1, 0), (2, 0), (2, 1)])
+        dl_pairs = [(0, 1), (1, 0), (2, 0), (2, 1)]
+        self._dl_skew = _skew_table(np.array(dl_pairs))
         start = self._sl_com.stop
         for k in range(n):
             for f in range(2):
-                add([9 * k + 6 + j for j, _ in self._dl_pairs], [self.delta_index(f, a) for _, a in self._dl_pairs],
+                add([9 * k + 6 + j for j, _ in dl_pairs], [self.delta_index(f, a) for _, a in dl_pairs],
                     np.zeros(4))
         self._sl_delta = slice(start, start + n * 2 * 4)
         # friction: 4 faces per corner, on (fx, fy, fz)
@@ -563,12 +571,12 @@ class CentroidalQp:
         vals = self._A_values.copy()
         corner_pos = self.corner_positions(schedule, delta_bar)
         lever = corner_pos - c_bar[:, None, None, :]  # (N,2,4,3)
-        vals[self._sl_lever] = (-dt * self.f_nom / self.L_nom) * _skew_entries(lever, self._off_pairs).reshape(-1)
+        vals[self._sl_lever] = (-dt * self.f_nom / self.L_nom) * _skew_entries(lever, self._off_skew).reshape(-1)
         f_sum = f_bar.sum(axis=(1, 2))  # (N,3)
-        vals[self._sl_com] = (-dt * self.d_nom / self.L_nom) * _skew_entries(f_sum[1:], self._off_pairs).reshape(-1)
+        vals[self._sl_com] = (-dt * self.d_nom / self.L_nom) * _skew_entries(f_sum[1:], self._off_skew).reshape(-1)
         f_foot_adj = f_bar.sum(axis=2) * adj[..., None]  # (N,2,3)
         vals[self._sl_delta] = ((dt * self.d_foot / self.L_nom)
-                                * _skew_entries(f_foot_adj, self._dl_pairs).reshape(-1))
+                                * _skew_entries(f_foot_adj, self._dl_skew).reshape(-1))
         vals[self._sl_friction] = self._friction_values(schedule.yaw_rad)
         A = self._A_pattern.with_values(vals)
 
