@@ -103,7 +103,6 @@ class WholeBodyQP:
         nv = self.model.nv
         self.nv = nv
         self._jacp = np.zeros((3, nv))
-        self._jac_com = np.zeros((3, nv))
         self._joint_dofs = np.asarray(robot.dof_indices)
         upper = np.full(nv, _BASE_VELOCITY_BOUND)
         upper[self._joint_dofs] = robot.velocity_limit_radps
@@ -131,7 +130,7 @@ class WholeBodyQP:
         a_eq, a_task = self._a_eq, self._a_task
         self._jac_rows = ((a_eq[2:5], a_eq[5:8]), (a_eq[8:11], a_eq[11:14]), (a_task[0:3], a_task[3:6]),
                           (self._jacp, a_task[6:9]))
-        self._com_rows, self._com_b = a_eq[0:2], self._b_eq[0:2]
+        self._com_rows_and_next = a_eq[0:3]
         self._feet_sites = np.asarray(robot.foot_site_ids)
         self._eq_upper, self._eq_lower = self._upper[nv:], self._lower[nv:]
         self._posture_coefficient = POSTURE_WEIGHT * POSTURE_GAIN_PER_S
@@ -211,9 +210,12 @@ class WholeBodyQP:
         # --- equality constraints: CoM xy and both feet ------------------------------------
         # Jacobians are written straight into preallocated rows (contiguous (3, nv) views).
         (left_p, left_r), (right_p, right_r), (torso_p, torso_r), (pelvis_p, pelvis_r) = self._jac_rows
-        mujoco.mj_jacSubtreeCom(m, d, self._jac_com, 0)
-        self._com_rows[:] = self._jac_com[0:2]
-        self._com_b[:] = com_velocity_xy_mps - g.k_com_per_s * (com_xy - self.com_integral_xy_m)
+        # the CoM Jacobian's rows go to rows 0-2 of A_eq; its z row (2) is then overwritten by the left foot's
+        mujoco.mj_jacSubtreeCom(m, d, self._com_rows_and_next, 0)
+        (vx, vy), (cx, cy) = np.asarray(com_velocity_xy_mps, dtype=float)[:2].tolist(), com_xy[:2].tolist()
+        ix, iy = self.com_integral_xy_m.tolist()
+        b_eq, k_com = self._b_eq, g.k_com_per_s
+        b_eq[0], b_eq[1] = vx - k_com * (cx - ix), vy - k_com * (cy - iy)
         mujoco.mj_jacSite(m, d, left_p, left_r, sites[0])
         mujoco.mj_jacSite(m, d, right_p, right_r, sites[1])
         feet_rows = self._b_feet  # view of b_eq[2:14] as (foot, linear|angular, xyz)
@@ -239,7 +241,7 @@ class WholeBodyQP:
         if exitflag not in _DAQP_OK or not math.isfinite(nu.sum()):  # NaN or inf anywhere
             raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)
         # --- integrate ------------------------------------------------------------------------
-        self.com_integral_xy_m = self.com_integral_xy_m + dt_s * com_velocity_xy_mps
+        self.com_integral_xy_m = np.array([ix + dt_s * vx, iy + dt_s * vy])
         mujoco.mj_integratePos(m, d.qpos, nu, dt_s)
         d.qvel[:] = nu
         self._update_kinematics()
