@@ -278,7 +278,7 @@ def _skew_entries(v: np.ndarray, table: tuple[np.ndarray, np.ndarray]) -> np.nda
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b for stacked (..., 3) vectors (np.cross costs tens of microseconds on small arrays)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out = np.empty(np.broadcast(a, b).shape)  # (np.broadcast_shapes costs ten times as much)
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
     out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
     out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]

@@ -14,7 +14,7 @@ import numpy as np
 
 from walktune.control.measurement import Measurement, anchor_shift, anchored
 from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
-from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, yaw_rotation
+from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, feet_rotations
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
@@ -109,7 +109,7 @@ class WalkingController:
         command = zmp_com_velocity(self.zmp_com_gains, com_ref, com_vel_ref, zmp_ref, measurement.com_m, zmp)
         positions, yaws, velocities, angular = self.plan.feet(t + dt)
         left_yaw, right_yaw = yaws.tolist()
-        feet = FeetTargets(positions, np.array([yaw_rotation(left_yaw), yaw_rotation(right_yaw)]), velocities, angular)
+        feet = FeetTargets(positions, feet_rotations(left_yaw, right_yaw), velocities, angular)
         heading = 0.5 * (left_yaw + right_yaw)  # the torso faces the mean of the feet yaws
         posture = self._posture
         if self._arm_pitch:

@@ -67,6 +67,14 @@ def yaw_rotation(yaw_rad: float) -> np.ndarray:
     return out
 
 
+@functools.lru_cache(maxsize=64)
+def feet_rotations(left_yaw_rad: float, right_yaw_rad: float) -> np.ndarray:
+    """(2, 3, 3) ``yaw_rotation`` of both feet (read-only; cached: the feet's yaws repeat tick after tick)."""
+    out = np.array([yaw_rotation(left_yaw_rad), yaw_rotation(right_yaw_rad)])
+    out.setflags(write=False)
+    return out
+
+
 @dataclass
 class FootTarget:
     position_m: np.ndarray

@@ -204,7 +204,8 @@ class WalkingPlan:
 
     def zmp(self, t: float) -> np.ndarray:
         i, a = self._index(t)
-        return (1 - a) * self.zmp_ref_m[i] + a * self.zmp_ref_m[i + 1]
+        (x0, y0), (x1, y1) = self.zmp_ref_m[i: i + 2].tolist()  # plain floats: this runs every control tick
+        return np.array([(1 - a) * x0 + a * x1, (1 - a) * y0 + a * y1])
 
     def arm_swing(self, t: float) -> tuple[float, float]:
         """Shoulder-pitch offsets (left, right), opposite to the legs, zero outside the walk."""
