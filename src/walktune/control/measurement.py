@@ -20,6 +20,13 @@ class Measurement:
     pelvis_rotation: np.ndarray | None = None  # (3, 3)
     feet_xy_m: np.ndarray | None = None  # (2, 2) where the feet's contact centres are (the frame odometry anchors to)
 
+    def replaced(self, **changes: object) -> Measurement:
+        """``dataclasses.replace`` without its per-call field introspection (ten times as slow; the estimator
+        replaces three fields every control tick). Unchecked: only for names of fields."""
+        twin = object.__new__(type(self))
+        twin.__dict__.update(self.__dict__, **changes)
+        return twin
+
 
 def anchor_shift(measurement: Measurement, feet_xy_m: np.ndarray) -> tuple[float, float]:
     """How far to move the measured CoM and ZMP so that the loaded feet sit at ``feet_xy_m`` (2, 2), where

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
@@ -181,9 +181,10 @@ class LipmEstimator:
             com = self.fuse_commanded(com, commanded_com_xy_m)
         estimate = self.step(com, zmp, zmp_shift_xy_m)
         vz = float(measurement.com_velocity_mps[2]) if measurement.com_velocity_mps is not None else 0.0
-        return replace(measurement, com_m=np.array([*estimate.com_xy_m, raw[2]]),
-                       com_velocity_mps=np.array([*estimate.com_velocity_xy_mps, vz if math.isfinite(vz) else 0.0]),
-                       zmp_m=np.array(estimate.zmp_xy_m))
+        return measurement.replaced(
+            com_m=np.array([*estimate.com_xy_m, raw[2]]),
+            com_velocity_mps=np.array([*estimate.com_velocity_xy_mps, vz if math.isfinite(vz) else 0.0]),
+            zmp_m=np.array(estimate.zmp_xy_m))
 
 
 __all__ = ["CentroidalEstimate", "EstimatorSettings", "LipmEstimator"]

@@ -202,7 +202,7 @@ class WholeBodyQP:
         self._set_heading_targets(heading_rad)
         currents, targets = self._rotation_currents, self._rotation_targets
         sites = self._feet_sites
-        np.take(d.site_xmat, sites, axis=0, out=self._feet_currents_flat)
+        d.site_xmat.take(sites, axis=0, out=self._feet_currents_flat)
         targets[:2] = feet.rotation
         if measured is None:
             com_xy = self.com_m[:2]

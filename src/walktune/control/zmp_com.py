@@ -33,8 +33,8 @@ def zmp_com_velocity(
 ) -> np.ndarray:
     """Reference CoM velocity (2,) in m/s. Each argument's first two entries are x and y (a 3-D CoM
     may be passed as it is); plain floats inside, as this runs every control tick."""
-    (rx, ry), (vx, vy), (zrx, zry), (cx, cy), (zx, zy) = (
+    (rx, ry), (vx, vy), (zrx, zry), (cx, cy), (zx, zy) = [
         np.asarray(v, dtype=float)[:2].tolist()
-        for v in (com_ref_xy_m, com_vel_ref_xy_mps, zmp_ref_xy_m, com_xy_m, zmp_xy_m))
+        for v in (com_ref_xy_m, com_vel_ref_xy_mps, zmp_ref_xy_m, com_xy_m, zmp_xy_m)]
     k_zmp, k_com = gains.k_zmp_per_s, gains.k_com_per_s
     return np.array([vx - k_zmp * (zrx - zx) + k_com * (rx - cx), vy - k_zmp * (zry - zy) + k_com * (ry - cy)])
