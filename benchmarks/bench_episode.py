@@ -7,7 +7,8 @@ The physics-alone run uses the same model, timestep, duration and 10 ms control 
 robot held in its stance by its servos. Figures are medians over the repeats; the ratio is the
 median over back-to-back (physics, episode) pairs, with its range, because the speed of a shared
 machine drifts by tens of percent between runs. The machine and its load average (other processes
-competing for the cores) are printed with them. Peak memory is the resident set of a fresh process
+competing for the cores) are printed with them, and the same ratio in CPU time (``process_time``:
+what the process itself spent, less sensitive to the processes beside it than the wall clock). Peak memory is the resident set of a fresh process
 that builds the robot and runs one evaluation.
 
 ``--layers`` then runs three more episodes with a timer around each layer's functions and prints
@@ -30,17 +31,27 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
-def physics_alone(robot, duration_s: float) -> float:  # noqa: ANN001
+def physics_alone(robot, duration_s: float) -> tuple[float, float]:  # noqa: ANN001
+    """Wall and CPU seconds of the physics alone: the held pose, same model, timestep and control loop."""
     import mujoco
 
     data = robot.new_data()
     n_sub = int(round(0.01 / robot.model.opt.timestep))
     hold = robot.stance_qpos[robot.qpos_indices].copy()
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     for _ in range(int(round(duration_s / 0.01))):
         data.ctrl[robot.actuator_indices] = hold
         mujoco.mj_step(robot.model, data, nstep=n_sub)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu_start
+
+
+def timed_episode(robot, gains, trajectory: str, duration_s: float):  # noqa: ANN001, ANN201
+    """The episode and the CPU time it took (what a study pays on a machine other processes share)."""
+    import walktune as w
+
+    cpu_start = time.process_time()
+    result = w.simulate(robot, gains, trajectory, duration_s)
+    return result, time.process_time() - cpu_start
 
 
 def layer_costs(robot, gains, trajectory: str, duration_s: float, repeats: int = 3) -> None:  # noqa: ANN001
@@ -155,10 +166,13 @@ def main() -> None:
     gains = w.Gains.default()
     w.simulate(robot, gains, args.trajectory, 2.0)  # warm caches and imports
     load_before = os.getloadavg()[0]
-    episodes, physics = [], []
+    episodes, physics, cpu_pairs = [], [], []
     for _ in range(args.repeats):
-        physics.append(physics_alone(robot, args.duration))
-        episodes.append(w.simulate(robot, gains, args.trajectory, args.duration))
+        physics_wall, physics_cpu = physics_alone(robot, args.duration)
+        episode, episode_cpu = timed_episode(robot, gains, args.trajectory, args.duration)
+        physics.append(physics_wall)
+        episodes.append(episode)
+        cpu_pairs.append((episode_cpu, physics_cpu))
     load_after = os.getloadavg()[0]
     result = min(episodes, key=lambda r: abs(r.wall_time_s - statistics.median(e.wall_time_s for e in episodes)))
     episode_s = statistics.median(e.wall_time_s for e in episodes)
@@ -176,6 +190,10 @@ def main() -> None:
     print(f"physics alone (held pose) : {physics_s:.3f} s wall")
     print(f"ratio episode / physics   : {statistics.median(pair_ratios):.2f}  (median of {len(pair_ratios)} "
           f"back-to-back pairs; range {pair_ratios[0]:.2f}-{pair_ratios[-1]:.2f})")
+    cpu_ratios = sorted(e / p for e, p in cpu_pairs)
+    print(f"same in CPU time          : {statistics.median(cpu_ratios):.2f}  (episode "
+          f"{statistics.median(e for e, _ in cpu_pairs):.3f} s, physics {statistics.median(p for _, p in cpu_pairs):.3f} s; "
+          f"range {cpu_ratios[0]:.2f}-{cpu_ratios[-1]:.2f})")
     for name in ("physics", "mpc", "qp"):
         print(f"  share {name:<8}: {parts.get(name, 0.0):.3f} s  ({100 * parts.get(name, 0.0) / result.wall_time_s:.0f} %)")
     rest = result.wall_time_s - sum(parts.values())
