@@ -181,10 +181,35 @@ def write_all(folder: Path, files: Iterator[tuple[str, bytes]]) -> list[Path]:
     return paths
 
 
-def make_study(path: Path) -> None:
+def make_study(path: Path, *extra: str) -> None:
     outcome = run_cli(["tune", "--problem", "synthetic", "--algo", "random", "--budget", "4", "--popsize", "2",
-                       "--executor", "serial", "--study", str(path), "--out", str(path) + ".best.yaml"])
+                       "--executor", "serial", "--study", str(path), "--out", str(path) + ".best.yaml", *extra])
     assert outcome.code == 0, outcome.stderr
+
+
+def broken_fidelity_studies(folder: Path) -> list[Path]:
+    """A multi-fidelity study whose stored episodes (``trials``) are broken one way each (read on resume;
+    ``report`` reads the evaluations only)."""
+    valid = folder / "valid-fidelity.sqlite"
+    make_study(valid, "--robust", "4", "--fidelity", "asha:eta=2")
+    edits = {
+        "trials-beyond-k": "UPDATE trials SET trial = 7 WHERE trial = 3",
+        "trials-first-rung-missing": "DELETE FROM trials WHERE trial = 0 AND eval_id = 0",
+        "trials-walked-text": "UPDATE trials SET walked_time_s = 'long'",
+        "trials-walked-negative": "UPDATE trials SET walked_time_s = -1",
+        "trials-failure": "UPDATE trials SET failure = 'exploded'",
+        "trials-fidelity-setting": "UPDATE studies SET settings = json_set(settings, '$.fidelity', 'asha:eta=1')",
+    }
+    paths = []
+    for name, sql in edits.items():
+        path = folder / f"{name}.sqlite"
+        shutil.copyfile(valid, path)
+        db = sqlite3.connect(path)
+        db.executescript(sql)
+        db.commit()
+        db.close()
+        paths.append(path)
+    return paths
 
 
 def broken_studies(folder: Path, valid: Path) -> list[Path]:
@@ -309,6 +334,10 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         ["--task", "paper", "--trajectory", "curved"], ["--task", "fast", "--duration", "4"],
         ["--task", "robust", "--robust", "3"], ["--task", "robust", "--robust-perturb", "push=10"],
         ["--task", "paper", "--robust", "2"], ["--task", "robust", "--objective", "g3"],
+        *[["--robust", "8", "--fidelity", v] for v in ["", "nope", "asha:", "asha:eta", "asha:eta=1", "asha:eta=abc",
+                                                       "asha:eta=1e3", "asha:min=0", "asha:min=8", "asha:k=2",
+                                                       "asha:eta=2,eta=3", "full:eta=2", "asha:eta=101"]],
+        ["--fidelity", "asha"], ["--robust", "1", "--fidelity", "asha"],
     ]
     for args in tune_bad:
         yield ["tune", "--executor", "serial", *study, *args] if "--executor" not in args else ["tune", *study, *args]
@@ -329,6 +358,7 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         *[["--duration", v] for v in ["0", "601", "nan", "0.001"]], ["--robot", "asimo"], ["--trajectory", "moonwalk"],
         ["--preset", "fast"], ["--task", "nope"], ["--task", "paper", "--trajectory", "curved"],
         ["--task", "robust", "--robust", "2"], ["--task", "fast", "--objectives", "g1,g3"],
+        ["--preset", "fast"], ["--fidelity", "asha"], ["--robust", "4", "--fidelity", "asha:eta=0"],
     ]
     for args in campaign_bad:
         yield ["campaign", "--executor", "serial", *campaign_out, *args]
@@ -372,7 +402,7 @@ def stored_file_cases(f: Fixtures) -> Iterator[list[str]]:
     for path in f.studies:
         if path.stem != "no-evaluations":  # a study with nothing done yet resumes from its start
             yield ["tune", "--resume", str(path), "--executor", "serial"]
-        if path.stem not in NOT_READ_BY_REPORT:
+        if path.stem not in NOT_READ_BY_REPORT and not path.stem.startswith("trials-"):
             yield ["report", str(path.with_suffix(""))]
     for path in f.campaigns:
         yield ["campaign", "--resume", "--executor", "serial", "--out", str(path)]
@@ -427,7 +457,7 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
     outcome = run_cli(["campaign", "--problem", "synthetic", "--algos", "random", "--objectives", "g1", "--runs", "1",
                        "--budget", "2", "--popsize", "2", "--executor", "serial", "--out", str(valid_campaign)])
     assert outcome.code == 0, outcome.stderr
-    studies = broken_studies(root / "studies", valid_study)
+    studies = broken_studies(root / "studies", valid_study) + broken_fidelity_studies(root / "studies")
     for path in studies:  # report reads folders: one broken study in each
         folder = path.with_suffix("")
         folder.mkdir()

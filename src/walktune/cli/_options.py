@@ -39,6 +39,9 @@ TaskOption = Annotated[Optional[str], typer.Option(
                    "trials, objective). A --trajectory/--duration/--robust/--robust-perturb that differs is an error.")]
 RobustPerturbOption = Annotated[Optional[str], typer.Option(
     "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb.")]
+FidelityOption = Annotated[Optional[str], typer.Option(
+    "--fidelity", help="full, or asha[:eta=E,min=M]: walk --robust's K trials rung by rung, promoting the best "
+                       "1/eta of each rung (asynchronous successive halving) \\[default: full].")]
 
 
 def load_task_option(task: str | None) -> Any:

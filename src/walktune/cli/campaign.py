@@ -12,6 +12,7 @@ import typer
 
 from walktune.cli._options import (
     BoundOption,
+    FidelityOption,
     RobotModelOption,
     RobustOption,
     RobustPerturbOption,
@@ -57,6 +58,7 @@ def campaign(
     robust: RobustOption = None,
     robust_perturb: RobustPerturbOption = None,
     task: TaskOption = None,
+    fidelity: FidelityOption = None,
     preset: Optional[str] = typer.Option(None, help="paper (10 runs x 30000 evaluations, pop 100) or laptop (5 x 40, pop 10) \\[default: laptop]."),
     resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out to its full budgets."),
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
@@ -71,6 +73,7 @@ def campaign(
             "algorithms": _split(algos, "algos"), "objectives": _split(objectives, "objectives"), "runs": runs,
             "budget": budget, "popsize": popsize, "seed": seed, "duration_s": duration, "robot": robot,
             "robot_model": robot_model, "trajectory": trajectory, "robust_k": robust, "robust_perturb": robust_perturb,
+            "fidelity": fidelity,
         }.items() if v is not None
     }
     bounds = parse_bounds(bound)

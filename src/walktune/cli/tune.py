@@ -10,6 +10,7 @@ from typing import Any, Optional
 import typer
 
 from walktune.cli._options import (
+    FidelityOption,
     TaskOption,
     check_executor,
     check_output,
@@ -73,6 +74,7 @@ def tune(
     robust: Optional[int] = typer.Option(None, "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal]."),
     robust_perturb: Optional[str] = typer.Option(None, "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb \\[default: mass=0.1,friction=0.1,latency=0.02,noise=0.003,push=25]."),
     task: TaskOption = None,
+    fidelity: FidelityOption = None,
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
@@ -93,7 +95,7 @@ def tune(
         k: v for k, v in {
             "algorithm": algo, "objective": objective, "budget": budget, "popsize": popsize, "seed": seed,
             "duration_s": duration, "robot": robot, "robot_model": robot_model, "trajectory": trajectory,
-            "robust_k": robust, "robust_perturb": robust_perturb,
+            "robust_k": robust, "robust_perturb": robust_perturb, "fidelity": fidelity,
         }.items() if v is not None
     }
     bounds = parse_bounds(bound)
@@ -146,6 +148,11 @@ def tune(
             f"best: evaluation {b.eval_id}, score {b.score:.6g}, walked {b.walked_time_s:.2f}/"
             f"{b.duration_s:.0f} s ({'complete walk' if b.success else b.failure})"
         )
+    from walktune.execution.fidelity_study import fidelity_summary
+
+    summary = fidelity_summary(result.path)
+    if summary is not None:
+        typer.echo(summary.line())
     if result.lost_attempts:
         typer.echo(f"{result.lost_attempts} evaluation(s) lost their worker and were run again", err=True)
     if result.status == "failed":

@@ -191,6 +191,14 @@ def score_outcome(outcome: EvaluationOutcome, objective: str) -> float:
 
 
 @dataclass(frozen=True)
+class RobustTrial:
+    """A job's perturbation given by index: trial ``index`` of the task's plan (``EvaluationSpec.trials``,
+    drawn by the worker), walked alone; multi-fidelity studies walk a vector's trials one by one."""
+
+    index: int
+
+
+@dataclass(frozen=True)
 class Job:
     """One evaluation to run: its id, the 14 gain values (paper order) and, for a validation
     trial, the drawn perturbation to walk under (``simulation.perturbations.Perturbation``)."""
@@ -223,7 +231,9 @@ class EvaluationContext:
         """The walk that scores ``gains``: a single walk, or the mean of the task's trials (each kept
         in ``trials``); ``perturbation`` (a validation trial) walks ``trajectory`` under it alone."""
         if self.spec.problem == "synthetic":
-            return _synthetic_episode(gains, self.spec)
+            return _synthetic_episode(gains, self.spec, perturbation.index if isinstance(perturbation, RobustTrial) else None)
+        if isinstance(perturbation, RobustTrial):  # one trial of the task (a multi-fidelity job)
+            return self.walk_trials(gains, perturbation.index, perturbation.index + 1)[0]
         if perturbation is None and (len(self.trials) > 1 or self.trials[0].seed is not None):
             from walktune.simulation.perturbations import combine_results
 
@@ -287,6 +297,7 @@ __all__ = [
     "EvaluationOutcome",
     "EvaluationSpec",
     "Job",
+    "RobustTrial",
     "episode_of",
     "evaluate",
     "evaluate_trials",

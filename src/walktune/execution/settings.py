@@ -15,6 +15,7 @@ import numpy as np
 
 from walktune.errors import ConfigurationError
 from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationSpec
+from walktune.execution.fidelity import FidelitySpec
 from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
 from walktune.objectives import get_objective
 from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
@@ -52,6 +53,7 @@ class StudySettings(EvaluationSpec):
     upper: tuple[float, ...] = tuple(UPPER_BOUNDS)
     options: dict[str, Any] = field(default_factory=dict)
     task: dict[str, Any] | None = None
+    fidelity: str = "full"  # full, or asha[:eta=E,min=M] over the robust_k trials (execution.fidelity)
 
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize."""
@@ -64,6 +66,8 @@ class StudySettings(EvaluationSpec):
             differing = [name for name, value in task_settings(task).items() if getattr(self, name) != value]
             if differing:
                 raise ConfigurationError(f"settings {', '.join(differing)} differ from those of task {task.name!r}")
+        fidelity = FidelitySpec.parse(self.fidelity)
+        fidelity.check(len(self.trials()))
         resolved = dataclasses.replace(
             self,
             algorithm=cls.name,
@@ -72,6 +76,7 @@ class StudySettings(EvaluationSpec):
             lower=tuple(map(float, space.lower)),
             upper=tuple(map(float, space.upper)),
             options=dict(self.options),
+            fidelity=str(fidelity),
         )
         make_optimiser(resolved.optimiser_settings())  # checks budget, popsize, seed and options
         return resolved
@@ -112,6 +117,8 @@ class StudySettings(EvaluationSpec):
                 same = optimiser_class(value).name == stored
             elif name == "objective":
                 same = str(value).lower() == stored
+            elif name == "fidelity":
+                same = FidelitySpec.parse(value) == FidelitySpec.parse(stored)
             else:
                 same = value == stored
             if not same and name == "task":
@@ -159,7 +166,8 @@ def _task_name(task: dict[str, Any] | None) -> str:
     return "none" if task is None else repr(task.get("name")) if isinstance(task, dict) else repr(task)
 
 
-_TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "robust_perturb")
+_TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "robust_perturb",
+                "fidelity")
 _INT_FIELDS = ("budget", "seed", "robust_k", "robust_seed")
 _FLOAT_FIELDS = ("duration_s", "synthetic_cost_s")
 

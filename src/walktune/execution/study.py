@@ -110,6 +110,10 @@ class Study:
     @classmethod
     def _opened(cls, store: StudyStore, settings: StudySettings, label: str) -> Study:
         try:
+            if cls is Study and settings.fidelity != "full":  # multi-fidelity: rungs of the robust trials
+                from walktune.execution.fidelity_study import FidelityStudy
+
+                return FidelityStudy(store, settings, label)
             return cls(store, settings, label)
         except (RuntimeError, ValueError) as exc:  # an edited history the optimiser refuses
             store.close()

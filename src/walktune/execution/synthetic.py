@@ -38,10 +38,27 @@ def synthetic_walked_fraction(unit_vector: Any) -> float:
     return float(min(1.0, max(0.02, value)))
 
 
-def _synthetic_episode(gains: Gains, spec: EvaluationSpec) -> EpisodeResult:
+def synthetic_trial_fraction(unit_vector: Any, trial: int) -> float:
+    """The walked fraction under synthetic perturbation ``trial``: the nominal one scaled by a factor in
+    [0.7, 1.1] that varies smoothly with the point and differently per trial, so few trials rank the
+    points noisily and the mean of many approaches a fixed landscape (for multi-fidelity mechanics)."""
+    u = np.asarray(unit_vector, dtype=float)
+    rng = np.random.default_rng([20240918, int(trial)])
+    direction, phase = rng.normal(size=len(GAIN_NAMES)), rng.uniform(0.0, 2 * math.pi)
+    noise = 0.5 + 0.5 * math.sin(4.0 * float(direction @ u) + phase)
+    return float(min(1.0, max(0.01, synthetic_walked_fraction(u) * (1.1 - 0.4 * noise))))
+
+
+def _synthetic_episode(gains: Gains, spec: EvaluationSpec, trial: int | None = None) -> EpisodeResult:
+    """The nominal synthetic walk; trial ``trial`` of the robust one; the mean of ``spec.robust_k``
+    trials when robust and no trial is named (as ``robust_episode``)."""
+    if trial is None and spec.robust_k:
+        from walktune.simulation.perturbations import combine_results
+
+        return combine_results([_synthetic_episode(gains, spec, j) for j in range(spec.robust_k)])
     started = time.perf_counter()
     u = gains.to_normalised()
-    fraction = synthetic_walked_fraction(u)
+    fraction = synthetic_walked_fraction(u) if trial is None else synthetic_trial_fraction(u, trial)
     success = fraction >= 1.0
     cost_s = spec.synthetic_cost_s * fraction
     if cost_s > 0:
@@ -67,4 +84,4 @@ def _synthetic_episode(gains: Gains, spec: EvaluationSpec) -> EpisodeResult:
     )
 
 
-__all__ = ["synthetic_walked_fraction"]
+__all__ = ["synthetic_trial_fraction", "synthetic_walked_fraction"]

@@ -97,6 +97,7 @@ CREATE INDEX evaluations_score ON evaluations(score DESC);
 {_LOST_TABLE}
 {_TRIALS_TABLE}
 """
+_INSERT_TRIAL = f"INSERT INTO trials VALUES ({', '.join('?' * len(TrialRecord.COLUMNS))})"
 # What a study file may hold: these tables and indexes (``snapshots``: schema 1), nothing else.
 _TABLES = {"meta", "studies", "asks", "evaluations", "lost_attempts", "trials", "snapshots"}
 _INDEXES = {"evaluations_score"}
@@ -387,8 +388,12 @@ class StudyStore:
                 f"INSERT INTO evaluations ({', '.join(EVALUATION_COLUMNS)}) VALUES ({', '.join('?' * len(EVALUATION_COLUMNS))})",
                 record.row(),
             )
-            self._db.executemany(f"INSERT INTO trials VALUES ({', '.join('?' * len(TrialRecord.COLUMNS))})",
-                                 [t.row() for t in trials])
+            self._db.executemany(_INSERT_TRIAL, [t.row() for t in trials])
+
+    def add_trials(self, trials: Iterable[TrialRecord]) -> None:
+        """Commit more trials of an evaluation already stored (a multi-fidelity promotion)."""
+        with self._db:
+            self._db.executemany(_INSERT_TRIAL, [t.row() for t in trials])
 
     def add_lost_attempt(self, lost: LostAttempt) -> None:
         with self._db:

@@ -1,0 +1,294 @@
+"""``FidelityStudy``: a study that walks the trials of its task rung by rung (ASHA, ``--fidelity asha``).
+
+Each job is one walk: trial j of gain vector i (``RobustTrial(j)``: the task's trial j, the same
+perturbation draw for every vector, common random numbers). The rungs are ``FidelitySpec.rungs(n)``
+for the task's n trials, e.g. 1, 3, 10 for K = 10 and eta = 3.
+
+* **What the optimiser is told, and when.** A vector's first-rung score (its first ``min`` trials),
+  as soon as they are walked: ask/tell flows at the optimiser's pace (a generational optimiser never
+  waits for promotions), and ``evaluations`` keeps one row per asked point in tell order, which is
+  what replay needs. Promotions never re-tell it (an optimiser is told each point once); they decide
+  which vectors earn the full, trusted score.
+* **Promotion (asynchronous successive halving, Li et al. 2020).** When a worker is free the study
+  first hands out the queued trials of a decided rung, then promotes: from the highest rung down, the
+  first vector of the best ``floor(n_r / eta)`` of the n_r that completed rung r (by score, then id)
+  that is not yet promoted; only then does it ask the optimiser for a new vector. After the last ask it
+  keeps promoting, so every rung's best 1/eta end up promoted, as synchronous halving would.
+* **Best.** The best score at the highest rung any vector completed (all n trials at the end), shown
+  with its rung (``best_rung``): a 1-trial score is noisy and biased up (a lucky draw), so scores of
+  different rungs are never compared.
+* **Budget.** ``budget`` gain vectors, as at full fidelity; they cost episodes (``fidelity_summary``):
+  successive halving's ``min + sum_r (k_r+1 - k_r) / eta^(r+1)`` walks a vector (2.4 for n = 10,
+  eta = 3) instead of n, plus what ASHA's early promotions add.
+* **Crash safety and resume.** Each walk is committed as it finishes (a row of the ``trials`` table);
+  a vector's first rung commits with its evaluation row in one transaction (the rows reference it),
+  so with ``min`` > 1 the first walks of an unfinished first rung wait in memory and are walked again
+  after a crash. Resume replays the optimiser as for any study, rebuilds each vector's rung from its
+  stored trials (a vector with a trial of rung r was promoted to r) and queues the missing trials
+  first; the promotion rule is a function of the stored rung scores, so an interrupted serial study
+  resumes into the very evaluations of an uninterrupted one (``tests/test_fidelity.py``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from walktune.errors import StudyError
+from walktune.execution.evaluation import EvaluationOutcome, RobustTrial, episode_of
+from walktune.execution.fidelity import FidelitySpec
+from walktune.execution.settings import StudySettings
+from walktune.execution.study import Study, trial_records
+from walktune.objectives import get_objective
+from walktune.optimisers import Candidate
+from walktune.simulation.perturbations import combine_results
+from walktune.simulation.result import EpisodeResult, Failure
+from walktune.storage import EvaluationRecord, LostAttempt, StudyStore, TrialRecord
+
+
+@dataclass(frozen=True)
+class EpisodeTicket:
+    """One job of a multi-fidelity study: trial ``trial`` of gain vector ``candidate``."""
+
+    candidate: Candidate
+    trial: int
+
+    @property
+    def id(self) -> int:  # the scheduler names a failed job by its ticket's id
+        return self.candidate.id
+
+
+class FidelityStudy(Study):
+    """A study whose gain vectors climb the rungs of their robust trials (see the module)."""
+
+    def __init__(self, store: StudyStore, settings: StudySettings, label: str = "") -> None:
+        super().__init__(store, settings, label)
+        self.fidelity = FidelitySpec.parse(settings.fidelity)
+        self.rungs = self.fidelity.rungs(len(settings.trials()))
+        self._objective = get_objective(settings.objective)
+        self._evaluations = {r.eval_id: r for r in store.records()}  # what the optimiser was told
+        pending = {c.id: c for c in self._rerun}
+        self._candidates = {a.eval_id: pending.get(a.eval_id) or _told(a.eval_id, a.generation, a.unit_vector)
+                            for a in store.asks()}
+        self._episodes: dict[int, dict[int, TrialRecord]] = {}  # vector -> trial -> its stored walk
+        for i, trials in store.trials().items():
+            for trial in trials:
+                if i not in self._candidates or trial.trial >= self.rungs[-1]:
+                    raise StudyError(f"study {str(store.path)!r} is inconsistent: trial {trial.trial} of evaluation "
+                                     f"{i} was never asked for")
+                self._episodes.setdefault(i, {})[trial.trial] = trial
+        self._first_rung: dict[int, dict[int, EvaluationOutcome]] = {}  # walked, stored with the evaluation
+        self._level: dict[int, int] = {}  # the rung each vector is promoted to (its trials are asked)
+        self._scores: list[dict[int, float]] = [{} for _ in self.rungs]  # rung -> vector -> score
+        self._queue: deque[tuple[int, int]] = deque()
+        self._running: set[tuple[int, int]] = set()
+        for i in self._candidates:
+            trials = self._episodes.get(i, {})
+            level = next(r for r, k in enumerate(self.rungs) if max(trials, default=-1) < k)
+            self._level[i] = level
+            if (i in self._evaluations) != (self._completed(i) >= 0):
+                raise StudyError(f"study {str(store.path)!r} is inconsistent: evaluation {i}'s first-rung trials "
+                                 "and its told score disagree")
+            for r in range(self._completed(i) + 1):
+                self._scores[r][i] = self._score(i, r)
+            self._queue.extend((i, j) for j in range(self.rungs[level]) if j not in trials)
+        self._rerun = []  # their missing first-rung trials are in the queue
+        self._update_best()
+
+    # --- the rungs -----------------------------------------------------------------------------
+    def _completed(self, i: int) -> int:
+        """The highest rung whose trials vector ``i`` has all walked (-1: none)."""
+        trials = self._episodes.get(i, {})
+        return max((r for r, k in enumerate(self.rungs) if all(j in trials for j in range(k))), default=-1)
+
+    def _combined(self, i: int, r: int) -> EpisodeResult:
+        """Vector ``i``'s mean walk over its first ``rungs[r]`` trials (as stored)."""
+        return combine_results([episode_of_trial(self._episodes[i][j]) for j in range(self.rungs[r])])
+
+    def _score(self, i: int, r: int) -> float:
+        return float(self._objective(self._combined(i, r)))
+
+    def _promotion(self) -> int | None:
+        """The vector ASHA promotes next, or None (highest rung first; the best 1/eta of each rung)."""
+        for r in range(len(self.rungs) - 2, -1, -1):
+            scores = self._scores[r]
+            top = sorted(scores, key=lambda i: (-scores[i], i))[: len(scores) // self.fidelity.eta]
+            for i in top:
+                if self._level[i] == r:
+                    return i
+        return None
+
+    def _update_best(self) -> None:
+        reached = [r for r, scores in enumerate(self._scores) if scores]
+        if not reached:
+            self.best, self.best_rung = None, -1
+            return
+        r = reached[-1]
+        scores = self._scores[r]
+        i = max(scores, key=lambda i: (scores[i], -self._evaluations[i].tell_index))
+        self.best, self.best_rung = self._at_rung(i, r), r
+
+    def _at_rung(self, i: int, r: int) -> EvaluationRecord:
+        """Vector ``i``'s evaluation at rung ``r``: its told (first-rung) row with the walk fields and
+        score of its first ``rungs[r]`` trials (distance, worker and times stay the first rung's)."""
+        told = self._evaluations[i]
+        if r == 0:
+            return told
+        episode = self._combined(i, r)
+        return dataclasses.replace(
+            told, score=float(self._objective(episode)), success=episode.success,
+            walked_time_s=episode.walked_time_s, mean_torque_norm_nm=episode.mean_torque_norm_nm,
+            failure=episode.failure.value, failure_detail=episode.failure_detail)
+
+    # --- scheduling ----------------------------------------------------------------------------
+    @property
+    def finished(self) -> bool:
+        return (self.done >= self.budget and not self._queue and not self._running
+                and self._promotion() is None)
+
+    @property
+    def episodes(self) -> int:
+        return sum(len(t) for t in self._episodes.values())
+
+    def load(self) -> float:
+        """Episodes done or running over what ``budget`` vectors cost under successive halving."""
+        steps = np.diff((0, *self.rungs))
+        expected = self.budget * float(sum(s / self.fidelity.eta**r for r, s in enumerate(steps)))
+        return (self.episodes + len(self._running)) / expected
+
+    def _can_ask_new(self) -> bool:
+        limit = self.optimiser.ask_limit()
+        return self.optimiser.n_asked < self.budget and (limit is None or limit > 0)
+
+    def can_ask(self) -> bool:
+        return self.active and bool(self._queue or self._promotion() is not None or self._can_ask_new())
+
+    def next_job(self) -> tuple[EpisodeTicket, tuple[float, ...], RobustTrial]:
+        if not self._queue:
+            i = self._promotion()
+            if i is None:
+                (candidate,) = self.optimiser.ask(1)
+                self.store.record_asks([(candidate.id, candidate.generation, self.optimiser.n_told,
+                                         candidate.unit_vector)])
+                i, self._candidates[candidate.id], self._level[candidate.id] = candidate.id, candidate, 0
+                first = 0
+            else:
+                first = self.rungs[self._level[i]]
+                self._level[i] += 1
+            self._queue.extend((i, j) for j in range(first, self.rungs[self._level[i]]))
+        i, j = self._queue.popleft()
+        self._running.add((i, j))
+        candidate = self._candidates[i]
+        gains = self._space.to_gains(candidate.unit_vector)
+        return EpisodeTicket(candidate, j), tuple(map(float, gains.to_vector())), RobustTrial(j)
+
+    # --- recording -----------------------------------------------------------------------------
+    def record(self, ticket: EpisodeTicket, outcome: EvaluationOutcome) -> TrialRecord:
+        """Commit the episode; the first rung's commit with the vector's evaluation, told to the optimiser."""
+        i, j = ticket.candidate.id, ticket.trial
+        self._running.discard((i, j))
+        (trial,) = trial_records(i, outcome)
+        trial = dataclasses.replace(trial, trial=j)
+        self._episodes.setdefault(i, {})[j] = trial
+        if i in self._evaluations:
+            self.store.add_trials([trial])
+        else:
+            self._first_rung.setdefault(i, {})[j] = outcome
+            if self._completed(i) == 0:
+                self._tell(ticket.candidate)
+        completed = self._completed(i)
+        if completed == self._level[i] and i not in self._scores[completed]:
+            self._scores[completed][i] = self._score(i, completed)
+            self._update_best()
+        return trial
+
+    def _tell(self, candidate: Candidate) -> None:
+        """The vector's first rung is walked: commit its evaluation and trials at once, tell the optimiser."""
+        i = candidate.id
+        outcomes = self._first_rung.pop(i)
+        episode = combine_results([episode_of(outcomes[j]) for j in range(self.rungs[0])])
+        first = outcomes[0]
+        record = EvaluationRecord(
+            eval_id=i, tell_index=self.optimiser.n_told, generation=candidate.generation,
+            score=float(self._objective(episode)), success=episode.success, walked_time_s=episode.walked_time_s,
+            duration_s=episode.duration_s, mean_torque_norm_nm=episode.mean_torque_norm_nm,
+            distance_m=episode.distance_m, failure=episode.failure.value, failure_detail=episode.failure_detail,
+            worker=first.worker, wall_time_s=sum(o.eval_wall_time_s for o in outcomes.values()),
+            sim_wall_time_s=sum(o.sim_wall_time_s for o in outcomes.values()),
+            started_at=min(o.started_at for o in outcomes.values()),
+            finished_at=max(o.finished_at for o in outcomes.values()),
+            unit_vector=tuple(map(float, candidate.unit_vector)),
+            gains=tuple(map(float, self._space.to_gains(candidate.unit_vector).to_vector())),
+        )
+        self.store.add_evaluation(record, [self._episodes[i][j] for j in range(self.rungs[0])])
+        self._evaluations[i] = record
+        self.optimiser.tell(candidate, record.score)
+        self.done += 1
+        self.walked = self.walked or record.success
+
+    def record_lost(self, ticket: EpisodeTicket, outcome: EvaluationOutcome, attempt: int, final: bool) -> None:
+        self.store.add_lost_attempt(LostAttempt(ticket.id, attempt, outcome.worker, outcome.failure_detail,
+                                                outcome.finished_at, final))
+        if final:
+            self.failed = True
+            self._running.discard((ticket.id, ticket.trial))
+
+    def drop(self, ticket: EpisodeTicket) -> None:
+        """Put a running episode back first in line (walked again if the study goes on, or on resume)."""
+        if (ticket.id, ticket.trial) in self._running:
+            self._running.discard((ticket.id, ticket.trial))
+            self._queue.appendleft((ticket.id, ticket.trial))
+
+
+def _told(eval_id: int, generation: int, unit_vector: Any) -> Candidate:
+    """A stored vector already told to the optimiser: only its point is needed (for its later trials)."""
+    u = np.asarray(unit_vector, dtype=float)
+    u.setflags(write=False)
+    return Candidate(eval_id, u, generation)
+
+
+def episode_of_trial(trial: TrialRecord) -> EpisodeResult:
+    """A stored trial as the walk the objectives score (what the file keeps of it)."""
+    return EpisodeResult(
+        success=trial.success, walked_time_s=trial.walked_time_s, duration_s=trial.duration_s,
+        failure=Failure(trial.failure), distance_m=0.0, mean_torque_norm_nm=trial.mean_torque_norm_nm,
+        wall_time_s=0.0, com_tracking_rms_m=trial.com_tracking_rms_m,
+    )
+
+
+@dataclass(frozen=True)
+class FidelitySummary:
+    """What a multi-fidelity study spent: vectors per rung and episodes, against full fidelity."""
+
+    rungs: tuple[int, ...]
+    vectors_per_rung: tuple[int, ...]
+    episodes: int
+    full_fidelity_episodes: int  # what the same vectors cost at full fidelity (K each)
+
+    def line(self) -> str:
+        per = ", ".join(f"{n} on {k}" for n, k in zip(self.vectors_per_rung, self.rungs))
+        return (f"multi-fidelity: {self.episodes} episodes, {self.episodes / max(1, self.full_fidelity_episodes):.0%} "
+                f"of the {self.full_fidelity_episodes} of full fidelity; vectors per rung (trials): {per}")
+
+
+def fidelity_summary(path: str | Path) -> FidelitySummary | None:
+    """The study's rung counts and episodes (None for a full-fidelity study); opens it read-only."""
+    from walktune.execution.study import stored_settings
+
+    with StudyStore.open(path, readonly=True) as store:
+        settings = stored_settings(store)
+        if FidelitySpec.parse(settings.fidelity).is_full:
+            return None
+        rungs = FidelitySpec.parse(settings.fidelity).rungs(len(settings.trials()))
+        walked = {i: {t.trial for t in trials} for i, trials in store.trials().items()}
+        n_asked = len(store.asks())
+    counts = tuple(sum(all(j in s for j in range(k)) for s in walked.values()) for k in rungs)
+    return FidelitySummary(rungs, counts, sum(map(len, walked.values())), n_asked * rungs[-1])
+
+
+__all__ = ["EpisodeTicket", "FidelityStudy", "FidelitySummary", "fidelity_summary"]
