@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 
 from walktune import Gains, load_trajectory, simulate
+from walktune.control.step_adapter import StepAdapterSettings
+from walktune.control.walking_controller import ControllerSettings
 from walktune.errors import InvalidGainsError
 from walktune.gains import tuned_gains_names
 from walktune.simulation.perturbations import Perturbation
@@ -71,6 +73,16 @@ def test_pushes_of_40_n_on_the_chest_at_random_phases_and_directions(icub):
                                                                                              seed=seed)).success
                 for seed in range(10)]
     assert sum(outcomes) >= 8, outcomes
+
+
+@pytest.mark.parametrize("push_n, duration_s, at_least", [(100, 0.1, 8), (150, 0.1, 4)])
+def test_the_step_adapter_recovers_from_harder_pushes(icub, push_n, duration_s, at_least):
+    """Measured on 10 draws (README, Envelope): 100 N 7/10 without the step adapter, 9/10 with it;
+    150 N 1/10 and 5/10. Asserted with one walk of margin."""
+    settings = ControllerSettings(step_adapter=StepAdapterSettings())
+    outcomes = [simulate(icub, Gains.default(), "forward", settings=settings, perturbation=Perturbation.draw(
+        f"push={push_n}", icub, "forward", seed=seed, push_duration_s=duration_s)).success for seed in range(10)]
+    assert sum(outcomes) >= at_least, outcomes
 
 
 def test_five_millimetres_of_com_noise(icub):

@@ -151,6 +151,28 @@ def test_push_is_applied_only_in_its_window(icub):
     assert np.count_nonzero(data.xfrc_applied) == 0
 
 
+def test_a_shorter_push_keeps_its_draw_and_lasts_its_ticks(icub):
+    """150 N for 0.05 s: same direction and (window allowing) start as the 0.1 s draw, five ticks of force."""
+    short = Perturbation.draw("push=150", icub, "forward", seed=3, push_duration_s=0.05)
+    usual = Perturbation.draw("push=150", icub, "forward", seed=3)
+    assert usual.push_duration_s == 0.1 and short.push_duration_s == 0.05
+    assert np.array_equal(short.push_force_n, usual.push_force_n)
+    assert abs(short.push_start_s - usual.push_start_s) <= 0.05 + 1e-9  # the window ends 0.05 s later
+    short.apply_model(icub)
+    data = mujoco.MjData(icub.model)
+    ticks = 0
+    for tick in range(2000):
+        short.before_step(data, round(tick * 0.01, 9))
+        ticks += bool(data.xfrc_applied[icub.torso_body_id, :3].any())
+    assert ticks == 5
+
+
+@pytest.mark.parametrize("duration", [0.0, 0.015, 1.5, -0.1, float("nan"), True, "0.05"])
+def test_bad_push_durations_are_refused(icub, duration):
+    with pytest.raises(ConfigurationError, match="push duration"):
+        Perturbation.draw("push=100", icub, "forward", seed=0, push_duration_s=duration)
+
+
 def test_a_push_changes_the_trajectory_and_a_nominal_perturbation_changes_nothing(icub):
     gains = Gains.default()
     nominal = simulate(icub, gains, "standing", duration=2.5, log_signals=True)

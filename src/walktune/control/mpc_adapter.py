@@ -76,7 +76,7 @@ class MpcLayer:
                 if landed.any():  # keep the run contiguous (the schedule checks it)
                     first = int(np.argmax(landed))
                     landed[first:] = np.cumprod(landed[first:]).astype(bool)
-                    xy[landed] = step.target_xy_m  # nominal: the MPC returns the offset from it
+                    xy[landed] = plan.adapted_target_xy(step)  # the MPC returns the offset from it
                 adjustable[:, foot] = landed
             position[:, foot, :2] = xy
         self._next_steps = next_steps

@@ -165,6 +165,12 @@ class LipmEstimator:
             self._offset = [self._offset[0] + b * (ox - self._offset[0]), self._offset[1] + b * (oy - self._offset[1])]
         return cx + self._offset[0], cy + self._offset[1]
 
+    def resync_velocity(self, velocity_xy_mps) -> None:  # noqa: ANN001
+        """Take the sensed CoM velocity as the estimate (the step adapter, after a push: the filter's CoM-offset
+        stage takes ~0.3 s to let a push through, the floating-base velocity shows it at once)."""
+        if self._rows is not None:
+            self._rows[1] = [float(velocity_xy_mps[0]), float(velocity_xy_mps[1])]
+
     def update(self, measurement: Measurement, commanded_com_xy_m: np.ndarray | None = None,
                zmp_shift_xy_m: np.ndarray | None = None, anchor_xy_m: tuple[float, float] = (0.0, 0.0)) -> Measurement:
         """The measurement with the estimated CoM (x, y), CoM velocity (x, y) and ZMP in place of the raw ones.

@@ -8,14 +8,16 @@ first-knot forces; the desired ZMP is the ZMP of those forces.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from walktune.control.measurement import Measurement, anchor_shift, anchored
 from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
+from walktune.control.step_adapter import StepAdapter, StepAdapterSettings
 from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, feet_rotations
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
+from walktune.errors import ConfigurationError
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
 from walktune.robot.builder import GRAVITY_MPS2
@@ -37,6 +39,10 @@ class ControllerSettings:
     # The LIPM Kalman filter between the sensors and every feedback layer: None feeds the raw readings.
     estimator: EstimatorSettings | None = EstimatorSettings()
     anchor_to_kinematic_feet: bool = True
+    # Push recovery by stepping (``control.step_adapter``): None (the default) leaves every touch-down where the
+    # plan and the MPC put it. Off by default: the fast rungs' nominal DCM errors reach its threshold. Needs the
+    # estimator.
+    step_adapter: StepAdapterSettings | None = None
 
 
 @dataclass
@@ -77,6 +83,11 @@ class WalkingController:
         self.estimator = (LipmEstimator(plan.com_height_m, GRAVITY_MPS2, self.settings.control_period_s,
                                         self.settings.estimator, robot.leg_servo_lag_s)
                           if self.settings.estimator is not None else None)
+        self.step_adapter = None
+        if self.settings.step_adapter is not None:
+            if self.estimator is None:
+                raise ConfigurationError("the step adapter needs the state estimator (ControllerSettings.estimator)")
+            self.step_adapter = StepAdapter(self.settings.step_adapter, plan, robot.foot_half_extent_m)
         self._foot_sites = robot.foot_site_ids
         self._planned_zmp: np.ndarray | None = None
         self.references: ControllerReferences | None = None
@@ -92,11 +103,20 @@ class WalkingController:
             planned_zmp = self.plan.zmp(t)
             zmp_shift = planned_zmp - (self._planned_zmp if self._planned_zmp is not None else self.plan.zmp(t - dt))
             self._planned_zmp = planned_zmp
+            sensed_velocity = measurement.com_velocity_mps  # the floating-base estimate (IMU and kinematics)
             measurement = self.estimator.update(measurement, self.qp.com_m, zmp_shift, shift)
         elif feet is not None:
             measurement = anchored(measurement, feet)
+        adapted = False
+        if self.step_adapter is not None:
+            adapted = self.step_adapter.update(t, measurement.com_m, sensed_velocity)
+            if adapted and self.settings.step_adapter.resync_estimator:
+                # the push is real motion, not servo lag: every layer now reads the sensed velocity
+                self.estimator.resync_velocity(sensed_velocity)
+                measurement = replace(measurement, com_velocity_mps=np.array([*sensed_velocity[:2],
+                                                                              measurement.com_velocity_mps[2]]))
         if self.mpc is not None:
-            if self._tick % self._ticks_per_mpc == 0:
+            if self._tick % self._ticks_per_mpc == 0 or (adapted and self.settings.step_adapter.replan_mpc):
                 start = time.perf_counter()
                 self.mpc.solve(t, measurement)
                 self.timings_s["mpc"] += time.perf_counter() - start

@@ -5,11 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import bisect
+import dataclasses
 
 import numpy as np
 
 from walktune.planning.com_reference import lipm_com_reference
 from walktune.planning.footsteps import LEFT, Footstep, plan_footsteps
+from walktune.planning.reference_shift import ReferenceShift
 from walktune.planning.swing import swing_state
 from walktune.planning.trajectory import TrajectorySpec
 
@@ -29,7 +31,8 @@ class FootReference:
 
 
 class WalkingPlan:
-    """Built once per episode. Foothold offsets (from the MPC) may move footsteps not yet landed."""
+    """Built once per episode. Foothold offsets (from the MPC) may move footsteps not yet landed; a step
+    adapter (``shift_steps``) moves a touch-down and every later foothold, and re-plans the references."""
 
     def __init__(
         self,
@@ -40,6 +43,7 @@ class WalkingPlan:
     ) -> None:
         self.spec = spec
         self.com_height_m = float(com_height_m)
+        self.gravity_mps2 = float(gravity_mps2)
         width = float(np.linalg.norm(initial_feet_xy_m[0] - initial_feet_xy_m[1]))
         origin = 0.5 * (initial_feet_xy_m[0] + initial_feet_xy_m[1])
         self.feet_width_m = width
@@ -55,7 +59,10 @@ class WalkingPlan:
         self._nominal_xy_list = [tuple(xy) for xy in self._nominal_xy.tolist()]
         self._initial_xy = [tuple(xy) for xy in self.initial_feet_xy_m.tolist()]
         self._target_yaw = np.array([s.target_yaw_rad for s in self.footsteps])
-        self.offsets_m = np.zeros((len(self.footsteps), 2))
+        self.offsets_m = np.zeros((len(self.footsteps), 2))  # the MPC's, from the adapted footholds
+        self.adapted_m = np.zeros((len(self.footsteps), 2))  # the step adapter's, from the nominal ones
+        self.reference_shifts: list[ReferenceShift] = []
+        self._swing_warps: dict[int, tuple[float, float]] = {}  # step index -> (time, phase) of a re-timing
         self.horizon_end_s = spec.duration_s + PLAN_MARGIN_S
         self.times_s = np.arange(0.0, self.horizon_end_s + 1e-9, PLAN_DT_S)
         self.zmp_ref_m, self.com_ref_m, self.com_vel_ref_mps = self._references(gravity_mps2)
@@ -92,7 +99,57 @@ class WalkingPlan:
     def _target(self, step: Footstep) -> tuple[float, float]:
         """``target_xy`` as plain floats (it runs every control tick)."""
         (nx, ny), (ox, oy) = self._nominal_xy_list[step.index], self.offsets_m[step.index].tolist()
+        if self.reference_shifts:
+            ax, ay = self.adapted_m[step.index].tolist()
+            return nx + ax + ox, ny + ay + oy
         return nx + ox, ny + oy
+
+    def adapted_target_xy(self, step: Footstep) -> np.ndarray:
+        """Where ``step`` lands before the MPC's offset: the nominal foothold moved by the step adapter."""
+        return step.target_xy_m + self.adapted_m[step.index]
+
+    def shift_steps(self, step: Footstep, start_s: float, shift_xy_m: np.ndarray,
+                    com_shift_xy_m: np.ndarray | None = None) -> ReferenceShift:
+        """Move ``step``'s touch-down and every later foothold by ``shift_xy_m`` (the walk goes on from where
+        the robot was pushed to), and shift the CoM and ZMP references by the LIPM's answer from ``start_s``
+        on (``planning.reference_shift``)."""
+        self.adapted_m[step.index:] += np.asarray(shift_xy_m, dtype=float)
+        shift = ReferenceShift(float(start_s), float(step.land_s), tuple(float(v) for v in shift_xy_m),
+                               float(np.sqrt(self.gravity_mps2 / self.com_height_m)),
+                               (0.0, 0.0) if com_shift_xy_m is None else tuple(float(v) for v in com_shift_xy_m))
+        self.reference_shifts.append(shift)
+        return shift
+
+    def retime_landing(self, step: Footstep, t: float, land_s: float) -> Footstep:
+        """Land ``step`` (in the air at t) at ``land_s`` instead: the rest of its swing runs from its phase at t
+        to touch-down in the time left; later steps keep their times (the double support grows)."""
+        phase = self._swing_phase(step, t)
+        self._swing_warps[step.index] = (float(t), phase)
+        new = dataclasses.replace(step, land_s=float(land_s))
+        self.footsteps[step.index] = new
+        own = self._steps_of_foot[step.foot]
+        j = next(k for k, s in enumerate(own) if s.index == step.index)
+        own[j] = new
+        self._boundaries_of_foot[step.foot][2 * j + 1] = new.land_s
+        return new
+
+    def _swing_phase(self, swing: Footstep, t: float) -> float:
+        """Swing phase tau in [0, 1] at t (a re-timed swing runs its remaining phase over its new time left)."""
+        if self._swing_warps and swing.index in self._swing_warps:
+            t0, phase0 = self._swing_warps[swing.index]
+            if t >= t0:
+                return phase0 + (1.0 - phase0) * (t - t0) / (swing.land_s - t0)
+        return (t - swing.lift_s) / (swing.land_s - swing.lift_s)
+
+    def _shifted(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sum of the reference shifts at ``times_s``: CoM, velocity, ZMP offsets (n, 2) each."""
+        com, velocity, zmp = (np.zeros((np.size(times_s), 2)) for _ in range(3))
+        for shift in self.reference_shifts:
+            dc, dv, dp = shift.offsets(times_s)
+            com += dc
+            velocity += dv
+            zmp += dp
+        return com, velocity, zmp
 
     def target_xy(self, step: Footstep) -> np.ndarray:
         return np.array(self._target(step))
@@ -110,8 +167,12 @@ class WalkingPlan:
         (x, y), yaw, swing = self._stance_before(foot, t)
         if swing is None:
             return x, y, 0.0, float(yaw), 0.0, 0.0, 0.0, 0.0, True
-        tau = (t - swing.lift_s) / (swing.land_s - swing.lift_s)
-        state = swing_state(tau, swing.land_s - swing.lift_s, (x, y), self._target(swing), yaw,
+        tau, duration = (t - swing.lift_s) / (swing.land_s - swing.lift_s), swing.land_s - swing.lift_s
+        if self._swing_warps and swing.index in self._swing_warps:
+            t0, phase0 = self._swing_warps[swing.index]
+            if t >= t0:  # the phase rate of the re-timed swing, as the duration of a whole swing at that rate
+                tau, duration = self._swing_phase(swing, t), (swing.land_s - t0) / (1.0 - phase0)
+        state = swing_state(tau, duration, (x, y), self._target(swing), yaw,
                             swing.target_yaw_rad, self.spec.swing_height_m)
         return (*state, False)
 
@@ -148,7 +209,8 @@ class WalkingPlan:
                     np.full(seg.size, -1))
         ids = np.where(seg > 0, step_ids[np.maximum((seg - 1) // 2, 0)], -1)
         placed = ids >= 0  # (ids = -1 picks the last step below; those entries are masked out)
-        xy = np.where(placed[:, None], (self._nominal_xy + self.offsets_m)[ids], self.initial_feet_xy_m[foot])
+        moved = self.offsets_m + self.adapted_m if self.reference_shifts else self.offsets_m
+        xy = np.where(placed[:, None], (self._nominal_xy + moved)[ids], self.initial_feet_xy_m[foot])
         yaw = np.where(placed, self._target_yaw[ids], 0.0)
         return seg % 2 == 0, xy, yaw, ids
 
@@ -188,6 +250,9 @@ class WalkingPlan:
         i, a = self._index(t)
         xy = (1 - a) * self.com_ref_m[i] + a * self.com_ref_m[i + 1]
         vxy = (1 - a) * self.com_vel_ref_mps[i] + a * self.com_vel_ref_mps[i + 1]
+        if self.reference_shifts:
+            dc, dv, _ = self._shifted(np.array([t]))
+            xy, vxy = xy + dc[0], vxy + dv[0]
         return np.array([xy[0], xy[1], self.com_height_m]), np.array([vxy[0], vxy[1], 0.0])
 
     def com_at(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -197,6 +262,9 @@ class WalkingPlan:
         a = (x - i)[:, None]
         xy = (1 - a) * self.com_ref_m[i] + a * self.com_ref_m[i + 1]
         vxy = (1 - a) * self.com_vel_ref_mps[i] + a * self.com_vel_ref_mps[i + 1]
+        if self.reference_shifts:
+            dc, dv, _ = self._shifted(times_s)
+            xy, vxy = xy + dc, vxy + dv
         c = np.empty((x.size, 3))
         v = np.zeros((x.size, 3))
         c[:, :2], c[:, 2], v[:, :2] = xy, self.com_height_m, vxy
@@ -205,7 +273,10 @@ class WalkingPlan:
     def zmp(self, t: float) -> np.ndarray:
         i, a = self._index(t)
         (x0, y0), (x1, y1) = self.zmp_ref_m[i: i + 2].tolist()  # plain floats: this runs every control tick
-        return np.array([(1 - a) * x0 + a * x1, (1 - a) * y0 + a * y1])
+        zmp = np.array([(1 - a) * x0 + a * x1, (1 - a) * y0 + a * y1])
+        if self.reference_shifts:
+            zmp = zmp + self._shifted(np.array([t]))[2][0]
+        return zmp
 
     def arm_swing(self, t: float) -> tuple[float, float]:
         """Shoulder-pitch offsets (left, right), opposite to the legs, zero outside the walk."""

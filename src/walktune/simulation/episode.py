@@ -120,7 +120,7 @@ def simulate(
     walked = duration_s
     ticks_done = 0
     physics_s = 0.0
-    centroidal = log_signals or settings.mpc_measured_state
+    centroidal = log_signals or settings.mpc_measured_state or settings.step_adapter is not None
     tick_times = [round(tick * dt_ctrl, 9) for tick in range(n_ticks)]
     for tick in range(n_ticks):
         t = tick_times[tick]

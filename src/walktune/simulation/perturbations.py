@@ -34,8 +34,8 @@ noise     white Gaussian noise of std ``s`` (in metres, ``s <= 0.1``) added ever
           without the estimator, the velocity). Each
           field gets independent noise; the ZMP is not recomputed from the noisy forces.
 push      a horizontal force of exactly ``s`` N (``s <= 2000``) on the torso (the ``torso_frame``
-          body, at its centre of mass) for 0.1 s, in a direction ``U(0, 2 pi)`` and starting at a
-          time ``U`` over the walking phase (first lift-off to last touch-down, 10 ms ticks; for
+          body, at its centre of mass) for 0.1 s (``Perturbation.draw(..., push_duration_s=)`` for
+          others), in a direction ``U(0, 2 pi)`` and starting at a time ``U`` over the walking phase (first lift-off to last touch-down, 10 ms ticks; for
           a trajectory without steps, over the run less 0.5 s at each end).
 ========  =====================================================================================
 
@@ -161,6 +161,17 @@ class PerturbationSpec:
         return ",".join(f"{k}={getattr(self, k):g}" for k in self.kinds) or "none"
 
 
+def _push_duration(value: Any) -> float:
+    """A push lasts whole control ticks, from one tick to 1 s."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ConfigurationError(f"push duration must be a number of seconds, got {value!r}")
+    value = float(value)
+    ticks = value / CONTROL_PERIOD_S
+    if not math.isfinite(value) or not 1 - 1e-9 <= ticks <= 100 + 1e-9 or abs(ticks - round(ticks)) > 1e-6:
+        raise ConfigurationError(f"push duration must be whole 10 ms ticks from 0.01 to 1 s, got {value:g} s")
+    return round(ticks) * CONTROL_PERIOD_S
+
+
 # --------------------------------------------------------------------------------------------
 # One drawn perturbation: the simulate() hooks
 # --------------------------------------------------------------------------------------------
@@ -228,10 +239,13 @@ class Perturbation:
     # --- drawing ---------------------------------------------------------------------------
     @classmethod
     def draw(cls, spec: PerturbationSpec | str, robot: Robot, trajectory: Any, duration_s: float | None = None,
-             seed: int = 0) -> Perturbation:
+             seed: int = 0, push_duration_s: float = PUSH_DURATION_S) -> Perturbation:
         """Draw every kind of ``spec`` from its own stream of ``seed`` (see the module docstring).
 
         ``trajectory`` is a ``TrajectorySpec`` (or name); it and ``duration_s`` set the push window.
+        ``push_duration_s`` (whole control ticks, at most 1 s) is how long the push lasts: the spec and
+        ``validate`` keep 0.1 s; a shorter, harder push of the same impulse is a different test
+        (150 N for 0.05 s, Romualdi et al. 2019).
         """
         from walktune.planning.trajectory import TrajectorySpec, load_trajectory
 
@@ -240,6 +254,7 @@ class Perturbation:
         duration = traj.duration_s if duration_s is None else float(duration_s)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ConfigurationError(f"perturbation seed must be an integer >= 0, got {seed!r}")
+        push_duration_s = _push_duration(push_duration_s)
         streams = {k: np.random.default_rng(np.random.SeedSequence([int(seed), i])) for i, k in enumerate(KINDS)}
         # Every stream is consumed identically whatever the sizes, so a kind's draw never depends
         # on which other kinds are on.
@@ -258,9 +273,9 @@ class Perturbation:
         push_start = 0.0
         if spec.push > 0:
             push_force = spec.push * np.array([math.cos(push_angle), math.sin(push_angle), 0.0])
-            first, last = traj.initial_double_support_s, min(traj.walking_end_s, duration) - PUSH_DURATION_S
+            first, last = traj.initial_double_support_s, min(traj.walking_end_s, duration) - push_duration_s
             if traj.steps == 0 or last <= first:
-                first, last = min(0.5, duration / 4), max(duration - 0.5 - PUSH_DURATION_S, min(0.5, duration / 4))
+                first, last = min(0.5, duration / 4), max(duration - 0.5 - push_duration_s, min(0.5, duration / 4))
             push_start = round((first + u_push_time * (last - first)) / CONTROL_PERIOD_S) * CONTROL_PERIOD_S
         return cls(
             spec=spec,
@@ -272,6 +287,7 @@ class Perturbation:
             noise_seed=noise_seed,
             push_force_n=push_force,
             push_start_s=round(push_start, 9),
+            push_duration_s=push_duration_s,
             push_body=robot.profile.torso_frame,
         )
 

@@ -1,0 +1,173 @@
+"""DCM step adapter: push recovery by moving the swing foot's touch-down where the measured state needs it.
+
+The divergent component of motion (DCM, capture point) xi = c + c'/omega of the LIPM obeys
+xi' = omega (xi - p): an error e between the measured and the planned DCM grows as e^{omega t} unless the
+ZMP p leaves its plan by as much. The stance foot can hold a part ``a`` of it (the ZMP moves inside the sole);
+the rest, grown until the touch-down tau seconds away, is what the next foothold must absorb
+(Englsberger et al. 2015; Khadiv et al. 2016, without the timing):
+
+    Delta = sign(e) max(|e| - a, 0) e^{omega tau}        per axis of the stance foot's frame,
+
+clipped to what the legs reach. When the clipped move is less than Delta, the foot lands sooner: at the
+time-to-touch-down in which the excess grows only to the reach, tau' = ln(reach / excess) / omega (step
+timing adaptation, Khadiv et al. 2016). The plan then moves that touch-down and every later foothold by
+Delta and shifts its CoM and ZMP references by the LIPM's answer (``planning.reference_shift``), so the
+ZMP-CoM law, the MPC (which moves footholds further, W_p) and the swing foot all follow the new step.
+
+The DCM is measured from the estimated CoM and the sensed CoM velocity (``Measurement.com_velocity_mps``,
+the floating-base velocity an IMU and the joint encoders give): the estimator's CoM velocity goes through
+its slow CoM-offset stage, which hides a push for ~0.3 s, and leg odometry alone cannot see a stance foot
+rolling on its edge, which is how a sideways push topples iCub. Below ``dcm_error_threshold_m`` the adapter
+does nothing: undisturbed walks stay bit-identical where no walk comes that close (the paper's walk peaks at
+16 mm; the fast rungs reach 3-7 cm, so on them the adapter stays off: ``ControllerSettings.step_adapter``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from walktune.errors import ConfigurationError
+from walktune.planning.footsteps import Footstep
+from walktune.planning.plan import WalkingPlan
+
+
+@dataclass(frozen=True)
+class StepAdapterSettings:
+    # The adapter acts when the measured DCM is this far from the planned one (above every nominal walk's).
+    dcm_error_threshold_m: float = 0.03
+    # The share of the sole's half length / half width the ZMP may use to hold a DCM error without a step.
+    ankle_fraction: float = 0.5
+    # How far a touch-down may move from its nominal foothold, in the stance foot's frame.
+    max_forward_shift_m: float = 0.12
+    max_backward_shift_m: float = 0.10
+    max_outward_shift_m: float = 0.06  # measured: 0.12 m steps fell on the next swing more often (see README)
+    # The swing foot keeps at least this lateral distance from the stance foot (no crossing, no collision).
+    min_feet_width_m: float = 0.10
+    # The touch-down stops moving once this share of the swing's (current) time has passed.
+    freeze_fraction: float = 0.7
+    # When the move the DCM needs is out of reach, land sooner (Khadiv et al.): at most this close to now.
+    adapt_timing: bool = True
+    min_time_to_touchdown_s: float = 0.2
+    # Moves smaller than this are not made (no re-plan for a millimetre).
+    min_shift_m: float = 0.002
+    # On a move, the estimator takes the fast estimate (the push is motion, not servo lag) ...
+    resync_estimator: bool = True
+    # ... and the MPC re-plans at once instead of at its next 100 ms tick.
+    replan_mpc: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("dcm_error_threshold_m", "max_forward_shift_m", "max_backward_shift_m", "max_outward_shift_m",
+                     "min_feet_width_m", "min_shift_m", "min_time_to_touchdown_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ConfigurationError(f"step adapter {name} must be a finite length >= 0 m, got {value!r}")
+        for name in ("ankle_fraction", "freeze_fraction"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0 <= value <= 1):
+                raise ConfigurationError(f"step adapter {name} must be in [0, 1], got {value!r}")
+
+
+def foothold_shift(dcm_error_xy_m: np.ndarray, ankle_capacity_xy_m: np.ndarray, omega_per_s: float,
+                   time_to_touchdown_s: float) -> np.ndarray:
+    """Delta (2,): the part of the DCM error the stance foot cannot hold, grown to the touch-down.
+    Both vectors in the stance foot's frame."""
+    error = np.asarray(dcm_error_xy_m, dtype=float)
+    excess = np.maximum(np.abs(error) - np.asarray(ankle_capacity_xy_m, dtype=float), 0.0)
+    return np.sign(error) * excess * math.exp(omega_per_s * max(time_to_touchdown_s, 0.0))
+
+
+def _rotation(yaw_rad: float) -> np.ndarray:
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([[c, -s], [s, c]])
+
+
+class StepAdapter:
+    """Decides, every control tick, whether and how far the swinging foot's touch-down moves."""
+
+    def __init__(self, settings: StepAdapterSettings, plan: WalkingPlan, sole_half_extent_m: tuple[float, float]) -> None:
+        self.settings = settings
+        self.plan = plan
+        self.omega_per_s = math.sqrt(plan.gravity_mps2 / plan.com_height_m)
+        self.ankle_capacity_xy_m = settings.ankle_fraction * np.asarray(sole_half_extent_m, dtype=float)
+        self.largest_dcm_error_m = 0.0  # over the episode, for choosing the threshold
+        self.adaptations = 0
+        self._own_shift_m: dict[int, np.ndarray] = {}  # per step: what this swing's adaptations moved it (world)
+
+    def dcm_error(self, t: float, com_xy_m: np.ndarray, com_velocity_xy_mps: np.ndarray) -> np.ndarray:
+        """Measured minus planned DCM (2,), world."""
+        com_ref, velocity_ref = self.plan.com(t)
+        w = self.omega_per_s
+        return (np.asarray(com_xy_m[:2]) + np.asarray(com_velocity_xy_mps[:2]) / w) - (com_ref[:2] + velocity_ref[:2] / w)
+
+    def _swinging(self, t: float) -> tuple[Footstep, int] | None:
+        """The step in the air at t (before ``freeze_fraction``) and its stance foot."""
+        for foot in (0, 1):
+            step = self.plan.next_step(foot, t)
+            if step is not None and step.lift_s <= t < step.land_s:
+                if (t - step.lift_s) / (step.land_s - step.lift_s) < self.settings.freeze_fraction:
+                    return step, 1 - foot
+        return None
+
+    def update(self, t: float, com_xy_m: np.ndarray, com_velocity_xy_mps: np.ndarray) -> bool:
+        """Adapt the plan to the fast estimate; True when it moved a step (the references changed)."""
+        error = self.dcm_error(t, com_xy_m, com_velocity_xy_mps)
+        size = float(math.hypot(error[0], error[1]))
+        self.largest_dcm_error_m = max(self.largest_dcm_error_m, size)
+        if size < self.settings.dcm_error_threshold_m:
+            return False
+        swinging = self._swinging(t)
+        if swinging is None:
+            return False
+        step, stance = swinging
+        stance_xy, stance_yaw = self.plan.contact_xy_yaw(stance, t)
+        to_foot = _rotation(stance_yaw)  # foot frame -> world
+        error_foot = to_foot.T @ error
+        wanted = foothold_shift(error_foot, self.ankle_capacity_xy_m, self.omega_per_s, step.land_s - t)
+        # clip this swing's total move of the touch-down (foot frame); earlier steps' moves it inherits stay
+        own = self._own_shift_m.get(step.index, np.zeros(2))
+        landing = self.plan.adapted_target_xy(step) - own  # where it would land without this swing's moves
+        nominal = to_foot.T @ (landing - np.asarray(stance_xy))
+        before = to_foot.T @ own
+        total = self._reachable(nominal, before + wanted)
+        if self.settings.adapt_timing:
+            sooner = self._time_to_touchdown(error_foot, total - before, step.land_s - t)
+            if sooner is not None:
+                step = self.plan.retime_landing(step, t, t + sooner)
+                wanted = foothold_shift(error_foot, self.ankle_capacity_xy_m, self.omega_per_s, sooner)
+                total = self._reachable(nominal, before + wanted)
+        change = to_foot @ (total - before)
+        if float(np.hypot(*change)) < self.settings.min_shift_m:
+            return False
+        self._own_shift_m[step.index] = own + change
+        self.plan.shift_steps(step, t, change)
+        self.adaptations += 1
+        return True
+
+    def _time_to_touchdown(self, error_foot: np.ndarray, room_foot: np.ndarray, time_left_s: float) -> float | None:
+        """A shorter time to touch-down when the reachable move ``room_foot`` is less than the DCM needs by then:
+        the time in which the excess over the ankle grows to the room, per axis (the shortest), or None."""
+        excess = np.maximum(np.abs(error_foot) - self.ankle_capacity_xy_m, 0.0)
+        room = np.abs(room_foot)
+        times = [math.log(room[i] / excess[i]) / self.omega_per_s if room[i] > excess[i] else 0.0
+                 for i in (0, 1) if excess[i] > 0 and room[i] > 0 and np.sign(room_foot[i]) == np.sign(error_foot[i])]
+        if not times:
+            return None
+        sooner = max(min(times), self.settings.min_time_to_touchdown_s)
+        return sooner if sooner < time_left_s - 0.01 else None
+
+    def _reachable(self, nominal: np.ndarray, shift_foot_m: np.ndarray) -> np.ndarray:
+        """The move (stance foot frame) clipped to the step limits and to the minimum distance from the stance
+        foot; ``nominal`` is the landing without it, relative to the stance foot."""
+        s = self.settings
+        x = min(max(shift_foot_m[0], -s.max_backward_shift_m), s.max_forward_shift_m)
+        side = 1.0 if nominal[1] >= 0 else -1.0  # which side of the stance foot the swing foot lands on
+        outward = side * shift_foot_m[1]
+        inward_room = max(abs(nominal[1]) - s.min_feet_width_m, 0.0)
+        y = side * min(max(outward, -inward_room), s.max_outward_shift_m)
+        return np.array([x, y])
+
+
+__all__ = ["StepAdapter", "StepAdapterSettings", "foothold_shift"]
