@@ -11,7 +11,8 @@ CPU-seconds (``getrusage`` of the worker processes, start-up included), and the 
 episodes it took until its best score over all trials reached the full-fidelity best, exactly and
 within its noise (the one-sigma lower bound of that best's score bootstrapped over its trials,
 walked again one by one, which also checks that they reproduce the stored score). Writes
-``<out>/fidelity.md`` and ``<out>/costs.json`` and keeps the study files in ``<out>/``.
+``<out>/fidelity.md`` and ``<out>/costs.json`` (a rerun skips the studies it holds) and keeps the study
+files in ``<out>/``.
 """
 
 from __future__ import annotations
@@ -114,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("docs/results/fidelity"))
     parser.add_argument("--table-only", action="store_true",
-                        help="rebuild the table from the studies and costs (<out>/costs.json) of an earlier run")
+                        help="only rebuild the table from the studies and <out>/costs.json of an earlier run")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     task = load_task(args.task)
@@ -123,13 +124,13 @@ def main(argv: list[str] | None = None) -> int:
     fidelities = {f"asha:eta={int(e)},min={args.min_trials}": args.out / f"asha-eta{int(e)}.sqlite"
                   for e in args.eta.split(",")}
     costs_path = args.out / "costs.json"
-    if args.table_only:
-        costs = json.loads(costs_path.read_text())
-    else:
-        costs = {"started": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-                 "full": run("full", args.out / "full.sqlite", base, args.workers)}
-        for fidelity, path in fidelities.items():
-            costs[fidelity] = run(fidelity, path, dataclasses.replace(base, fidelity=fidelity).resolved(), args.workers)
+    # an interrupted benchmark continues: the studies costs.json already has are not run again
+    costs = json.loads(costs_path.read_text()) if costs_path.exists() else {}
+    costs.setdefault("started", time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()))
+    for label, path, settings in [("full", args.out / "full.sqlite", base),
+                                  *((f, p, dataclasses.replace(base, fidelity=f).resolved()) for f, p in fidelities.items())]:
+        if label not in costs and not args.table_only:
+            costs[label] = run(label, path, settings, args.workers)
             costs_path.write_text(json.dumps(costs, indent=1))
     text = table(args, task, base, fidelities, costs)
     (args.out / "fidelity.md").write_text(text)
@@ -166,21 +167,26 @@ def table(args: argparse.Namespace, task: Task, base: StudySettings, fidelities:
         f"score {rebuilt:.6g}). Within its noise: at least {noisy:.6g}, the one-sigma lower bound of its score "
         f"bootstrapped over its {n} trials.",
         "",
-        "| fidelity | gain vectors | episodes | worker CPU-s | CPU-s saving | best score at all trials | "
-        "to the full-fidelity best: wall s / episodes | to within its noise: wall s / episodes |",
+        "| fidelity | gain vectors | episodes | simulated s (saving) | worker CPU-s (saving) | best score at all "
+        "trials | to the full-fidelity best: wall s / episodes | to within its noise: wall s / episodes |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    simulated = {}
     for label in labels:
         result = costs[label]
         path = args.out / "full.sqlite" if label == "full" else fidelities[label]
         with StudyStore.open(path, readonly=True) as store:
             vectors = len(store.asks())
-        lines.append(f"| {label} | {vectors} | {result['curve'][-1][1]} | {result['cpu_s']:.0f} | "
-                     f"{costs['full']['cpu_s'] / result['cpu_s']:.2f}x | {result['best']:.6g} (vector "
+            simulated[label] = sum(t.walked_time_s for trials in store.trials().values() for t in trials)
+        lines.append(f"| {label} | {vectors} | {result['curve'][-1][1]} | {simulated[label]:.0f} "
+                     f"({simulated['full'] / simulated[label]:.2f}x) | {result['cpu_s']:.0f} "
+                     f"({costs['full']['cpu_s'] / result['cpu_s']:.2f}x) | {result['best']:.6g} (vector "
                      f"{result['best_eval']}) | {reach(label, exact)} | {reach(label, within)} |")
-    lines += ["", "Worker CPU-s: `getrusage` of the worker processes, start-up included. The 'to reach' columns: "
-              "wall-clock seconds of the study and episodes walked when its best score over all trials first reached "
-              "the target.", ""]
+    per_s = ", ".join(f"{label} {costs[label]['cpu_s'] / simulated[label]:.3f}" for label in labels)
+    lines += ["", "Simulated s: the walked time of every episode (the work, free of the host's load). Worker CPU-s: "
+              "`getrusage` of the worker processes, start-up (about 3 CPU-s) included; CPU-s per simulated second: "
+              f"{per_s} (the host's load changes it). The 'to reach' columns: wall-clock seconds of the study and "
+              "episodes walked when its best score over all trials first reached the target.", ""]
     return "\n".join(lines)
 
 
