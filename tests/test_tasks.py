@@ -147,3 +147,16 @@ def test_a_robust_evaluation_keeps_each_trial_and_its_mean_is_robust_episode() -
     assert g2(episode) == g2(reference) and episode.walked_time_s == reference.walked_time_s
     complete = sum(t.success for t in episode.trials)
     assert complete <= success(episode) < complete + 1
+
+
+def test_evaluate_trials_walks_a_range_of_the_task_and_numbers_its_trials() -> None:
+    """Multi-fidelity's entry point: trials [1, 3) of a 3-trial task are trials 1 and 2 of the full one."""
+    from walktune.execution.evaluation import evaluate_trials
+    from walktune.execution.study import trial_records
+
+    spec = EvaluationSpec(duration_s=2.5, robust_k=3, robust_perturb="push=300", robust_seed=4)
+    full = EvaluationContext(spec).episode(Gains.default())
+    part = evaluate_trials(spec, 7, Gains.default().to_vector(), 1, 3)
+    assert part.first_trial == 1 and len(part.trials) == 2
+    assert [t.walked_time_s for t in part.trials] == [t.walked_time_s for t in full.trials[1:]]
+    assert [(r.eval_id, r.trial) for r in trial_records(7, part)] == [(7, 1), (7, 2)]

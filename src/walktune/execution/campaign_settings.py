@@ -12,7 +12,7 @@ import numpy as np
 
 from walktune.errors import ConfigurationError
 from walktune.execution.presets import CAMPAIGN_PRESET, PRESETS, preset
-from walktune.execution.settings import StudySettings
+from walktune.execution.settings import StudySettings, task_mismatch
 from walktune.objectives import get_objective
 from walktune.optimisers import optimiser_class
 
@@ -165,6 +165,8 @@ class CampaignSettings:
 
     def mismatches(self, requested: dict[str, Any]) -> list[str]:
         """Requested settings that differ from this (stored) campaign's, as readable phrases."""
+        if "task" in requested and requested["task"] != self.study.task:
+            return [task_mismatch(requested["task"], self.study.task, "campaign")]
         out = []
         for name, value in requested.items():
             stored = getattr(self.study if name in _SHARED else self, name)

@@ -9,6 +9,7 @@ context (robot model, trajectory) is built lazily in the worker and cached for i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import socket
@@ -129,6 +130,7 @@ class EvaluationOutcome:
     signals: dict[str, Any] | None = None  # the walk's logged signals (``EvaluationSpec.log_signals``)
     com_tracking_rms_m: float = 0.0
     trials: tuple[EpisodeResult, ...] = ()  # one walk per trial of a task of several (none: a single walk)
+    first_trial: int = 0  # the task's index of trials[0] (``evaluate_trials`` of a later range)
 
     @classmethod
     def from_episode(
@@ -171,7 +173,7 @@ class EvaluationOutcome:
 
 
 def _replace(outcome: EvaluationOutcome, **changes: Any) -> EvaluationOutcome:
-    return EvaluationOutcome(**{**asdict(outcome), **changes})
+    return dataclasses.replace(outcome, **changes)  # not asdict: that would turn ``trials`` into dicts
 
 
 def episode_of(outcome: EvaluationOutcome) -> EpisodeResult:
@@ -289,7 +291,8 @@ def evaluate_trials(spec: EvaluationSpec, eval_id: int, gains_vector: Any, start
     context = worker_context(spec)
     started = time.time()
     episode = combine_results(context.walk_trials(Gains.from_vector(gains_vector), start, stop))
-    return EvaluationOutcome.from_episode(eval_id, episode, context.worker, started, time.time())
+    outcome = EvaluationOutcome.from_episode(eval_id, episode, context.worker, started, time.time())
+    return _replace(outcome, first_trial=int(start))
 
 
 __all__ = [

@@ -107,7 +107,10 @@ class StudySettings(EvaluationSpec):
         return cls(**values)
 
     def mismatches(self, requested: dict[str, Any]) -> list[str]:
-        """The requested settings that differ from this (stored) study's, as readable phrases."""
+        """The requested settings that differ from this (stored) study's, as readable phrases (another
+        task: that alone, not the walk settings it implies)."""
+        if "task" in requested and requested["task"] != self.task:
+            return [task_mismatch(requested["task"], self.task, "study")]
         out = []
         for name, value in requested.items():
             stored = getattr(self, name)
@@ -121,9 +124,7 @@ class StudySettings(EvaluationSpec):
                 same = FidelitySpec.parse(value) == FidelitySpec.parse(stored)
             else:
                 same = value == stored
-            if not same and name == "task":
-                out.append(f"task {_task_name(value)} (the study has {_task_name(stored)})")
-            elif not same:
+            if not same:
                 out.append(f"{name} {value!r} (the study has {stored!r})")
         return out
 
@@ -162,8 +163,14 @@ def apply_task(task: Task | None, explicit: dict[str, Any], objective_key: str |
     return merged
 
 
-def _task_name(task: dict[str, Any] | None) -> str:
-    return "none" if task is None else repr(task.get("name")) if isinstance(task, dict) else repr(task)
+def task_mismatch(requested: Any, stored: Any, what: str) -> str:
+    """'task 'fast' (the study has 'robust')': a resume with another task, in one phrase."""
+    def name(task: Any) -> str:
+        return "none" if task is None else repr(task.get("name")) if isinstance(task, dict) else repr(task)
+
+    if name(requested) == name(stored):  # same name, other content: an edited task file
+        return f"task {name(requested)} with other contents ({requested} against the {what}'s {stored})"
+    return f"task {name(requested)} (the {what} has {name(stored)})"
 
 
 _TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "robust_perturb",
@@ -212,4 +219,4 @@ def _is_plain(value: Any) -> bool:
 
 
 __all__ = ["DEFAULT_ALGORITHM", "DEFAULT_BUDGET", "DEFAULT_OBJECTIVE", "TASK_OPTIONS", "StudySettings", "apply_task",
-           "task_settings", "walktune_version"]
+           "task_mismatch", "task_settings", "walktune_version"]

@@ -217,11 +217,11 @@ class Study:
 
 
 def trial_records(eval_id: int, outcome: EvaluationOutcome) -> list[TrialRecord]:
-    """The rows of an outcome's trials (one row for a single walk)."""
+    """The rows of an outcome's trials (one row for a single walk), numbered as the task's trials."""
     return [
         TrialRecord(eval_id, i, t.success, t.walked_time_s, t.duration_s, t.mean_torque_norm_nm,
                     t.com_tracking_rms_m, t.failure.value)
-        for i, t in enumerate(episode_of(outcome).trial_results)
+        for i, t in enumerate(episode_of(outcome).trial_results, start=outcome.first_trial)
     ]
 
 
