@@ -18,8 +18,9 @@ first, then how far the others got, then torque and CoM tracking on the trials t
 with S the trials walked to the end (0..n), f the mean walked fraction over all n trials (walked
 time / duration, in [0, 1]), c_tau = mean over the S complete trials of max(0, 1 - tau / 100 N m)
 (tau: the trial's mean joint-torque norm; iCub walks at 23-45 N m) and c_com = the same mean of
-max(0, 1 - e / 5 cm) (e: the trial's RMS horizontal distance between the true CoM and its
-reference); both are 0 when no trial completes. The fractional part is below 0.99, so one more
+max(0, 1 - e / 5 cm) (e: the trial's RMS horizontal CoM tracking error relative to the feet,
+``EpisodeResult.com_tracking_rms_m``: 3 mm on the paper's walk, 23 mm at 0.3-0.4 m/s); both are 0
+when no trial completes. The fractional part is below 0.99, so one more
 complete trial always beats any gain in walked time, torque or tracking; on a nominal task (one
 trial) a complete walk scores 1.5 + 0.3 c_tau + 0.19 c_com and a fall 0.5 t / t*.
 """

@@ -113,7 +113,8 @@ def simulate(
         act = slice(None)  # every actuator: a plain copy instead of a scatter
     com_start = data.subtree_com[0][:2].copy()
     torque_norm_sum = 0.0
-    com_error_sq_sum = 0.0  # horizontal CoM tracking error (true CoM vs reference), squared, summed
+    com_error_sq_sum = 0.0  # horizontal CoM tracking error relative to the feet (below), squared, summed
+    foot_sites = robot.foot_site_ids
     # geoms other than the floor and the foot boxes
     body_geoms = frozenset(range(model.ngeom)) - {robot.floor_geom_id, *robot.foot_geom_ids}
     failure, detail = Failure.NONE, ""
@@ -145,8 +146,13 @@ def simulate(
         physics_s += time.perf_counter() - physics_start
         force = data.actuator_force
         torque_norm_sum += math.sqrt(force @ force)
+        # CoM relative to the feet, true against planned (the QP's kinematic feet follow the plan): a
+        # heading drift of the whole walk does not count, a CoM that leaves its feet does
         com, com_ref = data.subtree_com[0], controller.references.com_m
-        com_error_sq_sum += (com[0] - com_ref[0]) ** 2 + (com[1] - com_ref[1]) ** 2
+        feet, planned = data.site_xpos[foot_sites], controller.qp.data.site_xpos[foot_sites]
+        error_x = com[0] - com_ref[0] - 0.5 * (feet[0, 0] + feet[1, 0] - planned[0, 0] - planned[1, 0])
+        error_y = com[1] - com_ref[1] - 0.5 * (feet[0, 1] + feet[1, 1] - planned[0, 1] - planned[1, 1])
+        com_error_sq_sum += error_x * error_x + error_y * error_y
         ticks_done += 1
         if log is not None:
             log.record(tick, t, data, robot, measurement, controller,

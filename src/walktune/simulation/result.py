@@ -33,8 +33,9 @@ class EpisodeResult:
     mean_torque_norm_nm: float
     wall_time_s: float
     failure_detail: str = ""
-    # RMS of the horizontal distance between the true CoM and the controller's CoM reference over the
-    # walked ticks, in [m] (0 for a state that diverged to NaN: such a walk is a failure anyway)
+    # RMS over the walked ticks of the horizontal CoM tracking error relative to the feet, in [m]: (true
+    # CoM - mean of the true feet) - (reference CoM - mean of the planned feet), so that a heading drift
+    # over a long walk does not count (0 for a state that diverged to NaN: such a walk is a failure)
     com_tracking_rms_m: float = 0.0
     # the walks this result summarises, one per trial of a task (``perturbations.combine_results``);
     # empty for a single walk, which is its own only trial
