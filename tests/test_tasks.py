@@ -160,3 +160,16 @@ def test_evaluate_trials_walks_a_range_of_the_task_and_numbers_its_trials() -> N
     assert part.first_trial == 1 and len(part.trials) == 2
     assert [t.walked_time_s for t in part.trials] == [t.walked_time_s for t in full.trials[1:]]
     assert [(r.eval_id, r.trial) for r in trial_records(7, part)] == [(7, 1), (7, 2)]
+
+
+def test_the_com_tracking_error_is_small_on_a_good_walk_and_grows_under_a_push() -> None:
+    """The cheap per-episode tracking RMS the success objective reads (CoM relative to the feet)."""
+    import walktune as wt
+    from walktune.simulation.perturbations import Perturbation
+
+    robot = wt.load_robot("icub")
+    calm = wt.simulate(robot, Gains.default(), "forward", 3.0)
+    push = Perturbation.draw("push=150", robot, "forward", 3.0, seed=1)
+    pushed = wt.simulate(robot, Gains.default(), "forward", 3.0, perturbation=push)
+    assert 0 < calm.com_tracking_rms_m < 0.01
+    assert pushed.com_tracking_rms_m > 1.5 * calm.com_tracking_rms_m
