@@ -55,7 +55,9 @@ def timed_episode(robot, gains, trajectory: str, duration_s: float):  # noqa: AN
 
 
 def layer_costs(robot, gains, trajectory: str, duration_s: float, repeats: int = 3) -> None:  # noqa: ANN001
-    """Print the per-tick cost of each layer: timers wrapped around the functions that make it up."""
+    """Print the per-tick cost of each layer: timers wrapped around the functions that make it up; beside each,
+    its multiple of the physics alone (timed before each episode), so that runs on a host whose speed drifts
+    can be compared."""
     import collections
     import functools
 
@@ -101,9 +103,10 @@ def layer_costs(robot, gains, trajectory: str, duration_s: float, repeats: int =
                                                           "mj_integratePos", "mj_kinematics", "mj_comPos")),
     ]:
         timed(owner, name, label)
-    walls, physics = [], []
+    walls, physics, alone = [], [], []
     try:
         for _ in range(repeats):
+            alone.append(physics_alone(robot, duration_s)[0])
             result = w.simulate(robot, gains, trajectory, duration_s)
             walls.append(result.wall_time_s)
             physics.append(result.timings_s["physics"])
@@ -130,11 +133,12 @@ def layer_costs(robot, gains, trajectory: str, duration_s: float, repeats: int =
             ("ZMP-CoM law", per_tick["ZMP-CoM"]), ("fall check", per_tick["fall check"]),
             ("controller glue", controller_rest), ("episode setup (plan, controller), spread", per_tick["setup"]),
             ("episode loop rest", loop_rest)]
+    unit = 1e6 * statistics.median(alone) / (ticks / repeats)  # the physics alone, per tick
     print(f"per-layer cost, {trajectory}, {repeats} instrumented episodes ({wall * ticks / repeats / 1e6:.3f} s "
-          f"each): us per 10 ms tick")
+          f"each): us per 10 ms tick, share, and x the physics alone ({unit:.1f} us per tick)")
     for label, value in rows:
-        print(f"  {label:<50s} {value:7.1f} us  ({100 * value / wall:4.1f} %)")
-    print(f"  {'total':<50s} {wall:7.1f} us")
+        print(f"  {label:<50s} {value:7.1f} us  ({100 * value / wall:4.1f} %)  {value / unit:5.2f}x")
+    print(f"  {'total':<50s} {wall:7.1f} us            {wall / unit:5.2f}x")
 
 
 def peak_memory_mb(robot: str, robot_model: str | None, duration: float) -> float:
