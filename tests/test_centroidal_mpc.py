@@ -235,3 +235,22 @@ def test_osqp_speed_ups_keep_the_solutions(icub):
                                    atol=0.05)  # in units of the nominal corner force (about 2 N)
         in_air = data.u[b0:b0 + 8].reshape(2, 4) == 0  # knot 0's corners with a zero normal-force bound
         np.testing.assert_allclose(a.x[:24].reshape(2, 4, 3)[in_air], 0.0, atol=1e-3)
+
+
+def test_mpcs_sharing_a_cached_constraint_layout_do_not_disturb_each_other():
+    """Every MPC of a mass and settings takes its constraint pattern from one per-process cache: two of them
+    solving in turn (different weights, different problems) give what each gives alone."""
+    state, c_ref, v_ref = at_rest([0.0, 0.0, HEIGHT_M])
+    moving = c_ref + np.linspace(0.0, 0.05, N + 1)[:, None] * [1.0, 0.0, 0.0]
+    double = ContactSchedule.fixed(N, LEFT_M, RIGHT_M)
+    landing = swing_then_land_schedule(4)
+    alone = [make_mpc().solve(state, c_ref, v_ref, double).forces_n,
+             make_mpc(w_force=5.0).solve(state, moving, v_ref, landing).forces_n]
+    first, second = make_mpc(), make_mpc(w_force=5.0)
+    in_turn = [first.solve(state, c_ref, v_ref, double).forces_n,
+               second.solve(state, moving, v_ref, landing).forces_n]
+    assert not np.allclose(alone[0], alone[1])  # the two problems differ
+    for lone, shared in zip(alone, in_turn):
+        np.testing.assert_array_equal(lone, shared)
+    # a third, built after both solved, starts from the same pattern values as the first did
+    np.testing.assert_array_equal(make_mpc().solve(state, c_ref, v_ref, double).forces_n, alone[0])

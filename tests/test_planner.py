@@ -105,3 +105,19 @@ def test_stacked_feet_equal_two_single_lookups():
             assert np.array_equal(positions[foot], ref.position_m) and yaws[foot] == ref.yaw_rad
             assert np.array_equal(velocities[foot], ref.velocity_mps)
             assert np.array_equal(angular[foot], [0.0, 0.0, ref.yaw_rate_radps])
+
+
+def test_plans_of_one_walk_share_their_cached_references_but_not_their_arrays():
+    """The ZMP and CoM references are computed once per trajectory and stance; each plan gets its own copy."""
+    spec = load_trajectory("forward")
+    feet = np.array([[0.0, 0.07], [0.0, -0.07]])
+    first, second = WalkingPlan(spec, feet, 0.53, 9.81), WalkingPlan(spec, feet, 0.53, 9.81)
+    np.testing.assert_array_equal(first.com_ref_m, second.com_ref_m)
+    first.com_ref_m[:] += 1.0
+    first.zmp_ref_m[:] += 1.0
+    third = WalkingPlan(spec, feet, 0.53, 9.81)
+    np.testing.assert_array_equal(second.com_ref_m, third.com_ref_m)
+    np.testing.assert_array_equal(second.zmp_ref_m, third.zmp_ref_m)
+    assert not np.array_equal(first.com_ref_m, third.com_ref_m)
+    lower = WalkingPlan(spec, feet, 0.50, 9.81)  # another CoM height: another reference, not the cached one
+    assert not np.array_equal(lower.com_ref_m, third.com_ref_m)

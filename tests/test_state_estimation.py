@@ -123,3 +123,19 @@ def test_anchoring_moves_com_and_zmp_by_the_loaded_feet_offsets():
     np.testing.assert_allclose(out.com_m, [0.07, -0.005, 0.5])
     np.testing.assert_allclose(out.zmp_m, [0.02, 0.005])
     np.testing.assert_allclose(out.feet_xy_m, model)
+
+
+def test_measurement_replaced_is_dataclasses_replace():
+    import dataclasses
+
+    from walktune.control.measurement import Measurement
+
+    measurement = Measurement(0.5, np.array([0.1, 0.0, 0.5]), np.zeros(3), np.ones(3), None, np.zeros((2, 3)),
+                              torso_height_m=0.7)
+    changed = measurement.replaced(com_m=np.array([0.2, 0.0, 0.5]), zmp_m=np.array([0.01, 0.0]))
+    expected = dataclasses.replace(measurement, com_m=np.array([0.2, 0.0, 0.5]), zmp_m=np.array([0.01, 0.0]))
+    for field in dataclasses.fields(Measurement):
+        np.testing.assert_array_equal(getattr(changed, field.name), getattr(expected, field.name))
+    assert measurement.com_m[0] == 0.1 and measurement.zmp_m is None  # the original is unchanged
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        changed.time_s = 1.0  # type: ignore[misc]

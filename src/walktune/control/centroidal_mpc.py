@@ -375,13 +375,18 @@ class CentroidalQp:
         self.n_fz = N_FEET * N_CORNERS * n
         self.n_bounds = self.n_fz + 2 * N_FEET
         self.n_rows = self.n_eq + self.n_friction + self.n_bounds
-        layout = _CONSTRAINT_LAYOUTS.get((self.mass_kg, settings))
+        try:
+            key = (self.mass_kg, settings)
+            layout = _CONSTRAINT_LAYOUTS.get(key)
+        except TypeError:  # settings holding a list: not cached
+            key, layout = None, None
         if layout is None:
             self._build_constraint_pattern()
             layout = {name: getattr(self, name) for name in _LAYOUT_FIELDS}
-            if len(_CONSTRAINT_LAYOUTS) >= 8:
-                _CONSTRAINT_LAYOUTS.pop(next(iter(_CONSTRAINT_LAYOUTS)))
-            _CONSTRAINT_LAYOUTS[(self.mass_kg, settings)] = layout
+            if key is not None:
+                if len(_CONSTRAINT_LAYOUTS) >= 8:
+                    _CONSTRAINT_LAYOUTS.pop(next(iter(_CONSTRAINT_LAYOUTS)))
+                _CONSTRAINT_LAYOUTS[key] = layout
         for name, value in layout.items():
             setattr(self, name, value)
         self._A_pattern = self._A_pattern.copy()  # its matrix takes each solve's values

@@ -70,15 +70,17 @@ class WalkingPlan:
     def _references(self, gravity_mps2: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """ZMP, CoM and CoM velocity references (copies: a plan may change its own). Cached per trajectory,
         stance and height: every episode of a study builds the same ones, and they cost 20-30 ms."""
-        key = (repr(self.spec), self.initial_feet_xy_m.tobytes(), self.com_height_m, float(gravity_mps2))
+        spec_text = repr(self.spec)  # a spec is data (YAML); "..." would be a summarised array: not a key
+        key = (spec_text, self.initial_feet_xy_m.tobytes(), self.com_height_m, float(gravity_mps2))
         references = _REFERENCES.get(key)
         if references is None:
             zmp = np.array([self._nominal_zmp(t) for t in self.times_s])
             com = lipm_com_reference(zmp, PLAN_DT_S, self.com_height_m, gravity_mps2)
             references = (zmp, com, np.gradient(com, PLAN_DT_S, axis=0))
-            if len(_REFERENCES) >= _REFERENCES_KEPT:
-                _REFERENCES.pop(next(iter(_REFERENCES)))
-            _REFERENCES[key] = references
+            if "..." not in spec_text:
+                if len(_REFERENCES) >= _REFERENCES_KEPT:
+                    _REFERENCES.pop(next(iter(_REFERENCES)))
+                _REFERENCES[key] = references
         return tuple(array.copy() for array in references)
 
     # --- footholds ------------------------------------------------------------------------------
