@@ -63,3 +63,17 @@ def test_census_table_has_a_row_per_rung(tmp_path: Path) -> None:
     walks = int(rows[0].split("|")[2].split("/")[0])
     assert rows[0].split("|")[2].strip().startswith(f"{walks}/2 ({walks / 2:.0%})")
     assert "seeds 0..1" in table.read_text()
+
+
+def test_episode_benchmark_prints_the_ratio_and_a_per_layer_table_that_adds_up() -> None:
+    """bench_episode's mechanics on a 2 s walk (its figures are for the README, not asserted here): the
+    timers it wraps around each layer's functions still find them, and the layers add up to the tick."""
+    result = run_script("bench_episode.py", "--duration", "2", "--repeats", "1", "--layers")
+    assert result.returncode == 0, result.stderr
+    assert "ratio episode / physics" in result.stdout and "load average" in result.stdout
+    rows = [line for line in result.stdout.splitlines() if line.rstrip().endswith("x") and " us " in line]
+    values = {line[:52].strip(): float(line[52:].split("us")[0]) for line in rows}
+    total = values.pop("total")
+    assert len(values) == 14 and all(value >= 0 for value in values.values()), values
+    assert sum(values.values()) == pytest.approx(total, abs=1.0)  # rows printed to 0.1 us
+    assert values["MPC: OSQP (C)"] > 0 and values["whole-body QP: daqp (C)"] > 0
