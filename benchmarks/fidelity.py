@@ -79,6 +79,47 @@ def run(label: str, path: Path, settings: StudySettings, workers: int) -> dict:
     return out
 
 
+def run_interleaved(studies: dict[str, tuple[Path, StudySettings]], workers: int) -> dict[str, dict]:
+    """Every study at once, over one executor (as a campaign): the scheduler alternates their jobs on
+    the same workers, so they meet the same host load. Per study: worker-seconds (the sum of its jobs'
+    wall times), episodes and the best score at all trials."""
+    for path, _ in studies.values():
+        for stale in path.parent.glob(path.name + "*"):
+            stale.unlink()
+    first = next(iter(studies.values()))[1]
+    executor = make_executor("process", first.evaluation_spec(), workers)
+    executor.start()
+    opened = {label: Study.create(path, settings, label=label) for label, (path, settings) in studies.items()}
+    spent = dict.fromkeys(opened, 0.0)
+    handled: list = []
+    wait = executor.wait
+
+    def waited(timeout: float | None = None) -> list:  # the outcomes, in the order the scheduler records them
+        outcomes = wait(timeout)
+        handled.extend(o for o in outcomes if not o.is_lost and o.error is None)
+        return outcomes
+
+    def on_record(study: Study, record) -> None:
+        spent[study.label] += handled.pop(0).eval_wall_time_s
+
+    executor.wait = waited
+    try:
+        Scheduler(executor, list(opened.values()), on_record=on_record).run()
+    finally:
+        for study in opened.values():
+            study.close()
+        executor.close()
+    out = {}
+    for label, study in opened.items():
+        n = len(studies[label][1].trials())
+        episodes = study.episodes if isinstance(study, FidelityStudy) else study.done * n
+        out[label] = {"worker_s": spent[label], "episodes": episodes, "best": study.best.score,
+                      "best_eval": study.best.eval_id}
+        print(f"{label}: {episodes} episodes, {spent[label]:.0f} worker-s, best {study.best.score:.6g} "
+              f"(vector {study.best.eval_id})", flush=True)
+    return out
+
+
 def bootstrap_noise(settings: StudySettings, gains: Gains, stored_score: float, seed: int = 0) -> tuple[float, float]:
     """The K trials of ``gains`` walked one by one: (their score, the one-sigma lower bound of the K-trial
     score: the 15.9th percentile of its bootstrap over the K trials, a sound bound also when the score
@@ -114,6 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("docs/results/fidelity"))
+    parser.add_argument("--interleave", action="store_true",
+                        help="run the studies at once over one executor (the same host load for all; worker-seconds)")
     parser.add_argument("--table-only", action="store_true",
                         help="only rebuild the table from the studies and <out>/costs.json of an earlier run")
     args = parser.parse_args(argv)
@@ -124,6 +167,23 @@ def main(argv: list[str] | None = None) -> int:
     fidelities = {f"asha:eta={int(e)},min={args.min_trials}": args.out / f"asha-eta{int(e)}.sqlite"
                   for e in args.eta.split(",")}
     costs_path = args.out / "costs.json"
+    if args.interleave:
+        studies = {"full": (args.out / "full.sqlite", base)}
+        studies |= {f: (p, dataclasses.replace(base, fidelity=f).resolved()) for f, p in fidelities.items()}
+        result = run_interleaved(studies, args.workers)
+        lines = ["| fidelity | episodes | simulated s (saving) | worker-s (saving) | best score at all trials |",
+                 "|---|---|---|---|---|"]
+        for label, (path, _) in studies.items():
+            with StudyStore.open(path, readonly=True) as store:
+                sim = sum(t.walked_time_s for trials in store.trials().values() for t in trials)
+            result[label]["simulated_s"] = sim
+            r, f = result[label], result["full"]
+            lines.append(f"| {label} | {r['episodes']} | {sim:.0f} ({f['simulated_s'] / sim:.2f}x) | {r['worker_s']:.0f} "
+                         f"({f['worker_s'] / r['worker_s']:.2f}x) | {r['best']:.6g} (vector {r['best_eval']}) |")
+        (args.out / "interleaved.json").write_text(json.dumps(result, indent=1))
+        (args.out / "interleaved.md").write_text("\n".join(lines) + "\n")
+        print("\n".join(lines))
+        return 0
     # an interrupted benchmark continues: the studies costs.json already has are not run again
     costs = json.loads(costs_path.read_text()) if costs_path.exists() else {}
     costs.setdefault("started", time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()))
