@@ -160,3 +160,24 @@ def test_a_trial_job_walks_the_robust_objectives_trial() -> None:
     one_by_one = combine_results([context.episode(gains, RobustTrial(j)) for j in range(2)])
     assert dataclasses.replace(one_by_one, wall_time_s=0.0) == dataclasses.replace(whole, wall_time_s=0.0)
     assert one_by_one.walked_time_s > 0
+
+
+def test_the_report_scores_a_multi_fidelity_study_on_all_its_trials(tmp_path: Path) -> None:
+    """The report reads a multi-fidelity study on the K-trial scale: its best is the study's top-rung best
+    (what full fidelity gives that vector), a vector stopped early never scores above its K-trial
+    score's lower bound, and a vector's share of trials walked is out of K, not out of what it walked."""
+    from walktune.reports.data import load_study
+
+    run_study(tmp_path / "asha.sqlite", synthetic(), executor="serial")
+    run_study(tmp_path / "full.sqlite", synthetic(fidelity="full"), executor="serial")
+    multi, full = load_study(tmp_path / "asha.sqlite"), load_study(tmp_path / "full.sqlite")
+    full_scores = dict(zip(full.evaluations["eval_id"], full.evaluations["score"]))
+    assert multi.best_score == pytest.approx(max(full_scores.values()), rel=1e-12)
+    for e, score in zip(multi.evaluations["eval_id"], multi.evaluations["score"]):
+        assert score <= full_scores[e] + 1e-12
+    with StudyStore.open(tmp_path / "asha.sqlite", readonly=True) as store:
+        walked = {e: len(t) for e, t in store.trials().items()}
+    stopped = [e for e, n in walked.items() if n < K]
+    assert stopped
+    shares = dict(zip(multi.evaluations["eval_id"], multi.evaluations["trial_share"]))
+    assert all(shares[e] <= walked[e] / K for e in stopped)

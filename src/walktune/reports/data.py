@@ -7,6 +7,8 @@ made while a campaign runs. Evaluations are counted in the order they finished (
 
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -128,13 +130,19 @@ def load_study(path: Path, run: int | None = None) -> StudyData:
         row = store.study_row()
         frame = store.evaluations()
         trials = store.trials()
-        task = stored_settings(store).task
-    # share of each evaluation's trials walked to the end (a single walk: its success; older files
-    # have no trial rows, so a robust study's evaluation counts as walked only if all its walks did)
+        settings = stored_settings(store)
+        task = settings.task
+    # share of the task's K trials walked to the end (a single walk: its success; older files have no
+    # trial rows, so a robust study's evaluation counts as walked only if all its walks did). The
+    # denominator is K, not the trials walked: a multi-fidelity vector stopped at a low rung has walked
+    # only some, and its 1 of 1 is not a success rate of 100 %.
+    k = max(int(settings.robust_k), 1)
     frame["trial_share"] = [
-        float(np.mean([t.success for t in trials[e]])) if e in trials else float(s)
+        float(sum(t.success for t in trials[e]) / max(k, len(trials[e]))) if e in trials else float(s)
         for e, s in zip(frame["eval_id"], frame["success"])
     ]
+    if settings.fidelity != "full":
+        _full_fidelity_scores(frame, trials, k, row.objective)
     frame = frame.sort_values("tell_index", kind="stable").reset_index(drop=True)
     return StudyData(
         path=path, algorithm=row.algorithm, objective=row.objective.lower(),
@@ -142,6 +150,39 @@ def load_study(path: Path, run: int | None = None) -> StudyData:
         duration_s=row.duration_s, lower=np.asarray(row.lower, dtype=float), upper=np.asarray(row.upper, dtype=float),
         status=row.status.value, evaluations=frame, task=str(task["name"]) if task else "",
     )
+
+
+def _full_fidelity_scores(frame: pd.DataFrame, trials: dict, k: int, objective: str) -> None:
+    """A multi-fidelity study's rows on the scale of its K-trial scores, in place.
+
+    Its evaluation rows hold what the optimiser was told: the first rung's score (one trial by
+    default), which is not comparable with a K-trial score. Here each vector is scored on all K
+    trials, the ones it did not walk (it stopped at a lower rung) counted as falls at 0 s: a lower
+    bound of its K-trial score, exact for the vectors promoted to the top rung, so the best and the
+    curves compare with a full-fidelity study's. Its ``success`` is then "walked all K".
+    """
+    from walktune.execution.fidelity_study import episode_of_trial
+    from walktune.objectives import get_objective
+    from walktune.simulation.perturbations import combine_results
+    from walktune.simulation.result import EpisodeResult, Failure
+
+    score = get_objective(objective)
+    scores, successes = [], []
+    for e, old_score, old_success in zip(frame["eval_id"], frame["score"], frame["success"]):
+        walked = [episode_of_trial(t) for t in sorted(trials.get(e, []), key=lambda t: t.trial)]
+        if not walked:
+            scores.append(float(old_score))
+            successes.append(bool(old_success))
+            continue
+        missing = EpisodeResult(success=False, walked_time_s=0.0, duration_s=walked[0].duration_s,
+                                failure=Failure.NAN, distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0,
+                                failure_detail="not walked (stopped at a lower rung)")
+        episode = combine_results(walked + [missing] * max(k - len(walked), 0))
+        episode = dataclasses.replace(episode, trials=tuple(walked) + (missing,) * max(k - len(walked), 0))
+        scores.append(float(score(episode)))
+        successes.append(bool(episode.success))
+    frame["score"] = scores
+    frame["success"] = successes
 
 
 def load_campaign(directory: str | Path, task: str | None = None) -> CampaignData:
