@@ -330,3 +330,20 @@ def test_report_of_a_task_study_counts_the_share_of_trials_walked_and_cpu_second
     text = (out / "report.md").read_text()
     assert "## Success rate and CPU-seconds" in text and "- task: pushed" in text
     assert (out / "success_rate.png").stat().st_size > 0 and (out / "effort.csv").is_file()
+
+
+def test_the_report_says_whether_the_papers_ranking_holds() -> None:
+    import pandas as pd
+
+    from walktune.reports.report import _paper_ranking
+
+    table = pd.DataFrame({"algorithm": ["ga", "cmaes", "de", "es", "random"], "mean": [1.6, 1.7, 1.3, 1.1, 1.65]})
+    (line,) = _paper_ranking("SUCCESS", table)
+    assert "GA 2 of 4 (does not hold)" in line and "ES last (holds)" in line
+    table["mean"] = [2.0, 1.7, 1.3, 1.4, 1.65]
+    (line,) = _paper_ranking("G2", table)
+    assert "GA first (holds)" in line and "ES 3 of 4 (does not hold)" in line
+    table["mean"] = [500.0] * 5
+    (line,) = _paper_ranking("G1", table)
+    assert "tie" in line
+    assert _paper_ranking("G1", table[table["algorithm"] != "es"]) == []

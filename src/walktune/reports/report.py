@@ -166,6 +166,31 @@ def _settings_lines(rd: ReportData) -> list[str]:
     return lines
 
 
+# The paper's ranking (Sec. V, Tables II-III, 10 runs of 30 000 evaluations): GA first (G2 mean of the
+# runs' best 2.386e3, sigma 4.04; converged within 10k evaluations), CMA-ES and DE next (up to 20k, one run
+# in ten failed each, sigma about 700), ES last (never converged).
+PAPER_RANKING = ("ga", "cmaes", "de", "es")
+
+
+def _paper_ranking(name: str, sub: Any) -> list[str]:
+    """Whether this folder's order of mean best values keeps the paper's (GA first, ES last)."""
+    present = sub[sub["algorithm"].isin(PAPER_RANKING)].sort_values("mean", ascending=False)
+    if len(present) < 2 or not {"ga", "es"} <= set(present["algorithm"]):
+        return []
+    if np.allclose(present["mean"], present["mean"].iloc[0], rtol=1e-12, atol=0):
+        return [f"{name}, the paper's ranking (GA first, ES last): cannot show here, GA, CMA-ES, DE and ES tie "
+                f"({fmt(present['mean'].iloc[0], BEST_DIGITS)})."]
+    order = list(present["algorithm"])
+    rank = {a: order.index(a) + 1 for a in order}
+    n = len(order)
+    ga = "first (holds)" if rank["ga"] == 1 else f"{rank['ga']} of {n} (does not hold)"
+    es = "last (holds)" if rank["es"] == n else f"{rank['es']} of {n} (does not hold)"
+    listing = ", ".join(f"{algorithm_label(r.algorithm)} {fmt(r.mean, BEST_DIGITS)}" for r in present.itertuples())
+    return [f"{name}, the paper's ranking (GA first, ES last; its G2 means GA 2.386e3 ± 4.04, CMA-ES and DE "
+            f"σ ≈ 700 from one failed run in ten, ES never converged): here, by mean best, {listing}: "
+            f"GA {ga}, ES {es}."]
+
+
 def _findings(rd: ReportData) -> list[str]:
     """Plain statements read off the tables (no judgement beyond the numbers)."""
     lines = []
@@ -204,6 +229,7 @@ def _findings(rd: ReportData) -> list[str]:
                     f"better {', '.join(better) or 'none'}; worse {', '.join(worse) or 'none'}; "
                     f"not distinguishable {', '.join(same) or 'none'}."
                 )
+        lines += _paper_ranking(name, sub)
         f = fw[fw["objective"] == objective]
         if len(f):
             all_walk = [algorithm_label(a) for a, w, r in zip(f["algorithm"], f["walked_runs"], f["runs"]) if w == r]
