@@ -11,7 +11,8 @@ gaits (a long-stride 0.33 m/s walk, the curved path), the validation stream's dr
 and gain set: successes of ``--trials`` walks with the 95 % Wilson interval, mean walked time, and
 the one-sided Fisher exact p-value of "the tuned gains walk more often than the defaults".
 
-Writes ``<out>/held-out.md`` (the table) and ``<out>/held-out.json`` (every walk's result).
+Writes ``<out>/<tasks>.md`` (the table) and ``<out>/<tasks>.json`` (every walk's result), named by the
+tasks given (``fast.md``, ``fast-robust-robust.md``...).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from pathlib import Path
 
 from scipy import stats
 
-from walktune.execution.evaluation import worker_context
+from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import resolve_gains
 from walktune.simulation.perturbations import Perturbation, PerturbationSpec, trial_seed
 from walktune.validation import run_walks, wilson_interval
@@ -94,6 +95,20 @@ def markdown(rows: list[dict], header: str) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _tuned_gains(items: list[str]) -> dict[str, tuple[str, object]]:
+    """TASK=GAINS items, checked before any walk (a task without held-out cases, unreadable gains)."""
+    tasks = sorted({case.task for case in CASES})
+    tuned: dict[str, tuple[str, object]] = {}
+    for item in items:
+        task, _, text = item.partition("=")
+        if task not in tasks or not text:
+            raise ConfigurationError(f"--gains wants TASK=GAINS with TASK one of {', '.join(tasks)}, got {item!r}")
+        tuned[task] = (Path(text).stem if Path(text).suffix else text, resolve_gains(text)[1])
+    if not tuned:
+        raise ConfigurationError("give the tuned gains of at least one task: --gains TASK=GAINS")
+    return tuned
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--gains", action="append", default=[], metavar="TASK=GAINS",
@@ -102,12 +117,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, default=Path("docs/results/held-out"))
     args = parser.parse_args(argv)
-    tuned: dict[str, tuple[str, object]] = {}
-    for item in args.gains:
-        task, _, text = item.partition("=")
-        if not text:
-            parser.error(f"--gains wants TASK=GAINS, got {item!r}")
-        tuned[task] = (Path(text).stem if Path(text).suffix else text, resolve_gains(text)[1])
+    try:
+        tuned = _tuned_gains(args.gains)
+    except WalktuneError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     rows: list[dict] = []
     started = time.time()
     for case in CASES:
@@ -119,8 +133,9 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     header = (f"Held-out walks, {args.trials} validation draws per perturbed case "
               f"({time.time() - started:.0f} s wall, {args.workers} workers)")
-    (args.out / "held-out.md").write_text(markdown(rows, header))
-    (args.out / "held-out.json").write_text(json.dumps(rows, indent=1))
+    stem = "-".join(sorted(tuned))
+    (args.out / f"{stem}.md").write_text(markdown(rows, header))
+    (args.out / f"{stem}.json").write_text(json.dumps(rows, indent=1))
     return 0
 
 

@@ -27,9 +27,12 @@ def run_script(name: str, *args: str) -> subprocess.CompletedProcess[str]:
     ("envelope.py", ["--swing", "4", "--walk-end", "6"], "fewer than 2 steps"),
     ("envelope.py", ["--robot", "no-such-robot"], "no-such-robot"),
     ("random_gains.py", ["--trajectory", "forward,no-such-walk"], "unknown trajectory 'no-such-walk'"),
+    ("held_out.py", ["--gains", "no-such-task=default"], "TASK one of fast, fast-robust, robust"),
+    ("held_out.py", ["--gains", "fast=no-such-gains.yaml"], "no-such-gains.yaml"),
+    ("held_out.py", [], "at least one task"),
 ])
 def test_bad_input_is_one_line_and_exit_2(script: str, args: list[str], message: str, tmp_path: Path) -> None:
-    result = run_script(script, *args, *(["--out", str(tmp_path)] if script == "envelope.py" else []))
+    result = run_script(script, *args, *(["--out", str(tmp_path)] if script in ("envelope.py", "held_out.py") else []))
     assert result.returncode == 2, result.stderr
     assert message in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
