@@ -1,7 +1,7 @@
 # The walk-0.3 rung (0.315 m/s) under 1 cm of CoM measurement noise (with the velocity and force noise
 # that come with it, simulation/perturbations.py), K = 10 trials drawn with common random numbers. Chosen
 # where the gains decide the outcome. Measured on main b573e4f/0e8fd9b, trial seeds
-# trial_seed(0, j, ROBUST_STREAM), j < 8: default gains 4/8, random:1 5/8, icub-walk-0.3 3/8,
+# trial_seed(0, j, ROBUST_STREAM), j < 8: default gains 4/8 (5/10 over the task's 10 draws), random:1 5/8, icub-walk-0.3 3/8,
 # icub-walk-0.25 1/8, icub-walk-0.35 1/8, random:8 1/8; validation draws (seed 7, 12 trials): default
 # 9/12. A cma-ipop tune (40 vectors, popsize 10) found a vector that walks all 8 of its draws.
 # By contrast, on the paper's slow walk the failures under pushes and noise are set by the draw, not the
