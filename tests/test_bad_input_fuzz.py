@@ -189,7 +189,7 @@ def make_study(path: Path, *extra: str) -> None:
 
 def broken_fidelity_studies(folder: Path) -> list[Path]:
     """A multi-fidelity study whose stored episodes (``trials``) are broken one way each (read on resume;
-    ``report`` reads the evaluations only)."""
+    ``report`` reads them too, to score each vector on all K trials)."""
     valid = folder / "valid-fidelity.sqlite"
     make_study(valid, "--robust", "4", "--fidelity", "asha:eta=2")
     edits = {
@@ -200,6 +200,11 @@ def broken_fidelity_studies(folder: Path) -> list[Path]:
         "trials-failure": "UPDATE trials SET failure = 'exploded'",
         "trials-fidelity-setting": "UPDATE studies SET settings = json_set(settings, '$.fidelity', 'asha:eta=1')",
     }
+    return edited_copies(folder, valid, edits)
+
+
+def edited_copies(folder: Path, valid: Path, edits: dict[str, str]) -> list[Path]:
+    """A copy of the valid study per edit, each changed by its SQL."""
     paths = []
     for name, sql in edits.items():
         path = folder / f"{name}.sqlite"
@@ -242,15 +247,7 @@ def broken_studies(folder: Path, valid: Path) -> list[Path]:
         "trial-failure": "UPDATE trials SET failure = 'exploded'",
         "trial-tracking-nan": "UPDATE trials SET com_tracking_rms_m = -1",
     }
-    for name, sql in edits.items():
-        path = folder / f"{name}.sqlite"
-        shutil.copyfile(valid, path)
-        db = sqlite3.connect(path)
-        db.executescript(sql)
-        db.commit()
-        db.close()
-        paths.append(path)
-    return paths
+    return paths + edited_copies(folder, valid, edits)
 
 
 def broken_campaigns(folder: Path, valid: Path) -> list[Path]:
