@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -261,6 +262,17 @@ def episode_of_trial(trial: TrialRecord) -> EpisodeResult:
     )
 
 
+def k_trial_lower_bound(trials: Sequence[TrialRecord], k: int) -> EpisodeResult:
+    """A vector's mean walk over all ``k`` trials from what it walked, the trials it did not walk (it
+    stopped at a lower rung) counted as falls at 0 s: a lower bound of its K-trial walk under every
+    objective, exact for a vector that walked all ``k``; comparable across rungs and with full fidelity."""
+    walked = [episode_of_trial(t) for t in sorted(trials, key=lambda t: t.trial)]
+    missing = EpisodeResult(success=False, walked_time_s=0.0, duration_s=walked[0].duration_s, failure=Failure.NAN,
+                            distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0,
+                            failure_detail="not walked (stopped at a lower rung)")
+    return combine_results(walked + [missing] * max(k - len(walked), 0))
+
+
 @dataclass(frozen=True)
 class FidelitySummary:
     """What a multi-fidelity study spent: vectors per rung and episodes, against full fidelity."""
@@ -291,4 +303,4 @@ def fidelity_summary(path: str | Path) -> FidelitySummary | None:
     return FidelitySummary(rungs, counts, sum(map(len, walked.values())), n_asked * rungs[-1])
 
 
-__all__ = ["EpisodeTicket", "FidelityStudy", "FidelitySummary", "fidelity_summary"]
+__all__ = ["EpisodeTicket", "FidelityStudy", "FidelitySummary", "fidelity_summary", "k_trial_lower_bound"]

@@ -7,8 +7,6 @@ made while a campaign runs. Evaluations are counted in the order they finished (
 
 from __future__ import annotations
 
-import dataclasses
-
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -156,33 +154,20 @@ def _full_fidelity_scores(frame: pd.DataFrame, trials: dict, k: int, objective: 
     """A multi-fidelity study's rows on the scale of its K-trial scores, in place.
 
     Its evaluation rows hold what the optimiser was told: the first rung's score (one trial by
-    default), which is not comparable with a K-trial score. Here each vector is scored on all K
-    trials, the ones it did not walk (it stopped at a lower rung) counted as falls at 0 s: a lower
-    bound of its K-trial score, exact for the vectors promoted to the top rung, so the best and the
-    curves compare with a full-fidelity study's. Its ``success`` is then "walked all K".
+    default), not comparable with a K-trial score. Each vector is scored here on the lower bound of
+    its K-trial walk (``fidelity_study.k_trial_lower_bound``: the trials it did not walk count as
+    falls), exact for the vectors promoted to the top rung, so the best and the curves compare with
+    a full-fidelity study's. Its ``success`` is then "walked all K".
     """
-    from walktune.execution.fidelity_study import episode_of_trial
+    from walktune.execution.fidelity_study import k_trial_lower_bound
     from walktune.objectives import get_objective
-    from walktune.simulation.perturbations import combine_results
-    from walktune.simulation.result import EpisodeResult, Failure
 
     score = get_objective(objective)
-    scores, successes = [], []
-    for e, old_score, old_success in zip(frame["eval_id"], frame["score"], frame["success"]):
-        walked = [episode_of_trial(t) for t in sorted(trials.get(e, []), key=lambda t: t.trial)]
-        if not walked:
-            scores.append(float(old_score))
-            successes.append(bool(old_success))
-            continue
-        missing = EpisodeResult(success=False, walked_time_s=0.0, duration_s=walked[0].duration_s,
-                                failure=Failure.NAN, distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0,
-                                failure_detail="not walked (stopped at a lower rung)")
-        episode = combine_results(walked + [missing] * max(k - len(walked), 0))
-        episode = dataclasses.replace(episode, trials=tuple(walked) + (missing,) * max(k - len(walked), 0))
-        scores.append(float(score(episode)))
-        successes.append(bool(episode.success))
-    frame["score"] = scores
-    frame["success"] = successes
+    episodes = {e: k_trial_lower_bound(walked, k) for e, walked in trials.items() if walked}
+    frame["score"] = [float(score(episodes[e])) if e in episodes else float(s)
+                      for e, s in zip(frame["eval_id"], frame["score"])]
+    frame["success"] = [bool(episodes[e].success) if e in episodes else bool(s)
+                        for e, s in zip(frame["eval_id"], frame["success"])]
 
 
 def load_campaign(directory: str | Path, task: str | None = None) -> CampaignData:

@@ -175,12 +175,13 @@ PAPER_RANKING = ("ga", "cmaes", "de", "es")
 def _paper_ranking(name: str, sub: Any) -> list[str]:
     """Whether this folder's order of mean best values keeps the paper's (GA first, ES last)."""
     present = sub[sub["algorithm"].isin(PAPER_RANKING)].sort_values("mean", ascending=False)
-    if len(present) < 2 or not {"ga", "es"} <= set(present["algorithm"]):
+    if not {"ga", "es"} <= set(present["algorithm"]):
         return []
-    if np.allclose(present["mean"], present["mean"].iloc[0], rtol=1e-12, atol=0):
-        return [f"{name}, the paper's ranking (GA first, ES last): cannot show here, GA, CMA-ES, DE and ES tie "
-                f"({fmt(present['mean'].iloc[0], BEST_DIGITS)})."]
     order = list(present["algorithm"])
+    if np.allclose(present["mean"], present["mean"].iloc[0], rtol=1e-12, atol=0):
+        tied = ", ".join(algorithm_label(a) for a in order)
+        return [f"{name}, the paper's ranking (GA first, ES last): cannot show here, {tied} tie "
+                f"({fmt(present['mean'].iloc[0], BEST_DIGITS)})."]
     rank = {a: order.index(a) + 1 for a in order}
     n = len(order)
     ga = "first (holds)" if rank["ga"] == 1 else f"{rank['ga']} of {n} (does not hold)"
