@@ -28,9 +28,9 @@ from scipy import stats
 
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import resolve_gains
-from walktune.simulation.perturbations import Perturbation, PerturbationSpec, trial_seed
-from walktune.validation import run_walks, wilson_interval
-from walktune.validation.run import _walk_spec
+from walktune.simulation.perturbations import PerturbationSpec
+from walktune.validation import run_walks, validation_plan, wilson_interval
+from walktune.validation.run import walk_spec_and_context
 
 HERE = Path(__file__).resolve().parent
 LONG_STRIDE_WALK = HERE / "walks" / "walk-0.33-long.yaml"
@@ -61,11 +61,12 @@ CASES: tuple[Case, ...] = (
 
 
 def run_case(case: Case, gain_sets: list[tuple[str, object]], trials: int, workers: int) -> list[dict]:
-    spec_text = None if case.perturb == "none" else case.perturb
-    walk_spec, context = _walk_spec("icub", None, case.trajectory, None, False)
-    draws = [None] if spec_text is None else [
-        Perturbation.draw(PerturbationSpec.parse(spec_text), context.robot, context.trajectory, None, trial_seed(case.seed, j))
-        for j in range(trials)]
+    spec = PerturbationSpec.parse(None if case.perturb == "none" else case.perturb)
+    walk_spec, context = walk_spec_and_context("icub", None, case.trajectory, None, False)
+    # validate's own draws (trial j from trial_seed(seed, j)), every kind at once; a nominal case is one walk
+    plan = validation_plan(spec, context.robot, context.trajectory, None, trials, case.seed, per_kind=False,
+                           nominal=False)
+    draws = [perturbation for _, _, perturbation in plan]
     walks = [(tuple(map(float, gains.to_vector())), p) for _, gains in gain_sets for p in draws]
     results = run_walks(walk_spec, walks, "process", workers, label=f"held-out {case.label}")
     rows = []

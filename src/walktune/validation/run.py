@@ -110,7 +110,7 @@ def validate(robot: str, gains: Gains, trajectory: str = "curved", duration: flo
     ``progress(trial, done, total)`` is called after each episode, in completion order.
     """
     spec = PerturbationSpec.parse(spec)
-    walk_spec, context = _walk_spec(robot, robot_model, trajectory, duration, log_signals)
+    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration, log_signals)
     plan = validation_plan(spec, context.robot, context.trajectory, duration, trials, seed, per_kind=per_kind,
                            nominal=nominal)
     done: list[int] = []
@@ -127,7 +127,7 @@ def validate(robot: str, gains: Gains, trajectory: str = "curved", duration: flo
     return ValidationReport(spec, int(trials), int(seed), context.trajectory.name, walk_spec.duration_s, trials_run)
 
 
-def _walk_spec(robot: str, robot_model: str | None, trajectory: str, duration: float | None,
+def walk_spec_and_context(robot: str, robot_model: str | None, trajectory: str, duration: float | None,
                log_signals: bool) -> tuple[EvaluationSpec, Any]:
     """The workers' spec, and this process's context of it (the robot and trajectory perturbations
     are drawn for)."""
@@ -156,7 +156,7 @@ def collect_runs(robot: str, gain_sets: Sequence[tuple[str, Gains]], trajectory:
     """For each (label, gains): the nominal run (if ``nominal``) and ``trials`` runs under
     perturbations drawn from ``spec`` (trial j seeded ``trial_seed(seed, j)``, as ``validate``)."""
     spec = PerturbationSpec.parse(spec)
-    walk_spec, context = _walk_spec(robot, robot_model, trajectory, duration, True)
+    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration, True)
     labels: list[str] = []
     walks: list[Walk] = []
     for label, gains in gain_sets:
@@ -171,4 +171,4 @@ def collect_runs(robot: str, gain_sets: Sequence[tuple[str, Gains]], trajectory:
     return [Run(label, r.success, r.walked_time_s, r.signals or {}) for label, r in zip(labels, results)]
 
 
-__all__ = ["FixedWalks", "Run", "collect_runs", "run_walks", "validate"]
+__all__ = ["FixedWalks", "Run", "collect_runs", "run_walks", "validate", "walk_spec_and_context"]
