@@ -78,3 +78,40 @@ def test_stacked_rotation_errors_equal_the_single_ones():
         np.testing.assert_array_equal(rotation_error(current[i], target[i]), stacked[i])
     # a small rotation about z of 0.01 rad reads as (0, 0, 0.01)
     np.testing.assert_allclose(rotation_errors(np.eye(3)[None], yaw_rotation(0.01)[None])[0], [0, 0, 0.01], atol=1e-6)
+
+
+def test_the_compiled_assembly_equals_the_numpy_products():
+    """The kernel's loops against the products they replace (rotation errors, weighted Hessian and gradient,
+    posture term), on random data: equal to rounding."""
+    from scipy.spatial.transform import Rotation
+
+    from walktune.control.whole_body_qp_kernels import assemble
+    from walktune.robot.stance import rotation_errors
+
+    rng = np.random.default_rng(3)
+    nv, nsite = 12, 5
+    sites = np.array([1, 3])
+    site_xmat = Rotation.random(nsite, random_state=4).as_matrix().reshape(nsite, 9)
+    site_xpos, torso, pelvis = rng.normal(size=(nsite, 3)), *Rotation.random(2, random_state=5).as_matrix()
+    targets = Rotation.random(4, random_state=6).as_matrix()
+    position, velocity, angular = rng.normal(size=(3, 2, 3))
+    a_task, weight = rng.normal(size=(9, nv)), rng.uniform(0, 10, size=9)
+    qpos, posture, diagonal = rng.normal(size=nv + 1), rng.normal(size=nv - 6), rng.uniform(size=nv)
+    joint_qpos, joint_dofs = np.arange(7, nv + 1), np.arange(6, nv)
+    scalars = np.array([2.0, 3.0, 4.0, 5.0, 0.5, 0.45, 2.0])
+    b_eq, b_task, hessian, gradient, errors = np.zeros(14), np.zeros(9), np.zeros((nv, nv)), np.zeros(nv), np.zeros((4, 3))
+    assemble(site_xmat, site_xpos, sites, targets, position, velocity, angular, torso, pelvis, a_task, weight, qpos,
+             joint_qpos, posture, joint_dofs, diagonal, scalars, b_eq, b_task, hessian, gradient, errors)
+    currents = np.array([*site_xmat[sites].reshape(2, 3, 3), torso, pelvis])
+    expected_errors = rotation_errors(currents, targets)
+    np.testing.assert_allclose(errors, expected_errors, rtol=0, atol=1e-15)
+    feet = b_eq[2:].reshape(2, 2, 3)
+    np.testing.assert_allclose(feet[:, 0], velocity - 2.0 * (site_xpos[sites] - position), atol=1e-14)
+    np.testing.assert_allclose(feet[:, 1], angular + 3.0 * expected_errors[:2], atol=1e-14)
+    expected_b = np.concatenate([[0.0, 0.0, 4.0 * 0.05], -5.0 * expected_errors[2:].reshape(-1)])
+    np.testing.assert_allclose(b_task, expected_b, atol=1e-14)
+    weighted = a_task.T * weight
+    np.testing.assert_allclose(hessian, weighted @ a_task + np.diag(diagonal), rtol=1e-12, atol=1e-12)
+    expected_gradient = weighted @ expected_b
+    expected_gradient[6:] += 2.0 * (qpos[7:] - posture)
+    np.testing.assert_allclose(gradient, expected_gradient, rtol=1e-12, atol=1e-12)

@@ -8,7 +8,8 @@ in the base frame, then joints). The state is integrated open loop (mj_integrate
 joint positions are sent to the servos: re-seeding it from the measured state loses the
 position offsets that hold the robot against gravity (design/walking-experiment.md).
 Feedback reaches this layer through v*_CoM, which the ZMP-CoM law computes from the measured
-CoM and ZMP. Solved by daqp (dense active set; 37 us for this size, see design/cost-floors.md).
+CoM and ZMP. Solved by daqp (dense active set; 37 us for this size, see design/cost-floors.md); the
+per-tick assembly of its Hessian, gradient and task rhs is one compiled call (``whole_body_qp_kernels``).
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ import mujoco
 import numpy as np
 
 from walktune.control.measurement import Measurement
+from walktune.control.whole_body_qp_kernels import assemble
 from walktune.errors import WalktuneError
 from walktune.robot.model import Robot
-from walktune.robot.stance import rotation_errors
 
 _DAQP_OK = (1, 2)  # optimal, soft-optimal
 _BASE_VELOCITY_BOUND = 1e3
@@ -125,23 +126,26 @@ class WholeBodyQP:
         self._task_weight = TORSO_WEIGHT * np.array([0, 0, 1, 1, 1, 1, 1, 1, 1], dtype=float)
         self._posture_weight = np.zeros(nv)
         self._posture_weight[self._joint_dofs] = POSTURE_WEIGHT
-        self._posture_matrix = np.diag(self._posture_weight + REGULARISATION)  # posture weights + regulariser
         self._joint_qpos = np.asarray(robot.qpos_indices)
         # the joints' qpos and dofs as slices where they are contiguous (every robot here): a slice costs a third
         # of an index array, and the posture term and the returned references take both every tick
         self._joint_qpos_at, self._joint_dofs_at = (_as_slice(self._joint_qpos), _as_slice(self._joint_dofs))
-        self._b_feet = self._b_eq[2:14].reshape(2, 2, 3)
-        self._rotation_currents = np.zeros((4, 3, 3))
         self._rotation_targets = np.zeros((4, 3, 3))
         # Views made once: each slice costs a Python-level call per tick otherwise.
-        self._feet_currents_flat = self._rotation_currents[:2].reshape(2, 9)
         a_eq, a_task = self._a_eq, self._a_task
         self._jac_rows = ((a_eq[2:5], a_eq[5:8]), (a_eq[8:11], a_eq[11:14]), (a_task[0:3], a_task[3:6]),
                           (self._jacp, a_task[6:9]))
         self._com_rows_and_next = a_eq[0:3]
-        self._feet_sites = np.asarray(robot.foot_site_ids)
+        self._feet_sites = np.asarray(robot.foot_site_ids, dtype=np.int64)
         self._eq_upper, self._eq_lower = self._upper[nv:], self._lower[nv:]
-        self._posture_coefficient = POSTURE_WEIGHT * POSTURE_GAIN_PER_S
+        # what the compiled assembly reads and writes (``whole_body_qp_kernels.assemble``)
+        self._joint_qpos_int = self._joint_qpos.astype(np.int64)
+        self._joint_dofs_int = self._joint_dofs.astype(np.int64)
+        self._hessian_diagonal = self._posture_weight + REGULARISATION  # posture weights + regulariser
+        self._scalars = np.zeros(7)  # gains, torso height and its reference, posture coefficient
+        self._hessian = np.zeros((nv, nv))
+        self._gradient = np.zeros(nv)
+        self._errors = np.zeros((4, 3))
         self.reset(qpos)
 
     def reset(self, qpos: np.ndarray) -> None:
@@ -200,24 +204,20 @@ class WholeBodyQP:
         g = self.gains
         m, d, robot = self.model, self.data, self.robot
         self._set_heading_targets(heading_rad)
-        currents, targets = self._rotation_currents, self._rotation_targets
-        sites = self._feet_sites
-        d.site_xmat.take(sites, axis=0, out=self._feet_currents_flat)
+        targets = self._rotation_targets
         targets[:2] = feet.rotation
         if measured is None:
             com_xy = self.com_m[:2]
-            currents[2] = d.xmat[robot.torso_body_id].reshape(3, 3)
-            currents[3] = d.xmat[robot.pelvis_body_id].reshape(3, 3)
+            torso, pelvis = (d.xmat[robot.torso_body_id].reshape(3, 3), d.xmat[robot.pelvis_body_id].reshape(3, 3))
             torso_height = d.xpos[robot.torso_body_id, 2]
         else:
             com_xy = measured.com_m[:2]
-            currents[2] = measured.torso_rotation
-            currents[3] = measured.pelvis_rotation
+            torso, pelvis = measured.torso_rotation, measured.pelvis_rotation
             torso_height = measured.torso_height_m
-        rotation = rotation_errors(currents, targets)  # (4, 3): left, right, torso, pelvis
         # --- equality constraints: CoM xy and both feet ------------------------------------
         # Jacobians are written straight into preallocated rows (contiguous (3, nv) views).
         (left_p, left_r), (right_p, right_r), (torso_p, torso_r), (pelvis_p, pelvis_r) = self._jac_rows
+        sites = self._feet_sites
         # the CoM Jacobian's rows go to rows 0-2 of A_eq; its z row (2) is then overwritten by the left foot's
         mujoco.mj_jacSubtreeCom(m, d, self._com_rows_and_next, 0)
         (vx, vy), (cx, cy) = np.asarray(com_velocity_xy_mps, dtype=float)[:2].tolist(), com_xy[:2].tolist()
@@ -226,25 +226,20 @@ class WholeBodyQP:
         b_eq[0], b_eq[1] = vx - k_com * (cx - ix), vy - k_com * (cy - iy)
         mujoco.mj_jacSite(m, d, left_p, left_r, sites[0])
         mujoco.mj_jacSite(m, d, right_p, right_r, sites[1])
-        feet_rows = self._b_feet  # view of b_eq[2:14] as (foot, linear|angular, xyz)
-        feet_rows[:, 0] = feet.velocity_mps - g.k_foot_linear_per_s * (d.site_xpos[sites] - feet.position_m)
-        feet_rows[:, 1] = feet.angular_velocity_radps + g.k_foot_angular_per_s * rotation[:2]
         # --- weighted tasks: torso height and orientation, pelvis orientation, posture -----
-        # rows 0-2 torso position (only z weighted), 3-5 torso rotation, 6-8 pelvis rotation; b_task holds
-        # minus the task velocities, so the gradient needs no extra negation
+        # rows 0-2 torso position (only z weighted), 3-5 torso rotation, 6-8 pelvis rotation
         mujoco.mj_jacBody(m, d, torso_p, torso_r, robot.torso_body_id)
         mujoco.mj_jacBody(m, d, pelvis_p, pelvis_r, robot.pelvis_body_id)
-        b_task = self._b_task
-        b_task[2] = g.k_torso_height_per_s * (torso_height - self.torso_height_m)
-        b_task[3:] = (-g.k_torso_angular_per_s) * rotation[2:].reshape(-1)
-        weighted = self._a_task.T * self._task_weight  # (nv, 9)
-        hessian = weighted @ self._a_task
-        gradient = weighted @ b_task
-        # posture task: velocity -K_s (q - q*) on the joints, weight POSTURE_WEIGHT
-        gradient[self._joint_dofs_at] += self._posture_coefficient * (d.qpos[self._joint_qpos_at] - posture_rad)
-        hessian += self._posture_matrix
-        self._eq_upper[:] = self._b_eq
-        self._eq_lower[:] = self._b_eq
+        scalars = self._scalars
+        scalars[:] = (g.k_foot_linear_per_s, g.k_foot_angular_per_s, g.k_torso_height_per_s, g.k_torso_angular_per_s,
+                      torso_height, self.torso_height_m, POSTURE_WEIGHT * POSTURE_GAIN_PER_S)
+        hessian, gradient = self._hessian, self._gradient
+        assemble(d.site_xmat, d.site_xpos, sites, targets, feet.position_m, feet.velocity_mps,
+                 feet.angular_velocity_radps, torso, pelvis, self._a_task, self._task_weight, d.qpos,
+                 self._joint_qpos_int, posture_rad, self._joint_dofs_int, self._hessian_diagonal, scalars, b_eq,
+                 self._b_task, hessian, gradient, self._errors)
+        self._eq_upper[:] = b_eq
+        self._eq_lower[:] = b_eq
         nu, _, exitflag, _ = daqp.solve(hessian, gradient, self._a_eq, self._upper, self._lower, self._sense)
         if exitflag not in _DAQP_OK or not math.isfinite(nu.sum()):  # NaN or inf anywhere
             raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)
