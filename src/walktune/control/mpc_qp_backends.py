@@ -58,7 +58,9 @@ class OsqpBackend(_Backend):
       OSQP's own unshifted warm start. Px is passed only when the cost matrix changed.
 
     eps_rel = 0 on purpose: with a relative tolerance OSQP stops 30-70 N away from the optimum while reporting
-    "solved" (cost-floors.md section 3).
+    "solved" (cost-floors.md section 3). The duality-gap test (OSQP 1.x) is off: the primal and dual residuals
+    at eps_abs already bound the forces (replaying a walk's 200 QPs: 41.4 instead of 43.9 iterations per solve,
+    knot-0 forces within 0.09 N of those with the test on).
     """
 
     def __init__(self, settings: MpcSettings, fixed_types: bool = True, shifted_warm_start: bool = True) -> None:
@@ -120,7 +122,7 @@ class OsqpBackend(_Backend):
             self._solver = osqp.OSQP()
             self._solver.setup(P=data.P, q=data.q, A=A, l=lower, u=upper, eps_abs=self.settings.eps_abs,
                                eps_rel=0.0, max_iter=self.settings.max_iterations, polishing=False, verbose=False,
-                               warm_starting=True, check_termination=10,
+                               warm_starting=True, check_termination=10, check_dualgap=False,
                                scaling=int(self.settings.osqp_scaling_iterations))
             self._px = data.P.data.copy()
         else:
