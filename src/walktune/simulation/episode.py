@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import operator
 import time
 from dataclasses import dataclass
 
@@ -19,6 +18,15 @@ from walktune.planning.plan import WalkingPlan
 from walktune.planning.trajectory import TrajectorySpec, load_trajectory
 from walktune.robot.builder import GRAVITY_MPS2
 from walktune.robot.model import Robot
+from walktune.simulation.episode_kernels import (
+    FALL_BAD_STATE,
+    FALL_BASE_LOW,
+    FALL_NONE,
+    FALL_NON_FINITE,
+    FALL_TILTED,
+    fall_code,
+    tick_metrics,
+)
 from walktune.simulation.logging import SignalLog
 from walktune.simulation.measurements import measure
 from walktune.simulation.result import EpisodeResult, Failure
@@ -33,34 +41,40 @@ class FallCriteria:
     max_tilt_rad: float = 0.6
 
 
-# MuJoCo's warnings for NaN or huge positions, velocities, accelerations (it then resets the state): their
-# counters, picked from the list of all counters in one call
-_bad_state_counts = operator.itemgetter(*(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS,
-                                                            mujoco.mjtWarning.mjWARN_BADQVEL,
-                                                            mujoco.mjtWarning.mjWARN_BADQACC)))
+# MuJoCo's warnings for NaN or huge positions, velocities, accelerations (it then resets the state)
+_BAD_STATE_WARNINGS = np.array([int(w) for w in (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                 mujoco.mjtWarning.mjWARN_BADQACC)], dtype=np.int64)
+_NO_CONTACTS = np.zeros((0, 2), dtype=np.int32)
+
+
+def _body_geom_mask(robot: Robot) -> np.ndarray:
+    """(ngeom,) True for the geoms whose floor contact is a fall: all but the floor and the foot boxes."""
+    mask = np.ones(robot.model.ngeom, dtype=np.bool_)
+    mask[[robot.floor_geom_id, *robot.foot_geom_ids]] = False
+    return mask
 
 
 def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_base_z: float,
-                body_geoms: frozenset[int]) -> tuple[Failure, str]:
-    """Plain Python on a few scalars: this runs after every control tick."""
-    if any(_bad_state_counts(data.warning.number.tolist())):
+                body_geoms: np.ndarray | frozenset[int]) -> tuple[Failure, str]:
+    """This runs after every control tick: one compiled test (``episode_kernels.fall_code``), the words only
+    for a fall. ``body_geoms``: the ``_body_geom_mask`` (or the set of those geoms)."""
+    if not isinstance(body_geoms, np.ndarray):
+        body_geoms = np.isin(np.arange(robot.model.ngeom), list(body_geoms))
+    code, value = fall_code(data.warning.number, _BAD_STATE_WARNINGS, data.qpos, data.xmat, robot.pelvis_body_id,
+                            data.contact.geom if data.ncon else _NO_CONTACTS, body_geoms, min_base_z,
+                            math.cos(criteria.max_tilt_rad))
+    if code == FALL_NONE:
+        return Failure.NONE, ""
+    if code == FALL_BAD_STATE:
         return Failure.NAN, "non-finite or diverging state (MuJoCo reset it)"
-    base_z = float(data.qpos[2])
-    if not math.isfinite(base_z):
+    if code == FALL_NON_FINITE:
         return Failure.NAN, "non-finite state"
-    if base_z < min_base_z:
-        return Failure.BASE_TOO_LOW, f"base height {base_z:.3f} m < {min_base_z:.3f} m"
-    # Pelvis z axis against the vertical.
-    zz = float(data.xmat[robot.pelvis_body_id, 8])
-    if zz < math.cos(criteria.max_tilt_rad):
-        return Failure.TORSO_TILTED, f"pelvis tilted {math.degrees(math.acos(min(max(zz, -1.0), 1.0))):.0f} deg"
-    if data.ncon:
-        touching = data.contact.geom.ravel().tolist()  # the geoms of the ncon contacts, pair by pair
-        if not body_geoms.isdisjoint(touching):
-            geom = next(g for g in touching if g in body_geoms)
-            body = robot.model.geom_bodyid[geom]
-            return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
-    return Failure.NONE, ""
+    if code == FALL_BASE_LOW:
+        return Failure.BASE_TOO_LOW, f"base height {value:.3f} m < {min_base_z:.3f} m"
+    if code == FALL_TILTED:
+        return Failure.TORSO_TILTED, f"pelvis tilted {math.degrees(math.acos(min(max(value, -1.0), 1.0))):.0f} deg"
+    body = robot.model.geom_bodyid[int(value)]
+    return Failure.SELF_FLOOR_CONTACT, f"{robot.model.body(body).name} touched the floor"
 
 
 def _finite_or_zero(value: float) -> float:
@@ -115,8 +129,8 @@ def simulate(
     torque_norm_sum = 0.0
     com_error_sq_sum = 0.0  # horizontal CoM tracking error relative to the feet (below), squared, summed
     foot_sites = robot.foot_site_ids
-    # geoms other than the floor and the foot boxes
-    body_geoms = frozenset(range(model.ngeom)) - {robot.floor_geom_id, *robot.foot_geom_ids}
+    planned_feet = controller.qp.data  # the QP's kinematic feet follow the plan
+    body_geoms = _body_geom_mask(robot)  # geoms other than the floor and the foot boxes
     failure, detail = Failure.NONE, ""
     walked = duration_s
     ticks_done = 0
@@ -144,15 +158,11 @@ def simulate(
         physics_start = time.perf_counter()
         mujoco.mj_step(model, data, nstep=n_sub)
         physics_s += time.perf_counter() - physics_start
-        force = data.actuator_force
-        torque_norm_sum += math.sqrt(force @ force)
-        # CoM relative to the feet, true against planned (the QP's kinematic feet follow the plan): a
-        # heading drift of the whole walk does not count, a CoM that leaves its feet does
-        com, com_ref = data.subtree_com[0], controller.references.com_m
-        feet, planned = data.site_xpos[foot_sites], controller.qp.data.site_xpos[foot_sites]
-        error_x = com[0] - com_ref[0] - 0.5 * (feet[0, 0] + feet[1, 0] - planned[0, 0] - planned[1, 0])
-        error_y = com[1] - com_ref[1] - 0.5 * (feet[0, 1] + feet[1, 1] - planned[0, 1] - planned[1, 1])
-        com_error_sq_sum += error_x * error_x + error_y * error_y
+        # CoM relative to the feet, true against planned (the QP's kinematic feet follow the plan)
+        torque_norm, com_error_sq = tick_metrics(data.actuator_force, data.subtree_com, controller.references.com_m,
+                                                 data.site_xpos, planned_feet.site_xpos, foot_sites)
+        torque_norm_sum += torque_norm
+        com_error_sq_sum += com_error_sq
         ticks_done += 1
         if log is not None:
             log.record(tick, t, data, robot, measurement, controller,
