@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from walktune.control.centroidal_mpc_kernels import qp_values
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import Gains
 
@@ -263,26 +264,11 @@ class MpcSolution:
 
 
 def _skew_table(pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For ``_skew_entries``: which component of v, and with which sign, is entry (i, j) of skew(v), for each row
-    of ``pairs`` (P, 2)."""
+    """Which component of v, and with which sign, is entry (i, j) of skew(v), for each row of ``pairs`` (P, 2):
+    entry p is sign[p] * v[source[p]] (``centroidal_mpc_kernels.qp_values`` fills A's skew entries so)."""
     source = np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])[pairs[:, 0], pairs[:, 1]]
     sign = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])[pairs[:, 0], pairs[:, 1]]
     return source, sign
-
-
-def _skew_entries(v: np.ndarray, table: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Entries of skew(v) at the pairs of ``table`` (``_skew_table``): (..., 3) -> (..., P), without the 3x3."""
-    source, sign = table
-    return v[..., source] * sign
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b for stacked (..., 3) vectors (np.cross costs tens of microseconds on small arrays)."""
-    out = np.empty(np.broadcast(a, b).shape)  # (np.broadcast_shapes costs ten times as much)
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
 
 
 class _Pattern:
@@ -393,6 +379,11 @@ class CentroidalQp:
         self._build_cost()
         self._build_shifts()
         self._corners_of: tuple[ContactSchedule, np.ndarray] | None = None  # last schedule, its nominal corners
+        # what the compiled assembly reads (``centroidal_mpc_kernels.qp_values``)
+        self._scales = np.array([self.dt, self.f_nom, self.d_nom, self.v_nom, self.L_nom, self.d_foot,
+                                 self.fz_max_n / self.f_nom,
+                                 -2.0 * self.weights.w_force * self.settings.even_split_ratio / self.f_nom])
+        self._foothold_box = np.asarray(self.settings.foothold_box_m, dtype=float)
         self._friction_key: bytes | None = None  # the yaws of the cached friction rows
 
     # --- indices ---------------------------------------------------------------------------------------------------
@@ -530,22 +521,24 @@ class CentroidalQp:
         self._rate_u0 = np.tile(rate, 8)
 
     # --- per-solve values ------------------------------------------------------------------------------------------
-    def corner_positions(self, schedule: ContactSchedule, offsets_m: np.ndarray | None = None) -> np.ndarray:
-        """(N, 2, 4, 3) world corner positions; ``offsets_m`` (2, 2) shifts the adjustable knots.
-
-        The nominal corners of the last schedule are kept (a schedule is immutable; a solve asks twice)."""
+    def _nominal_corners(self, schedule: ContactSchedule) -> np.ndarray:
+        """(N, 2, 4, 3) world corner positions without foothold offsets (read-only), kept for the last
+        schedule (a schedule is immutable; a solve asks twice)."""
         if self._corners_of is not None and self._corners_of[0] is schedule:
-            nominal = self._corners_of[1]
-        else:
-            cy, sy = np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad)  # (N, 2)
-            ox, oy = self.corners[:, 0], self.corners[:, 1]
-            nominal = np.empty((schedule.horizon_knots, 2, 4, 3))
-            nominal[..., 0] = schedule.position_m[:, :, None, 0] + cy[..., None] * ox - sy[..., None] * oy
-            nominal[..., 1] = schedule.position_m[:, :, None, 1] + sy[..., None] * ox + cy[..., None] * oy
-            nominal[..., 2] = schedule.position_m[:, :, None, 2]
-            nominal.setflags(write=False)
-            self._corners_of = (schedule, nominal)
-        pos = nominal.copy()
+            return self._corners_of[1]
+        cy, sy = np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad)  # (N, 2)
+        ox, oy = self.corners[:, 0], self.corners[:, 1]
+        nominal = np.empty((schedule.horizon_knots, 2, 4, 3))
+        nominal[..., 0] = schedule.position_m[:, :, None, 0] + cy[..., None] * ox - sy[..., None] * oy
+        nominal[..., 1] = schedule.position_m[:, :, None, 1] + sy[..., None] * ox + cy[..., None] * oy
+        nominal[..., 2] = schedule.position_m[:, :, None, 2]
+        nominal.setflags(write=False)
+        self._corners_of = (schedule, nominal)
+        return nominal
+
+    def corner_positions(self, schedule: ContactSchedule, offsets_m: np.ndarray | None = None) -> np.ndarray:
+        """(N, 2, 4, 3) world corner positions; ``offsets_m`` (2, 2) shifts the adjustable knots."""
+        pos = self._nominal_corners(schedule).copy()
         if offsets_m is not None and schedule.adjustable.any():
             pos[..., :2] += (schedule.adjustable[:, :, None] * 1.0)[..., None] * offsets_m[None, :, None, :]
         return pos
@@ -570,53 +563,13 @@ class CentroidalQp:
               delta_bar: np.ndarray) -> QpData:
         """Values of the QP about the linearisation point (c_bar (N,3) with c_bar[0] = c_0, f_bar (N,2,4,3) [N],
         delta_bar (2,2) [m]). u_prev: (24,) previous knot-0 forces over f_nom, or None."""
-        n, dt = self.n, self.dt
-        active = schedule.active
-        adj = schedule.adjustable
         vals = self._A_values.copy()
-        corner_pos = self.corner_positions(schedule, delta_bar)
-        lever = corner_pos - c_bar[:, None, None, :]  # (N,2,4,3)
-        vals[self._sl_lever] = (-dt * self.f_nom / self.L_nom) * _skew_entries(lever, self._off_skew).reshape(-1)
-        f_sum = f_bar.sum(axis=(1, 2))  # (N,3)
-        vals[self._sl_com] = (-dt * self.d_nom / self.L_nom) * _skew_entries(f_sum[1:], self._off_skew).reshape(-1)
-        f_foot_adj = f_bar.sum(axis=2) * adj[..., None]  # (N,2,3)
-        vals[self._sl_delta] = ((dt * self.d_foot / self.L_nom)
-                                * _skew_entries(f_foot_adj, self._dl_skew).reshape(-1))
+        lo, hi, q = np.empty(self.n_rows), np.empty(self.n_rows), np.empty(self.n_vars)
+        qp_values(self._nominal_corners(schedule), schedule.active, schedule.adjustable, c_bar, f_bar, delta_bar,
+                  x0, c_ref, v_ref, L_ref, self.g, *self._off_skew, *self._dl_skew, self._scales,
+                  self._sl_lever.start, self._sl_com.start, self._sl_delta.start, self._foothold_box, vals, lo, hi, q)
         vals[self._sl_friction] = self._friction_values(schedule.yaw_rad)
         A = self._A_pattern.with_values(vals)
-
-        # rhs of the dynamics, in scaled units
-        s0 = np.concatenate([(x0[:3] - c_ref[0]) / self.d_nom, (x0[3:6] - v_ref[0]) / self.v_nom,
-                             (x0[6:] - L_ref[0]) / self.L_nom])
-        rhs = np.empty((n, 9))
-        rhs[:, :3] = (c_ref[:-1] + dt * v_ref[:-1] + 0.5 * dt * dt * self.g - c_ref[1:]) / self.d_nom
-        rhs[:, 3:6] = (v_ref[:-1] + dt * self.g - v_ref[1:]) / self.v_nom
-        corr = _cross(f_sum, c_ref[:-1] - c_bar)
-        if adj.any():
-            delta = np.zeros((2, 3))
-            delta[:, :2] = delta_bar
-            corr += _cross(f_foot_adj, delta).sum(axis=1)
-        rhs[:, 6:] = (L_ref[:-1] - L_ref[1:]) / self.L_nom + (dt / self.L_nom) * corr
-        rhs[0, :3] += s0[:3] + (dt * self.v_nom / self.d_nom) * s0[3:6]
-        rhs[0, 3:] += s0[3:]
-        # rhs[0, 6:] has no CoM term: c_0 is data, and c_bar[0] = c_0 makes its lever exact.
-
-        lo = np.empty(self.n_rows)
-        hi = np.empty(self.n_rows)
-        lo[: self.n_eq] = hi[: self.n_eq] = rhs.reshape(-1)
-        lo[self.n_eq: self.n_eq + self.n_friction] = -np.inf
-        hi[self.n_eq: self.n_eq + self.n_friction] = 0.0
-        b0 = self.n_eq + self.n_friction
-        hi[b0: b0 + self.n_fz] = np.repeat(active.reshape(-1) * (self.fz_max_n / self.f_nom), 4)
-        lo[b0: b0 + self.n_fz] = 0.0
-        has_landing = adj.any(axis=0)  # (2,)
-        dbox = np.outer(has_landing, np.asarray(self.settings.foothold_box_m)) / self.d_foot
-        hi[b0 + self.n_fz:] = dbox.reshape(-1)
-        lo[b0 + self.n_fz:] = -dbox.reshape(-1)
-
-        q = np.zeros(self.n_vars)
-        # proximal pull towards the linearisation forces (the even split on a first call)
-        q[: self.n_u] = (-2.0 * self.weights.w_force * self.settings.even_split_ratio / self.f_nom) * f_bar.reshape(-1)
         if u_prev is not None:
             q[:FORCES_PER_KNOT] += -2.0 * self._rate_u0 * u_prev
             self.P.data = self._P_link

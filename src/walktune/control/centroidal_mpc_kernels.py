@@ -1,0 +1,150 @@
+"""Compiled (numba) kernel of the centroidal MPC's per-solve QP values (``CentroidalQp.build``): the lever-arm,
+CoM and foothold entries of the angular-momentum rows, the dynamics rhs, the bounds and the linear cost.
+
+Why compiled: the values are some 35 numpy expressions on (12, 2, 4, 3)-sized arrays, each about 2-4 us of
+interpreter and dispatch for a few hundred flops; one call does them in about 15 us
+(``benchmarks/bench_episode.py --layers``). Same formulas as the module docstring of ``centroidal_mpc``;
+the sums over corners and feet run in index order (numpy's reductions pair them), so the last bits differ.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True)
+def qp_values(nominal_corners: np.ndarray, active: np.ndarray, adjustable: np.ndarray, c_bar: np.ndarray,
+              f_bar: np.ndarray, delta_bar: np.ndarray, x0: np.ndarray, c_ref: np.ndarray, v_ref: np.ndarray,
+              l_ref: np.ndarray, gravity: np.ndarray, off_source: np.ndarray, off_sign: np.ndarray,
+              dl_source: np.ndarray, dl_sign: np.ndarray, scales: np.ndarray, lever_start: int, com_start: int,
+              delta_start: int, foothold_box: np.ndarray, values: np.ndarray, lower: np.ndarray,
+              upper: np.ndarray, q: np.ndarray) -> None:
+    """Write the per-solve entries of A's values (``values``, COO order), the rows' bounds and q (without the
+    link to the previous force).
+
+    ``nominal_corners`` (N, 2, 4, 3) without foothold offsets (``delta_bar`` (2, 2) is added on the
+    ``adjustable`` knots); ``off_*`` / ``dl_*``: the ``_skew_table`` of the lever and foothold entries;
+    ``scales``: dt, f_nom, d_nom, v_nom, L_nom, d_foot, fz_max / f_nom, the proximal-pull coefficient of q."""
+    n = nominal_corners.shape[0]
+    dt, f_nom, d_nom, v_nom, l_nom, d_foot = scales[0], scales[1], scales[2], scales[3], scales[4], scales[5]
+    fz_bound, pull = scales[6], scales[7]
+    any_adjustable = False
+    for k in range(n):
+        for foot in range(2):
+            if adjustable[k, foot]:
+                any_adjustable = True
+    # lever arms (p - c_bar) of every corner, as skew entries: order (k, foot, corner, pair)
+    lever_coefficient = -dt * f_nom / l_nom
+    lever = np.empty(3)
+    i = lever_start
+    for k in range(n):
+        for foot in range(2):
+            shift = 1.0 * adjustable[k, foot] if any_adjustable else 0.0
+            for corner in range(4):
+                for a in range(3):
+                    p = nominal_corners[k, foot, corner, a]
+                    if any_adjustable and a < 2:
+                        p += shift * delta_bar[foot, a]
+                    lever[a] = p - c_bar[k, a]
+                for pair in range(off_source.size):
+                    values[i] = lever_coefficient * (lever[off_source[pair]] * off_sign[pair])
+                    i += 1
+    # the linearisation forces summed per foot and per knot
+    foot_force = np.zeros((n, 2, 3))
+    force_sum = np.zeros((n, 3))
+    for k in range(n):
+        for foot in range(2):
+            for corner in range(4):
+                for a in range(3):
+                    foot_force[k, foot, a] += f_bar[k, foot, corner, a]
+            for a in range(3):
+                force_sum[k, a] += foot_force[k, foot, a]
+                foot_force[k, foot, a] *= 1.0 * adjustable[k, foot]
+    com_coefficient = -dt * d_nom / l_nom
+    i = com_start
+    for k in range(1, n):
+        for pair in range(off_source.size):
+            values[i] = com_coefficient * (force_sum[k, off_source[pair]] * off_sign[pair])
+            i += 1
+    delta_coefficient = dt * d_foot / l_nom
+    i = delta_start
+    for k in range(n):
+        for foot in range(2):
+            for pair in range(dl_source.size):
+                values[i] = delta_coefficient * (foot_force[k, foot, dl_source[pair]] * dl_sign[pair])
+                i += 1
+    # rhs of the dynamics, in scaled units: rows (k, c | v | L)
+    n_eq = 9 * n
+    for k in range(n):
+        r = 9 * k
+        for a in range(3):
+            value = (c_ref[k, a] + dt * v_ref[k, a] + 0.5 * dt * dt * gravity[a] - c_ref[k + 1, a]) / d_nom
+            lower[r + a] = value
+            value = (v_ref[k, a] + dt * gravity[a] - v_ref[k + 1, a]) / v_nom
+            lower[r + 3 + a] = value
+        arm = np.empty(3)
+        for a in range(3):
+            arm[a] = c_ref[k, a] - c_bar[k, a]
+        correction = np.empty(3)
+        correction[0] = force_sum[k, 1] * arm[2] - force_sum[k, 2] * arm[1]
+        correction[1] = force_sum[k, 2] * arm[0] - force_sum[k, 0] * arm[2]
+        correction[2] = force_sum[k, 0] * arm[1] - force_sum[k, 1] * arm[0]
+        if any_adjustable:
+            feet = np.empty((2, 3))
+            for foot in range(2):  # foot_force x (delta, 0)
+                fx, fy, fz = foot_force[k, foot, 0], foot_force[k, foot, 1], foot_force[k, foot, 2]
+                dx, dy = delta_bar[foot, 0], delta_bar[foot, 1]
+                feet[foot, 0] = fy * 0.0 - fz * dy
+                feet[foot, 1] = fz * dx - fx * 0.0
+                feet[foot, 2] = fx * dy - fy * dx
+            for a in range(3):
+                correction[a] += feet[0, a] + feet[1, a]
+        for a in range(3):
+            lower[r + 6 + a] = (l_ref[k, a] - l_ref[k + 1, a]) / l_nom + (dt / l_nom) * correction[a]
+    # knot 0 starts at the measured state x0
+    s0 = np.empty(9)
+    for a in range(3):
+        s0[a] = (x0[a] - c_ref[0, a]) / d_nom
+        s0[3 + a] = (x0[3 + a] - v_ref[0, a]) / v_nom
+        s0[6 + a] = (x0[6 + a] - l_ref[0, a]) / l_nom
+    for a in range(3):
+        lower[a] += s0[a] + (dt * v_nom / d_nom) * s0[3 + a]
+    for j in range(3, 9):
+        lower[j] += s0[j]
+    for r in range(n_eq):
+        upper[r] = lower[r]
+    # friction pyramid rows: <= 0
+    b0 = n_eq + 4 * 8 * n
+    for r in range(n_eq, b0):
+        lower[r] = -np.inf
+        upper[r] = 0.0
+    # fz bounds per (knot, foot, corner), then the foothold box of a foot with a landing in the horizon
+    r = b0
+    for k in range(n):
+        for foot in range(2):
+            bound = (1.0 * active[k, foot]) * fz_bound
+            for corner in range(4):
+                lower[r] = 0.0
+                upper[r] = bound
+                r += 1
+    for foot in range(2):
+        landing = False
+        for k in range(n):
+            if adjustable[k, foot]:
+                landing = True
+        for a in range(2):
+            box = (1.0 * landing) * foothold_box[a] / d_foot
+            upper[r] = box
+            lower[r] = -box
+            r += 1
+    # proximal pull towards the linearisation forces
+    i = 0
+    for k in range(n):
+        for foot in range(2):
+            for corner in range(4):
+                for a in range(3):
+                    q[i] = pull * f_bar[k, foot, corner, a]
+                    i += 1
+    for j in range(i, q.size):
+        q[j] = 0.0
