@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from walktune.control.step_adapter import StepAdapter, StepAdapterSettings, foothold_shift
+from walktune.control.step_adapter import StepAdapter, StepAdapterSettings, disturbance, foothold_shift
 from walktune.errors import ConfigurationError
 from walktune.planning.plan import WalkingPlan
 from walktune.planning.reference_shift import ReferenceShift
@@ -17,6 +17,7 @@ G, Z = 9.81, 0.5
 OMEGA = math.sqrt(G / Z)
 SOLE = (0.08, 0.036)  # half length, half width (m)
 FEET = np.array([[0.0, 0.066], [0.0, -0.066]])  # left, right: 0.132 m apart
+ARMED = {"disturbance_threshold_m": 0.0}  # acts on the DCM error alone: the geometry tests below
 
 
 def _plan() -> WalkingPlan:
@@ -72,7 +73,7 @@ def test_below_the_threshold_the_plan_is_untouched():
 
 def test_a_sideways_dcm_error_moves_the_swing_foot_and_every_later_one_outward():
     plan = _plan()
-    adapter = StepAdapter(StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.12), plan, SOLE)
+    adapter = StepAdapter(StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.12, **ARMED), plan, SOLE)
     t = 1.5  # the left foot is half way, lands at 2.0 s; stance: right foot (yaw 0, world = foot frame)
     com, velocity = plan.com(t)
     assert adapter.update(t, com[:2], velocity[:2] + [0.0, 0.025 * OMEGA])  # DCM 25 mm to the left
@@ -86,7 +87,7 @@ def test_a_sideways_dcm_error_moves_the_swing_foot_and_every_later_one_outward()
 def test_a_move_out_of_reach_lands_sooner_where_the_reach_suffices():
     """With 30 mm of reach the 7 mm excess may grow for ln(30 / 7) / omega = 0.33 s, not the 0.5 s left."""
     plan = _plan()
-    adapter = StepAdapter(StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.03), plan, SOLE)
+    adapter = StepAdapter(StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.03, **ARMED), plan, SOLE)
     t = 1.5
     com, velocity = plan.com(t)
     foot_before = plan.foot(0, t).position_m
@@ -101,24 +102,88 @@ def test_a_move_out_of_reach_lands_sooner_where_the_reach_suffices():
 
 def test_the_swing_foot_never_crosses_the_stance_foot():
     plan = _plan()
-    adapter = StepAdapter(StepAdapterSettings(), plan, SOLE)
+    adapter = StepAdapter(StepAdapterSettings(**ARMED), plan, SOLE)
     com, velocity = plan.com(1.5)
     assert adapter.update(1.5, com[:2], velocity[:2] + [0.0, -0.1 * OMEGA])  # falling towards the stance side
     assert plan.adapted_m[0] == pytest.approx([0.0, -(0.132 - 0.10)])  # inward only to the minimum width
     assert not adapter.update(1.5, com[:2], velocity[:2] + [0.0, -0.1 * OMEGA])  # no room left
 
 
-def test_no_adaptation_in_double_support_or_late_in_a_swing():
+def test_without_stepping_sooner_no_adaptation_in_double_support_or_late_in_a_swing():
     plan = _plan()
-    adapter = StepAdapter(StepAdapterSettings(), plan, SOLE)
+    adapter = StepAdapter(StepAdapterSettings(**ARMED), plan, SOLE)
     for t in (0.5, 1.8, 2.5):  # initial double support, 80 % of the swing, double support
         com, velocity = plan.com(t)
         assert not adapter.update(t, com[:2], velocity[:2] + [0.0, 0.2 * OMEGA])
     assert not plan.adapted_m.any()
 
 
+def test_the_disturbance_is_the_error_jump_beyond_the_plans_own_dcm_motion():
+    """|de| - |dxi_ref| per axis, floored at zero: 6 cm of error jump while the plan moved 2 cm leaves 4 cm."""
+    assert disturbance([0.01, 0.07], [0.01, 0.01], [0.0, 0.02], [0.0, 0.0]) == pytest.approx(0.04)
+    assert disturbance([0.03, 0.04], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]) == pytest.approx(0.05)  # a 3-4-5 jump
+    assert disturbance([0.05, 0.0], [0.0, 0.0], [-0.06, 0.0], [0.0, 0.0]) == 0.0  # the plan moved more
+
+
+def _feed(adapter: StepAdapter, plan: WalkingPlan, times: np.ndarray, dcm_offset) -> list[bool]:  # noqa: ANN001
+    """Feed the plan's own CoM with the velocity moved so that the DCM is ``dcm_offset(t)`` off the plan."""
+    out = []
+    for t in times:
+        com, velocity = plan.com(float(t))
+        out.append(adapter.update(float(t), com[:2], velocity[:2] + OMEGA * np.asarray(dcm_offset(t))))
+    return out
+
+
+def test_a_steady_error_however_large_never_arms_the_adapter_a_jump_does():
+    """The fast rungs' nominal DCM error (3-7 cm) is tracking lag, not a push: it builds while the plan's DCM
+    moves. A 9 cm error held for 1.5 s moves nothing; the same error appearing within 0.1 s does."""
+    plan = _plan()
+    adapter = StepAdapter(StepAdapterSettings(), plan, SOLE)
+    times = np.round(np.arange(0.0, 1.5, 0.01), 9)
+    assert not any(_feed(adapter, plan, times, lambda t: [0.0, 0.09]))
+    assert not plan.reference_shifts and adapter.largest_disturbance_m == 0.0
+    pushed = StepAdapter(StepAdapterSettings(), _plan(), SOLE)
+    outcome = _feed(pushed, pushed.plan, np.round(np.arange(1.0, 1.5, 0.01), 9),
+                    lambda t: [0.0, 0.0] if t < 1.2 else [0.0, 0.09])
+    assert not any(outcome[:20]) and outcome[20]  # armed at 1.2 s: 9 cm more than 0.1 s before
+    assert pushed.largest_disturbance_m == pytest.approx(0.09, abs=1e-3)  # less the plan DCM's own 0.3 mm
+    assert pushed.adaptations >= 1
+
+
+def test_in_double_support_the_next_swing_lifts_now_and_lands_where_the_lipm_needs_it():
+    """Double support 2.0-3.0 s, the right foot lifts next (at 3.0 s). A 5 cm DCM error to the right: the right
+    foot lifts now (2.5 s) for a swing of at most 0.5 s; 32 mm beyond the ankle needs 0.032 e^{omega 0.5} = 29 cm,
+    out of the 6 cm reach, so it lands after the ankle's excess has grown to the reach, but no sooner than 0.2 s:
+    at 2.7 s, moved the full 6 cm outward."""
+    plan = _plan()
+    adapter = StepAdapter(StepAdapterSettings(step_sooner=True, **ARMED), plan, SOLE)
+    com, velocity = plan.com(2.5)
+    assert plan.footsteps[1].foot == 1 and plan.footsteps[1].lift_s == pytest.approx(3.0)
+    assert adapter.update(2.5, com[:2], velocity[:2] + [0.0, -0.05 * OMEGA])
+    step = plan.footsteps[1]
+    assert (step.lift_s, step.land_s) == pytest.approx((2.5, 2.7))
+    assert math.log(0.06 / 0.032) / OMEGA < 0.2  # the reach alone would allow 0.14 s
+    assert plan.adapted_m[1] == pytest.approx([0.0, -0.06]) and not plan.adapted_m[0].any()
+    assert not plan.in_contact(1, 2.6) and plan.in_contact(1, 2.71) and plan.in_contact(0, 2.6)
+    assert plan.foot(1, 2.7).position_m[:2] == pytest.approx(plan.footsteps[1].target_xy_m + [0.0, -0.06])
+    assert adapter.steps_sooner == 1 and not adapter.update(2.5, com[:2], velocity[:2] + [0.0, -0.05 * OMEGA])
+
+
+def test_late_in_a_swing_the_next_swing_lifts_after_the_shortest_double_support():
+    """At 80 % of the left swing (lands at 2.0 s) the right foot's swing (planned 3.0-4.0 s) is taken at
+    2.0 + 0.1 s, for 0.5 s."""
+    plan = _plan()
+    adapter = StepAdapter(StepAdapterSettings(step_sooner=True, **ARMED), plan, SOLE)
+    com, velocity = plan.com(1.8)
+    assert adapter.update(1.8, com[:2], velocity[:2] + [0.0, -0.04 * OMEGA])
+    assert (plan.footsteps[1].lift_s, plan.footsteps[1].land_s) == pytest.approx((2.1, 2.6))
+    assert plan.footsteps[0].land_s == pytest.approx(2.0) and plan.in_contact(1, 2.05) and not plan.in_contact(1, 2.2)
+
+
 @pytest.mark.parametrize("field, value", [("dcm_error_threshold_m", -0.01), ("ankle_fraction", 1.5),
-                                          ("max_outward_shift_m", float("nan")), ("freeze_fraction", -0.1)])
+                                          ("max_outward_shift_m", float("nan")), ("freeze_fraction", -0.1),
+                                          ("disturbance_threshold_m", -0.05), ("armed_s", 0.0),
+                                          ("early_swing_s", float("inf"))])
 def test_bad_settings_are_refused(field, value):
     with pytest.raises(ConfigurationError, match=field):
         StepAdapterSettings(**{field: value})

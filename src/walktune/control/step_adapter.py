@@ -17,14 +17,24 @@ ZMP-CoM law, the MPC (which moves footholds further, W_p) and the swing foot all
 The DCM is measured from the estimated CoM and the sensed CoM velocity (``Measurement.com_velocity_mps``,
 the floating-base velocity an IMU and the joint encoders give): the estimator's CoM velocity goes through
 its slow CoM-offset stage, which hides a push for ~0.3 s, and leg odometry alone cannot see a stance foot
-rolling on its edge, which is how a sideways push topples iCub. Below ``dcm_error_threshold_m`` the adapter
-does nothing: undisturbed walks stay bit-identical where no walk comes that close (the paper's walk peaks at
-16 mm; the fast rungs reach 3-7 cm, so on them the adapter stays off: ``ControllerSettings.step_adapter``).
+rolling on its edge, which is how a sideways push topples iCub.
+
+It acts only after a push. The error to the plan alone cannot tell one: undisturbed walks on the fast rungs
+reach 3-8 cm of it (tracking lag; the paper's walk 16 mm). A push is a *jump*: the DCM error moves by
+F dt / (m omega) within the push while the plan's DCM stays put, where the lower layers' nominal error changes
+by at most about what the plan's DCM moved (``disturbance``: over 0.1 s, at most 4.7 cm beyond it on every
+shipped rung and gain set, measured; 100 N for 0.1 s: 4-7 cm, 150 N: 7-11 cm). Above
+``disturbance_threshold_m`` the adapter is armed for ``armed_s``, and moves steps while the DCM error exceeds
+``dcm_error_threshold_m``. Unarmed it changes nothing: undisturbed walks stay bit-identical.
+
+``step_sooner`` (off: measured worse, README) also lifts the next swing sooner in double support or late in
+a swing (Khadiv et al. 2016; Griffin et al. 2017).
 """
 
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,8 +46,14 @@ from walktune.planning.plan import WalkingPlan
 
 @dataclass(frozen=True)
 class StepAdapterSettings:
-    # The adapter acts when the measured DCM is this far from the planned one (above every nominal walk's).
+    # The adapter acts when the measured DCM is this far from the planned one ...
     dcm_error_threshold_m: float = 0.03
+    # ... and only after a push: the DCM error jumped by this much within ``disturbance_window_s`` beyond what the
+    # plan's own DCM moved in that time (``disturbance``; undisturbed walks: at most 4.5 cm on every shipped rung,
+    # 100 N for 0.1 s on the chest: 4-7 cm, 150 N: 7-11 cm), and for ``armed_s`` after it. 0: on the error alone.
+    disturbance_threshold_m: float = 0.05
+    disturbance_window_s: float = 0.1
+    armed_s: float = 2.0
     # The share of the sole's half length / half width the ZMP may use to hold a DCM error without a step.
     ankle_fraction: float = 0.5
     # How far a touch-down may move from its nominal foothold, in the stance foot's frame.
@@ -51,6 +67,11 @@ class StepAdapterSettings:
     # When the move the DCM needs is out of reach, land sooner (Khadiv et al.): at most this close to now.
     adapt_timing: bool = True
     min_time_to_touchdown_s: float = 0.2
+    # In double support or late in a swing, the next swing lifts sooner (after at least ``min_double_support_s``
+    # of double support) and lasts at most ``early_swing_s``; its touch-down moves where the DCM needs it.
+    step_sooner: bool = False
+    early_swing_s: float = 0.5
+    min_double_support_s: float = 0.1
     # Moves smaller than this are not made (no re-plan for a millimetre).
     min_shift_m: float = 0.002
     # On a move, the estimator takes the fast estimate (the push is motion, not servo lag) ...
@@ -59,11 +80,15 @@ class StepAdapterSettings:
     replan_mpc: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("dcm_error_threshold_m", "max_forward_shift_m", "max_backward_shift_m", "max_outward_shift_m",
-                     "min_feet_width_m", "min_shift_m", "min_time_to_touchdown_s"):
+        for name in ("dcm_error_threshold_m", "disturbance_threshold_m", "max_forward_shift_m", "max_backward_shift_m",
+                     "max_outward_shift_m", "min_feet_width_m", "min_shift_m", "min_time_to_touchdown_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigurationError(f"step adapter {name} must be a finite length >= 0 m, got {value!r}")
+        for name in ("disturbance_window_s", "armed_s", "early_swing_s", "min_double_support_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ConfigurationError(f"step adapter {name} must be a finite time > 0 s, got {value!r}")
         for name in ("ankle_fraction", "freeze_fraction"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and 0 <= value <= 1):
@@ -79,28 +104,52 @@ def foothold_shift(dcm_error_xy_m: np.ndarray, ankle_capacity_xy_m: np.ndarray, 
     return np.sign(error) * excess * math.exp(omega_per_s * max(time_to_touchdown_s, 0.0))
 
 
+def disturbance(error_xy_m: np.ndarray, earlier_error_xy_m: np.ndarray, plan_dcm_xy_m: np.ndarray,
+                earlier_plan_dcm_xy_m: np.ndarray) -> float:
+    """How far the DCM error moved beyond what the plan's DCM moved over the same time (m): the norm of
+    max(|e - e_earlier| - |xi_ref - xi_ref_earlier|, 0) per axis. The lower layers follow a moving DCM reference
+    with a lag, so its motion bounds how fast their nominal error changes; a push moves the measured DCM by
+    F dt / (m omega) without moving the plan."""
+    jump = np.abs(np.asarray(error_xy_m, dtype=float) - earlier_error_xy_m)
+    moved = np.abs(np.asarray(plan_dcm_xy_m, dtype=float) - earlier_plan_dcm_xy_m)
+    return float(np.hypot(*np.maximum(jump - moved, 0.0)))
+
+
 def _rotation(yaw_rad: float) -> np.ndarray:
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     return np.array([[c, -s], [s, c]])
 
 
 class StepAdapter:
-    """Decides, every control tick, whether and how far the swinging foot's touch-down moves."""
+    """Decides, every control tick, whether and how far the swinging foot's touch-down moves, and whether the
+    next swing lifts sooner."""
 
-    def __init__(self, settings: StepAdapterSettings, plan: WalkingPlan, sole_half_extent_m: tuple[float, float]) -> None:
+    def __init__(self, settings: StepAdapterSettings, plan: WalkingPlan, sole_half_extent_m: tuple[float, float],
+                 control_period_s: float = 0.01) -> None:
         self.settings = settings
         self.plan = plan
         self.omega_per_s = math.sqrt(plan.gravity_mps2 / plan.com_height_m)
         self.ankle_capacity_xy_m = settings.ankle_fraction * np.asarray(sole_half_extent_m, dtype=float)
-        self.largest_dcm_error_m = 0.0  # over the episode, for choosing the threshold
+        self.largest_dcm_error_m = 0.0  # over the episode, for choosing the thresholds
+        self.largest_disturbance_m = 0.0
         self.adaptations = 0
+        self.steps_sooner = 0
         self._own_shift_m: dict[int, np.ndarray] = {}  # per step: what this swing's adaptations moved it (world)
+        self._hastened: set[int] = set()  # steps lifted sooner
+        window = max(1, int(round(settings.disturbance_window_s / control_period_s)))
+        self._history: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=window + 1)  # (error, plan DCM) per tick
+        self._armed_until_s = -math.inf
 
     def dcm_error(self, t: float, com_xy_m: np.ndarray, com_velocity_xy_mps: np.ndarray) -> np.ndarray:
         """Measured minus planned DCM (2,), world."""
+        return self._error_and_plan_dcm(t, com_xy_m, com_velocity_xy_mps)[0]
+
+    def _error_and_plan_dcm(self, t: float, com_xy_m: np.ndarray, com_velocity_xy_mps: np.ndarray
+                            ) -> tuple[np.ndarray, np.ndarray]:
         com_ref, velocity_ref = self.plan.com(t)
         w = self.omega_per_s
-        return (np.asarray(com_xy_m[:2]) + np.asarray(com_velocity_xy_mps[:2]) / w) - (com_ref[:2] + velocity_ref[:2] / w)
+        planned = com_ref[:2] + velocity_ref[:2] / w
+        return (np.asarray(com_xy_m[:2]) + np.asarray(com_velocity_xy_mps[:2]) / w) - planned, planned
 
     def _swinging(self, t: float) -> tuple[Footstep, int] | None:
         """The step in the air at t (before ``freeze_fraction``) and its stance foot."""
@@ -111,17 +160,64 @@ class StepAdapter:
                     return step, 1 - foot
         return None
 
+    def _armed(self, t: float, error: np.ndarray, planned: np.ndarray) -> bool:
+        """Whether a push came within the last ``armed_s`` (see ``disturbance``); always with a zero threshold."""
+        if self.settings.disturbance_threshold_m == 0:
+            return True
+        history = self._history
+        if len(history) == history.maxlen:
+            earlier_error, earlier_planned = history[0]
+            jump = disturbance(error, earlier_error, planned, earlier_planned)
+            self.largest_disturbance_m = max(self.largest_disturbance_m, jump)
+            if jump >= self.settings.disturbance_threshold_m:
+                self._armed_until_s = t + self.settings.armed_s
+        history.append((error, planned))
+        return t < self._armed_until_s
+
     def update(self, t: float, com_xy_m: np.ndarray, com_velocity_xy_mps: np.ndarray) -> bool:
-        """Adapt the plan to the fast estimate; True when it moved a step (the references changed)."""
-        error = self.dcm_error(t, com_xy_m, com_velocity_xy_mps)
+        """Adapt the plan to the fast estimate; True when it moved or re-timed a step (the references changed)."""
+        error, planned = self._error_and_plan_dcm(t, com_xy_m, com_velocity_xy_mps)
         size = float(math.hypot(error[0], error[1]))
         self.largest_dcm_error_m = max(self.largest_dcm_error_m, size)
-        if size < self.settings.dcm_error_threshold_m:
+        if not self._armed(t, error, planned) or size < self.settings.dcm_error_threshold_m:
             return False
         swinging = self._swinging(t)
         if swinging is None:
-            return False
+            return self.settings.step_sooner and self._step_sooner(t, error)
         step, stance = swinging
+        if self._move_touchdown(t, step, stance, error):
+            self.adaptations += 1
+            return True
+        return False
+
+    def _step_sooner(self, t: float, error: np.ndarray) -> bool:
+        """In double support or late in a swing: lift the next step sooner (once per step) and place it."""
+        s = self.settings
+        upcoming = [step for step in (self.plan.next_step(foot, t) for foot in (0, 1))
+                    if step is not None and step.lift_s > t]
+        if not upcoming:
+            return False
+        step = min(upcoming, key=lambda candidate: candidate.lift_s)
+        if step.index in self._hastened:
+            return False
+        in_air = [other.land_s for other in (self.plan.next_step(foot, t) for foot in (0, 1))
+                  if other is not None and other.lift_s <= t < other.land_s]
+        lift = max([t, *(land + s.min_double_support_s for land in in_air)])
+        if lift >= step.lift_s - s.min_double_support_s:
+            return False  # it lifts soon anyway
+        stance_xy, stance_yaw = self.plan.contact_xy_yaw(1 - step.foot, t)
+        to_foot = _rotation(stance_yaw)
+        side = 1.0 if (to_foot.T @ (self.plan.adapted_target_xy(step) - stance_xy))[1] >= 0 else -1.0
+        if side * (to_foot.T @ error)[1] < -self.ankle_capacity_xy_m[1]:
+            return False  # the DCM leaves over the stance foot's far edge: lifting the other foot would drop it
+        self._hastened.add(step.index)
+        step = self.plan.retime_step(step, lift, lift + min(s.early_swing_s, step.land_s - step.lift_s))
+        self._move_touchdown(t, step, 1 - step.foot, error)
+        self.steps_sooner += 1
+        return True
+
+    def _move_touchdown(self, t: float, step: Footstep, stance: int, error: np.ndarray) -> bool:
+        """Move ``step``'s touch-down (and land it sooner, when out of reach) for the DCM error; True if it moved."""
         stance_xy, stance_yaw = self.plan.contact_xy_yaw(stance, t)
         to_foot = _rotation(stance_yaw)  # foot frame -> world
         error_foot = to_foot.T @ error
@@ -132,8 +228,8 @@ class StepAdapter:
         nominal = to_foot.T @ (landing - np.asarray(stance_xy))
         before = to_foot.T @ own
         total = self._reachable(nominal, before + wanted)
-        if self.settings.adapt_timing:
-            sooner = self._time_to_touchdown(error_foot, total - before, step.land_s - t)
+        if self.settings.adapt_timing and t >= step.lift_s:
+            sooner = self._time_to_touchdown(error_foot, total - before, wanted, step.land_s - t)
             if sooner is not None:
                 step = self.plan.retime_landing(step, t, t + sooner)
                 wanted = foothold_shift(error_foot, self.ankle_capacity_xy_m, self.omega_per_s, sooner)
@@ -143,16 +239,19 @@ class StepAdapter:
             return False
         self._own_shift_m[step.index] = own + change
         self.plan.shift_steps(step, t, change)
-        self.adaptations += 1
         return True
 
-    def _time_to_touchdown(self, error_foot: np.ndarray, room_foot: np.ndarray, time_left_s: float) -> float | None:
-        """A shorter time to touch-down when the reachable move ``room_foot`` is less than the DCM needs by then:
-        the time in which the excess over the ankle grows to the room, per axis (the shortest), or None."""
+    def _time_to_touchdown(self, error_foot: np.ndarray, room_foot: np.ndarray, wanted_foot: np.ndarray,
+                           time_left_s: float) -> float | None:
+        """A shorter time to touch-down where the reachable move ``room_foot`` is less than the DCM needs by then
+        (``wanted_foot``): the time in which the excess over the ankle grows only to the room, per axis (the
+        shortest; no room left: at once), at least ``min_time_to_touchdown_s``; None when nothing is clipped."""
         excess = np.maximum(np.abs(error_foot) - self.ankle_capacity_xy_m, 0.0)
-        room = np.abs(room_foot)
-        times = [math.log(room[i] / excess[i]) / self.omega_per_s if room[i] > excess[i] else 0.0
-                 for i in (0, 1) if excess[i] > 0 and room[i] > 0 and np.sign(room_foot[i]) == np.sign(error_foot[i])]
+        times = []
+        for i in (0, 1):
+            if excess[i] > 0 and abs(room_foot[i]) < abs(wanted_foot[i]) - 1e-9:
+                room = max(math.copysign(1.0, error_foot[i]) * room_foot[i], 0.0)
+                times.append(math.log(room / excess[i]) / self.omega_per_s if room > excess[i] else 0.0)
         if not times:
             return None
         sooner = max(min(times), self.settings.min_time_to_touchdown_s)
@@ -170,4 +269,4 @@ class StepAdapter:
         return np.array([x, y])
 
 
-__all__ = ["StepAdapter", "StepAdapterSettings", "foothold_shift"]
+__all__ = ["StepAdapter", "StepAdapterSettings", "disturbance", "foothold_shift"]

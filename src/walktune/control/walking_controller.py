@@ -87,7 +87,8 @@ class WalkingController:
         if self.settings.step_adapter is not None:
             if self.estimator is None:
                 raise ConfigurationError("the step adapter needs the state estimator (ControllerSettings.estimator)")
-            self.step_adapter = StepAdapter(self.settings.step_adapter, plan, robot.foot_half_extent_m)
+            self.step_adapter = StepAdapter(self.settings.step_adapter, plan, robot.foot_half_extent_m,
+                                            self.settings.control_period_s)
         self._foot_sites = robot.foot_site_ids
         self._planned_zmp: np.ndarray | None = None
         self.references: ControllerReferences | None = None

@@ -135,6 +135,18 @@ class WalkingPlan:
         self._boundaries_of_foot[step.foot][2 * j + 1] = new.land_s
         return new
 
+    def retime_step(self, step: Footstep, lift_s: float, land_s: float) -> Footstep:
+        """Lift ``step`` (not yet in the air) at ``lift_s`` and land it at ``land_s`` instead: a step taken sooner
+        (its double support shrinks); later steps keep their times."""
+        new = dataclasses.replace(step, lift_s=float(lift_s), land_s=float(land_s))
+        self.footsteps[step.index] = new
+        own = self._steps_of_foot[step.foot]
+        j = next(k for k, s in enumerate(own) if s.index == step.index)
+        own[j] = new
+        self._lifts_of_foot[step.foot][j] = new.lift_s
+        self._boundaries_of_foot[step.foot][2 * j:2 * j + 2] = (new.lift_s, new.land_s)
+        return new
+
     def _swing_phase(self, swing: Footstep, t: float) -> float:
         """Swing phase tau in [0, 1] at t (a re-timed swing runs its remaining phase over its new time left)."""
         if self._swing_warps and swing.index in self._swing_warps:
