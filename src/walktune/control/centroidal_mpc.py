@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from walktune.control.centroidal_mpc_kernels import qp_values
+from walktune.control.centroidal_mpc_kernels import linearisation_forces, qp_values
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import Gains
 
@@ -661,15 +661,8 @@ class CentroidalMPC:
             f_bar[n - 1] = prev.forces_n[n - 1]
             keep = self._previous_adjustable.any(axis=0) & schedule.adjustable.any(axis=0)
             delta_bar[keep] = prev.foothold_offset_m[keep]
-        active = schedule.active
-        f_bar *= active[:, :, None, None]
-        foot_fz = f_bar[..., 2].sum(axis=2)  # (N,2)
-        weak = active & (foot_fz < 0.05 * self.qp.mass_kg * GRAVITY_MPS2)
-        if weak.any():
-            knots, feet = np.nonzero(weak)
-            n_active = np.maximum(active.sum(axis=1), 1) * 4.0
-            f_bar[knots, feet] = 0.0
-            f_bar[knots, feet, :, 2] = (self.qp.mass_kg * GRAVITY_MPS2 / n_active)[knots, None]
+        weight = self.qp.mass_kg * GRAVITY_MPS2
+        linearisation_forces(schedule.active, f_bar, 0.05 * weight, weight)
         return c_bar, f_bar, delta_bar
 
     def solve(self, state: CentroidalState, com_reference_m: np.ndarray, com_velocity_reference_mps: np.ndarray,

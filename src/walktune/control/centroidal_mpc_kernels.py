@@ -148,3 +148,56 @@ def qp_values(nominal_corners: np.ndarray, active: np.ndarray, adjustable: np.nd
                     i += 1
     for j in range(i, q.size):
         q[j] = 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def linearisation_forces(active: np.ndarray, f_bar: np.ndarray, weak_force_n: float, weight_n: float) -> None:
+    """``CentroidalMPC.linearisation_point``'s last step, in place on ``f_bar`` (N, 2, 4, 3): no force on a foot
+    in the air; a foot in contact whose corners carry less than ``weak_force_n`` gets the weight split evenly over
+    the corners in contact at that knot."""
+    n = f_bar.shape[0]
+    for k in range(n):
+        in_contact = 0
+        for foot in range(2):
+            if active[k, foot]:
+                in_contact += 1
+        for foot in range(2):
+            if not active[k, foot]:
+                for corner in range(4):
+                    for a in range(3):
+                        f_bar[k, foot, corner, a] = 0.0
+                continue
+            fz = f_bar[k, foot, 0, 2]
+            for corner in range(1, 4):
+                fz += f_bar[k, foot, corner, 2]
+            if fz < weak_force_n:
+                even = weight_n / (max(in_contact, 1) * 4.0)
+                for corner in range(4):
+                    f_bar[k, foot, corner, 0] = 0.0
+                    f_bar[k, foot, corner, 1] = 0.0
+                    f_bar[k, foot, corner, 2] = even
+
+
+@numba.njit(cache=True, nogil=True)
+def twin_row_values(l: np.ndarray, u: np.ndarray, b0: int, a_data: np.ndarray, from_a: np.ndarray,
+                    twin_slots: np.ndarray, bound_coefficients: np.ndarray, ax: np.ndarray, lower: np.ndarray,
+                    upper: np.ndarray) -> None:
+    """``OsqpBackend._augment``'s values: A's entries and the twin rows' (coefficient 1 where a bound pins its
+    variable, else 0) into ``ax``; the bounds with each pinned bound row widened by 1 and the twin rows fixed
+    at the pinned value (0 elsewhere) into ``lower`` and ``upper`` (rows of A, then the twins)."""
+    for i in range(a_data.size):
+        ax[from_a[i]] = a_data[i]
+    for i in range(b0):
+        lower[i] = l[i]
+        upper[i] = u[i]
+    m = l.size
+    for j in range(m - b0):
+        lo, hi = l[b0 + j], u[b0 + j]
+        if lo == hi:
+            ax[twin_slots[j]] = bound_coefficients[j]
+            lower[b0 + j], upper[b0 + j] = lo - 1.0, hi + 1.0
+            lower[m + j], upper[m + j] = lo, lo
+        else:
+            ax[twin_slots[j]] = bound_coefficients[j] * 0.0
+            lower[b0 + j], upper[b0 + j] = lo, hi
+            lower[m + j], upper[m + j] = 0.0, 0.0

@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from walktune.control.centroidal_mpc import MpcSettings, QpData
+from walktune.control.centroidal_mpc_kernels import twin_row_values
 
 
 @dataclass(frozen=True)
@@ -102,14 +103,10 @@ class OsqpBackend(_Backend):
             # a twin row's dual shifts with its bound row
             self._twin_shift_y = (None if data.shift_y is None else
                                   np.concatenate([data.shift_y, data.shift_y[b0:] - b0 + data.A.shape[0]]))
-        lo, hi = data.l[b0:], data.u[b0:]
-        pinned = lo == hi
-        ax = self._ax
-        ax[self._from_a] = data.A.data
-        ax[self._twin_slots] = self._bound_coefficients * pinned
-        twin_value = np.where(pinned, lo, 0.0)
-        lower = np.concatenate([data.l[:b0], np.where(pinned, lo - 1.0, lo), twin_value])
-        upper = np.concatenate([data.u[:b0], np.where(pinned, hi + 1.0, hi), twin_value])
+        rows = self._augmented.shape[0]
+        lower, upper = np.empty(rows), np.empty(rows)
+        twin_row_values(data.l, data.u, b0, data.A.data, self._from_a, self._twin_slots, self._bound_coefficients,
+                        self._ax, lower, upper)
         return self._augmented, lower, upper
 
     def solve(self, data: QpData) -> QpResult:
