@@ -93,8 +93,10 @@ def layer_costs(robot, gains, trajectory: str, duration_s: float, repeats: int =
         (episode, "measure", "sensing"), (episode, "_check_fall", "fall check"),
         (walking_controller.WalkingController, "update", "controller"),
         (state_estimator.LipmEstimator, "update", "estimator"), (walking_controller, "anchor_shift", "estimator"),
-        (mpc_adapter.MpcLayer, "solve", "mpc"), (osqp.OSQP, "update", "mpc: OSQP"),
-        (osqp.OSQP, "solve", "mpc: OSQP"), (osqp.OSQP, "warm_start", "mpc: OSQP"),
+        (mpc_adapter.MpcLayer, "solve", "mpc"),
+        # the compiled solver's own calls (the back-end calls them directly, the osqp.OSQP wrapper calls them too)
+        *((osqp.ext_builtin.OSQPSolver, f, "mpc: OSQP") for f in ("update_data_vec", "update_data_mat", "solve",
+                                                                 "warm_start")),
         (mpc_adapter.MpcLayer, "reference", "planner lookups"), (plan.WalkingPlan, "feet", "planner lookups"),
         (plan.WalkingPlan, "zmp", "planner lookups"), (plan.WalkingPlan, "arm_swing", "planner lookups"),
         (walking_controller, "zmp_com_velocity", "ZMP-CoM"),

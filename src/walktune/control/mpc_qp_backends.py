@@ -70,10 +70,12 @@ class OsqpBackend(_Backend):
         self.fixed_types = fixed_types
         self.shifted_warm_start = shifted_warm_start
         self._solver = None
+        self._core = None
         self._previous = None
 
     def reset(self) -> None:
         self._solver = None
+        self._core = None
         self._previous = None
 
     def _augment(self, data: QpData) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
@@ -122,27 +124,59 @@ class OsqpBackend(_Backend):
                                warm_starting=True, check_termination=10, check_dualgap=False,
                                scaling=int(self.settings.osqp_scaling_iterations))
             self._px = data.P.data.copy()
+            self._core = _osqp_core(self._solver)
         else:
-            if np.array_equal(self._px, data.P.data):
-                self._solver.update(q=data.q, l=lower, u=upper, Ax=self._ax)
-            else:
-                self._px = data.P.data.copy()
-                self._solver.update(q=data.q, l=lower, u=upper, Px=data.P.data, Ax=self._ax)
+            px = None
+            if not np.array_equal(self._px, data.P.data):
+                self._px = px = data.P.data.copy()
+            warm = None
             if (self.shifted_warm_start and self._previous is not None and data.shift_x is not None
                     and data.shift_y is not None):
                 x, y = self._previous
-                shift_y = self._twin_shift_y if self.fixed_types else data.shift_y
-                self._solver.warm_start(x=x[data.shift_x], y=y[shift_y])
-        res = self._solver.solve(raise_error=False)
-        status = str(res.info.status)
+                warm = (x[data.shift_x], y[self._twin_shift_y if self.fixed_types else data.shift_y])
+            core = self._core
+            if core is None:  # the public interface
+                if px is None:
+                    self._solver.update(q=data.q, l=lower, u=upper, Ax=self._ax)
+                else:
+                    self._solver.update(q=data.q, l=lower, u=upper, Px=px, Ax=self._ax)
+                if warm is not None:
+                    self._solver.warm_start(x=warm[0], y=warm[1])
+            else:  # what ``OSQP.update`` and ``warm_start`` do, without their bookkeeping for derivatives
+                core.update_data_vec(q=data.q, l=np.maximum(lower, -_OSQP_INFINITY),
+                                     u=np.minimum(upper, _OSQP_INFINITY))
+                core.update_data_mat(P_x=px, P_i=None, A_x=self._ax, A_i=None)
+                if warm is not None:
+                    core.warm_start(warm[0], warm[1])
+        if self._core is None:
+            res = self._solver.solve(raise_error=False)
+            info, x, y = res.info, res.x, res.y
+        else:
+            self._core.solve()
+            info, solution = self._core.info, self._core.solution
+            x, y = solution.x, solution.y
+        status = str(info.status)
         ok = status == "solved" or (self.settings.accept_inaccurate and status == "solved inaccurate")
-        ok = ok and _finite(res.x)
+        ok = ok and _finite(x)
         if ok:
-            self._previous = (np.array(res.x), np.array(res.y))
+            self._previous = (np.array(x), np.array(y))
         else:
             self.reset()  # do not warm start from a failed iterate
-        return QpResult(ok, np.array(res.x), status, int(res.info.iter), time.perf_counter() - t0,
-                        float(res.info.obj_val))
+        return QpResult(ok, np.array(x), status, int(info.iter), time.perf_counter() - t0, float(info.obj_val))
+
+
+_OSQP_INFINITY = 1e30  # OSQP_INFTY: what ``OSQP.update`` clips the bounds to
+
+
+def _osqp_core(solver):  # noqa: ANN001, ANN202
+    """The compiled solver object inside ``osqp.OSQP`` (osqp 1.x), or None where it is not there: updating and
+    solving through it directly skips the wrapper's per-call bookkeeping (a results namespace of every info
+    field, copies kept for derivatives: about 0.1 ms a solve, 5 % of the MPC), same numbers."""
+    core = getattr(solver, "_solver", None)
+    needed = ("update_data_vec", "update_data_mat", "warm_start", "solve", "info", "solution")
+    if core is None or not all(hasattr(core, name) for name in needed) or solver.constant("OSQP_INFTY") != _OSQP_INFINITY:
+        return None
+    return core
 
 
 class PiqpBackend(_Backend):
