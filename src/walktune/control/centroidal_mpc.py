@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from walktune.control.centroidal_mpc_kernels import linearisation_forces, qp_values
+from walktune.control.centroidal_mpc_kernels import linearisation_forces, qp_values, unpacked
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import Gains
 
@@ -93,7 +93,8 @@ class MpcSettings:
     terminal_weight_factor: float = 5.0
     eps_abs: float = 1e-3  # OSQP; eps_rel is always 0 (cost-floors.md section 3); see the benchmark for 1e-4
     # OSQP recomputes its Ruiz equilibration at every matrix update; 2 passes (default 10) suffice for these
-    # already normalised variables and save about a tenth of each solve (benchmarks/bench_mpc_osqp.py)
+    # already normalised variables and save about a tenth of each solve (benchmarks/bench_mpc_osqp.py). 1 pass is
+    # 6 % cheaper on a walk's QPs but leaves a cold solve's dynamics rows 0.2 mm off (test_centroidal_mpc)
     osqp_scaling_iterations: int = 2
     max_iterations: int = 4000
     accept_inaccurate: bool = True  # OSQP "solved inaccurate" / PIQP "max iter" with a finite answer is kept
@@ -379,8 +380,8 @@ class CentroidalQp:
         self._build_cost()
         self._build_shifts()
         self._corners_of: tuple[ContactSchedule, np.ndarray] | None = None  # last schedule, its nominal corners
-        # what the compiled assembly reads (``centroidal_mpc_kernels.qp_values``)
-        self._scales = np.array([self.dt, self.f_nom, self.d_nom, self.v_nom, self.L_nom, self.d_foot,
+        # what the compiled assembly and unpacking read (``centroidal_mpc_kernels``)
+        self.scales = np.array([self.dt, self.f_nom, self.d_nom, self.v_nom, self.L_nom, self.d_foot,
                                  self.fz_max_n / self.f_nom,
                                  -2.0 * self.weights.w_force * self.settings.even_split_ratio / self.f_nom])
         self._foothold_box = np.asarray(self.settings.foothold_box_m, dtype=float)
@@ -566,7 +567,7 @@ class CentroidalQp:
         vals = self._A_values.copy()
         lo, hi, q = np.empty(self.n_rows), np.empty(self.n_rows), np.empty(self.n_vars)
         qp_values(self._nominal_corners(schedule), schedule.active, schedule.adjustable, c_bar, f_bar, delta_bar,
-                  x0, c_ref, v_ref, L_ref, self.g, *self._off_skew, *self._dl_skew, self._scales,
+                  x0, c_ref, v_ref, L_ref, self.g, *self._off_skew, *self._dl_skew, self.scales,
                   self._sl_lever.start, self._sl_com.start, self._sl_delta.start, self._foothold_box, vals, lo, hi, q)
         vals[self._sl_friction] = self._friction_values(schedule.yaw_rad)
         A = self._A_pattern.with_values(vals)
@@ -578,19 +579,13 @@ class CentroidalQp:
         return QpData(self.P, q, A, lo, hi, self.n_eq, self.n_friction, self.n_vars, self.shift_x, self.shift_y)
 
     def unpack(self, x: np.ndarray, x0: np.ndarray, c_ref, v_ref, L_ref, active: np.ndarray | None = None):
-        """Solution vector -> forces [N] (N,2,4,3), states (N+1, 9) in SI, offsets [m] (2,2)."""
-        n = self.n
-        forces = x[: self.n_u].reshape(n, 2, 4, 3) * self.f_nom
-        if active is not None:  # a foot in the air has exactly zero force (the solver leaves ~eps_abs f_nom)
-            forces *= active[:, :, None, None]
-        s = x[self.n_u: self.n_u + self.n_s].reshape(n, 9)
-        states = np.empty((n + 1, 9))
-        states[0] = x0
-        states[1:, :3] = c_ref[1:] + self.d_nom * s[:, :3]
-        states[1:, 3:6] = v_ref[1:] + self.v_nom * s[:, 3:6]
-        states[1:, 6:] = L_ref[1:] + self.L_nom * s[:, 6:]
-        offsets = x[self.n_u + self.n_s:].reshape(2, 2) * self.d_foot
-        return forces, states, offsets
+        """Solution vector -> forces [N] (N,2,4,3), states (N+1, 9) in SI, offsets [m] (2,2); with ``active``, a
+        foot in the air has exactly zero force (the solver leaves ~eps_abs f_nom). Compiled
+        (``centroidal_mpc_kernels.unpacked``)."""
+        if active is None:
+            active = np.ones((self.n, 2), dtype=bool)
+        return unpacked(np.asarray(x, dtype=float), np.asarray(x0, dtype=float), c_ref, v_ref, L_ref, active,
+                        self.scales)
 
     def pack_guess(self, forces, states, offsets, c_ref, v_ref, L_ref) -> np.ndarray:
         """Inverse of ``unpack`` (for warm starts)."""

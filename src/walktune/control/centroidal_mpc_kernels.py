@@ -201,3 +201,36 @@ def twin_row_values(l: np.ndarray, u: np.ndarray, b0: int, a_data: np.ndarray, f
             ax[twin_slots[j]] = bound_coefficients[j] * 0.0
             lower[b0 + j], upper[b0 + j] = lo, hi
             lower[m + j], upper[m + j] = 0.0, 0.0
+
+
+@numba.njit(cache=True, nogil=True)
+def unpacked(x: np.ndarray, x0: np.ndarray, c_ref: np.ndarray, v_ref: np.ndarray, l_ref: np.ndarray,
+             active: np.ndarray, scales: np.ndarray):  # noqa: ANN201
+    """``CentroidalQp.unpack``: the solution vector in SI units, forces (N, 2, 4, 3) (zero on a foot in the
+    air), states (N+1, 9) from x0, foothold offsets (2, 2). ``scales`` as in ``qp_values``."""
+    n = active.shape[0]
+    f_nom, d_nom, v_nom, l_nom, d_foot = scales[1], scales[2], scales[3], scales[4], scales[5]
+    forces = np.empty((n, 2, 4, 3))
+    i = 0
+    for k in range(n):
+        for foot in range(2):
+            on = 1.0 * active[k, foot]
+            for corner in range(4):
+                for a in range(3):
+                    forces[k, foot, corner, a] = (x[i] * f_nom) * on
+                    i += 1
+    states = np.empty((n + 1, 9))
+    for j in range(9):
+        states[0, j] = x0[j]
+    for k in range(n):
+        for a in range(3):
+            states[k + 1, a] = c_ref[k + 1, a] + d_nom * x[i + a]
+            states[k + 1, 3 + a] = v_ref[k + 1, a] + v_nom * x[i + 3 + a]
+            states[k + 1, 6 + a] = l_ref[k + 1, a] + l_nom * x[i + 6 + a]
+        i += 9
+    offsets = np.empty((2, 2))
+    for foot in range(2):
+        for a in range(2):
+            offsets[foot, a] = x[i] * d_foot
+            i += 1
+    return forces, states, offsets
