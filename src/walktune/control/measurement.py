@@ -20,6 +20,14 @@ class Measurement:
     pelvis_rotation: np.ndarray | None = None  # (3, 3)
     feet_xy_m: np.ndarray | None = None  # (2, 2) where the feet's contact centres are (the frame odometry anchors to)
 
+    @classmethod
+    def of(cls, **fields: object) -> Measurement:
+        """The constructor without the frozen dataclass's per-field ``__setattr__`` (three times as slow; the
+        sensors make one every control tick). Unchecked: every field, by name."""
+        measurement = object.__new__(cls)
+        measurement.__dict__.update(fields)
+        return measurement
+
     def replaced(self, **changes: object) -> Measurement:
         """``dataclasses.replace`` without its per-call field introspection (ten times as slow; the estimator
         replaces three fields every control tick). Unchecked: only for names of fields."""

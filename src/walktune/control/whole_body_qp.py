@@ -127,9 +127,9 @@ class WholeBodyQP:
         self._posture_weight = np.zeros(nv)
         self._posture_weight[self._joint_dofs] = POSTURE_WEIGHT
         self._joint_qpos = np.asarray(robot.qpos_indices)
-        # the joints' qpos and dofs as slices where they are contiguous (every robot here): a slice costs a third
-        # of an index array, and the posture term and the returned references take both every tick
-        self._joint_qpos_at, self._joint_dofs_at = (_as_slice(self._joint_qpos), _as_slice(self._joint_dofs))
+        # the joints' qpos as a slice where they are contiguous: a slice costs a third of an index array
+        self._joint_qpos_at = _as_slice(self._joint_qpos)
+        self._references_copied = isinstance(self._joint_qpos_at, np.ndarray)  # an index array copies already
         self._rotation_targets = np.zeros((4, 3, 3))
         # Views made once: each slice costs a Python-level call per tick otherwise.
         a_eq, a_task = self._a_eq, self._a_task
@@ -248,4 +248,5 @@ class WholeBodyQP:
         mujoco.mj_integratePos(m, d.qpos, nu, dt_s)
         d.qvel[:] = nu
         self._update_kinematics()
-        return d.qpos[self._joint_qpos_at].copy()
+        joints = d.qpos[self._joint_qpos_at]
+        return joints if self._references_copied else joints.copy()

@@ -47,7 +47,7 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
         data.site_xpos, data.site_xmat, data.sensordata, robot.ft_site_ids, robot.ft_sensor_indices,
         robot.foot_site_ids, data.subtree_com, data.xmat, robot.torso_body_id, robot.pelvis_body_id,
         CONTACT_FORCE_THRESHOLD_N, MIN_NORMAL_FORCE_N)
-    return Measurement(
+    return Measurement.of(
         time_s=data.time,
         com_m=com,
         com_velocity_mps=data.subtree_linvel[0].copy() if centroidal else _NAN3,
