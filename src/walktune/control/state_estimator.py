@@ -30,6 +30,7 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from walktune.control.measurement import Measurement
+from walktune.control.state_estimator_kernels import estimate, fuse_commanded, lipm_step
 
 
 @dataclass(frozen=True)
@@ -97,18 +98,18 @@ class LipmEstimator:
         self.omega_per_s = math.sqrt(gravity_mps2 / com_height_m)
         self.dt_s = dt_s
         self.transition = _lipm_transition(self.omega_per_s, dt_s)
-        self._a = self.transition.tolist()
         # two sensor sets: CoM and ZMP (a foot loaded), CoM only; stationary, per sensor set
         gains, self.posterior_covariance = _stationary_filters(self.settings, round(self.omega_per_s, 9), dt_s)
         self._offset_blend = dt_s / (self.settings.com_offset_time_s + dt_s)
-        self._offset: list[float] | None = None  # stage 1
-        self._lagged: list[float] | None = None
         lag = self.settings.servo_lag_s if self.settings.servo_lag_s is not None else servo_lag_s
         self.servo_lag_s = float(lag)
         self._lag_blend = dt_s / (self.servo_lag_s + dt_s)
-        self._rows: list[list[float]] | None = None
-        self._k_both = gains["both"].tolist()  # (3, 2): gains of the CoM and ZMP innovations
-        self._k_com = np.hstack([gains["com"], np.zeros((3, 1))]).tolist()
+        self._gains_both = np.ascontiguousarray(gains["both"], dtype=float)  # (3, 2): CoM and ZMP innovations
+        self._gains_com = np.hstack([gains["com"], np.zeros((3, 1))])
+        # what the compiled stages read and write (``state_estimator_kernels``): the lagged commanded CoM, the
+        # CoM offset (stage 1) and the LIPM state (stage 2), and whether each is set yet
+        self._memory = np.zeros(10)
+        self._flags = np.zeros(3, dtype=np.int64)
 
     def reset(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None = None) -> None:
         state = np.zeros((3, 2))
@@ -119,78 +120,61 @@ class LipmEstimator:
     def step(self, com_xy_m, zmp_xy_m, zmp_shift_xy_m=None) -> CentroidalEstimate:  # noqa: ANN001
         """Predict over one period, then correct with this tick's sensors (x, y pairs; ``zmp_xy_m`` None when no
         foot is loaded). ``zmp_shift_xy_m`` is how far the planned ZMP moves over the period: the ZMP's random
-        walk then models only its deviation from the plan. Plain floats: this runs every control tick."""
-        if self.state is None:
-            self.reset(np.asarray(com_xy_m, dtype=float), None if zmp_xy_m is None else np.asarray(zmp_xy_m))
-        (a00, a01, a02), (a10, a11, a12), _ = self._a
-        (c, cy), (v, vy), (p, py) = self._rows
+        walk then models only its deviation from the plan."""
         shift = (0.0, 0.0) if zmp_shift_xy_m is None else (float(zmp_shift_xy_m[0]), float(zmp_shift_xy_m[1]))
-        rows = [[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]
-        use_zmp = zmp_xy_m is not None and math.isfinite(zmp_xy_m[0]) and math.isfinite(zmp_xy_m[1])
-        k = self._k_both if use_zmp else self._k_com
-        for axis, (c, v, p) in enumerate(((c, v, p), (cy, vy, py))):
-            pc = a00 * c + a01 * v + a02 * p
-            pv = a10 * c + a11 * v + a12 * p
-            pp = p + shift[axis]
-            ec = float(com_xy_m[axis]) - pc
-            ep = float(zmp_xy_m[axis]) - pp if use_zmp else 0.0
-            for row, value in enumerate((pc, pv, pp)):
-                rows[row][axis] = value + k[row][0] * ec + k[row][1] * ep  # CoM-only gains: zero ZMP column
-        self._rows = rows
-        (cx, cy), (vx, vy), (px, py) = rows
+        has_zmp = zmp_xy_m is not None
+        zmp = (float(zmp_xy_m[0]), float(zmp_xy_m[1])) if has_zmp else (0.0, 0.0)
+        lipm_step(self._memory, self._flags, self.transition, self._gains_both, self._gains_com, float(com_xy_m[0]),
+                  float(com_xy_m[1]), has_zmp, *zmp, *shift)
+        cx, cy, vx, vy, px, py = self._memory[4:].tolist()
         return CentroidalEstimate((cx, cy), (vx, vy), (px, py))
 
     @property
     def state(self) -> np.ndarray | None:
         """(3, 2): rows c, c', p; columns x, y."""
-        return None if self._rows is None else np.array(self._rows)
+        return self._memory[4:].reshape(3, 2).copy() if self._flags[2] else None
 
     @state.setter
     def state(self, value: np.ndarray | None) -> None:
-        self._rows = None if value is None else np.asarray(value, dtype=float).tolist()
+        if value is None:
+            self._flags[2] = 0
+        else:
+            self._memory[4:] = np.asarray(value, dtype=float).reshape(-1)
+            self._flags[2] = 1
 
     def fuse_commanded(self, measured_com_xy_m, commanded_com_xy_m) -> tuple[float, float]:  # noqa: ANN001
         """Stage 1: the commanded CoM plus the low-passed offset of the measured one from the lagged commanded one."""
-        cx, cy = float(commanded_com_xy_m[0]), float(commanded_com_xy_m[1])
-        if self._lagged is None:
-            self._lagged = [cx, cy]
-        else:
-            b = self._lag_blend
-            self._lagged = [self._lagged[0] + b * (cx - self._lagged[0]), self._lagged[1] + b * (cy - self._lagged[1])]
-        ox, oy = float(measured_com_xy_m[0]) - self._lagged[0], float(measured_com_xy_m[1]) - self._lagged[1]
-        if self._offset is None:
-            self._offset = [ox, oy]
-        else:
-            b = self._offset_blend
-            self._offset = [self._offset[0] + b * (ox - self._offset[0]), self._offset[1] + b * (oy - self._offset[1])]
-        return cx + self._offset[0], cy + self._offset[1]
+        return fuse_commanded(self._memory, self._flags, float(measured_com_xy_m[0]), float(measured_com_xy_m[1]),
+                              float(commanded_com_xy_m[0]), float(commanded_com_xy_m[1]), self._lag_blend,
+                              self._offset_blend)
 
     def resync_velocity(self, velocity_xy_mps) -> None:  # noqa: ANN001
         """Take the sensed CoM velocity as the estimate (the step adapter, after a push: the filter's CoM-offset
         stage takes ~0.3 s to let a push through, the floating-base velocity shows it at once)."""
-        if self._rows is not None:
-            self._rows[1] = [float(velocity_xy_mps[0]), float(velocity_xy_mps[1])]
+        if self._flags[2]:
+            self._memory[6], self._memory[7] = float(velocity_xy_mps[0]), float(velocity_xy_mps[1])
 
     def update(self, measurement: Measurement, commanded_com_xy_m: np.ndarray | None = None,
                zmp_shift_xy_m: np.ndarray | None = None, anchor_xy_m: tuple[float, float] = (0.0, 0.0)) -> Measurement:
         """The measurement with the estimated CoM (x, y), CoM velocity (x, y) and ZMP in place of the raw ones.
         ``commanded_com_xy_m`` (the whole-body QP's CoM) enables stage 1; ``zmp_shift_xy_m`` is the planned
         ZMP's motion over the period; ``anchor_xy_m`` moves the measured CoM and ZMP first
-        (``control.measurement.anchor_shift``)."""
-        raw = measurement.com_m
-        ax, ay = anchor_xy_m
-        com = (float(raw[0]) + ax, float(raw[1]) + ay)
+        (``control.measurement.anchor_shift``). One compiled call (``state_estimator_kernels.estimate``)."""
         zmp = measurement.zmp_m
-        if zmp is not None:
-            zmp = (float(zmp[0]) + ax, float(zmp[1]) + ay)
-        if commanded_com_xy_m is not None:
-            com = self.fuse_commanded(com, commanded_com_xy_m)
-        estimate = self.step(com, zmp, zmp_shift_xy_m)
         vz = float(measurement.com_velocity_mps[2]) if measurement.com_velocity_mps is not None else 0.0
-        return measurement.replaced(
-            com_m=np.array([*estimate.com_xy_m, raw[2]]),
-            com_velocity_mps=np.array([*estimate.com_velocity_xy_mps, vz if math.isfinite(vz) else 0.0]),
-            zmp_m=np.array(estimate.zmp_xy_m))
+        shift_x, shift_y = (0.0, 0.0) if zmp_shift_xy_m is None else (float(zmp_shift_xy_m[0]),
+                                                                      float(zmp_shift_xy_m[1]))
+        com, velocity, zmp_estimate = estimate(
+            self._memory, self._flags, self.transition, self._gains_both, self._gains_com,
+            np.asarray(measurement.com_m, dtype=float), zmp is not None,
+            _NO_ZMP if zmp is None else np.asarray(zmp, dtype=float), float(anchor_xy_m[0]), float(anchor_xy_m[1]),
+            commanded_com_xy_m is not None,
+            _NO_ZMP if commanded_com_xy_m is None else np.asarray(commanded_com_xy_m, dtype=float),
+            shift_x, shift_y, vz if math.isfinite(vz) else 0.0, self._lag_blend, self._offset_blend)
+        return measurement.replaced(com_m=com, com_velocity_mps=velocity, zmp_m=zmp_estimate)
+
+
+_NO_ZMP = np.zeros(2)
 
 
 __all__ = ["CentroidalEstimate", "EstimatorSettings", "LipmEstimator"]
