@@ -18,22 +18,22 @@ import numpy as np
 
 
 @numba.njit(cache=True, nogil=True)
+def _low_pass(memory: np.ndarray, flags: np.ndarray, which: int, x: float, y: float, blend: float) -> None:
+    """First-order low-pass of (x, y) into memory[2 which], memory[2 which + 1]; its first input sets it."""
+    i = 2 * which
+    if flags[which] == 0:
+        memory[i], memory[i + 1] = x, y
+        flags[which] = 1
+    else:
+        memory[i], memory[i + 1] = memory[i] + blend * (x - memory[i]), memory[i + 1] + blend * (y - memory[i + 1])
+
+
+@numba.njit(cache=True, nogil=True)
 def fuse_commanded(memory: np.ndarray, flags: np.ndarray, measured_x: float, measured_y: float, commanded_x: float,
                    commanded_y: float, lag_blend: float, offset_blend: float):  # noqa: ANN201
     """Stage 1: the commanded CoM plus the low-passed offset of the measured one from the lagged commanded one."""
-    if flags[0] == 0:
-        memory[0], memory[1] = commanded_x, commanded_y
-        flags[0] = 1
-    else:
-        b = lag_blend
-        memory[0], memory[1] = memory[0] + b * (commanded_x - memory[0]), memory[1] + b * (commanded_y - memory[1])
-    ox, oy = measured_x - memory[0], measured_y - memory[1]
-    if flags[1] == 0:
-        memory[2], memory[3] = ox, oy
-        flags[1] = 1
-    else:
-        b = offset_blend
-        memory[2], memory[3] = memory[2] + b * (ox - memory[2]), memory[3] + b * (oy - memory[3])
+    _low_pass(memory, flags, 0, commanded_x, commanded_y, lag_blend)
+    _low_pass(memory, flags, 1, measured_x - memory[0], measured_y - memory[1], offset_blend)
     return commanded_x + memory[2], commanded_y + memory[3]
 
 
