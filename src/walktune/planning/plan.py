@@ -11,6 +11,7 @@ import numpy as np
 
 from walktune.planning.com_reference import lipm_com_reference
 from walktune.planning.footsteps import LEFT, Footstep, plan_footsteps
+from walktune.planning.plan_kernels import com_references_at, contacts_at
 from walktune.planning.reference_shift import ReferenceShift
 from walktune.planning.swing import swing_state
 from walktune.planning.trajectory import TrajectorySpec
@@ -216,17 +217,13 @@ class WalkingPlan:
         """Vectorised ``in_contact`` and ``contact_xy_yaw`` at sorted or unsorted times: in contact (n,) bool,
         contact xy (n, 2), yaw (n,), and the index of the step that placed the contact (n,), -1 for the
         initial stance. A swinging foot reports where it will land."""
-        seg = np.searchsorted(self._boundaries_of_foot[foot], times_s, side="right")
         step_ids = self._step_ids_of_foot[foot]
         if step_ids.size == 0:
-            return (np.ones(seg.size, bool), np.tile(self.initial_feet_xy_m[foot], (seg.size, 1)), np.zeros(seg.size),
-                    np.full(seg.size, -1))
-        ids = np.where(seg > 0, step_ids[np.maximum((seg - 1) // 2, 0)], -1)
-        placed = ids >= 0  # (ids = -1 picks the last step below; those entries are masked out)
+            n = np.size(times_s)
+            return np.ones(n, bool), np.tile(self.initial_feet_xy_m[foot], (n, 1)), np.zeros(n), np.full(n, -1)
         moved = self.offsets_m + self.adapted_m if self.reference_shifts else self.offsets_m
-        xy = np.where(placed[:, None], (self._nominal_xy + moved)[ids], self.initial_feet_xy_m[foot])
-        yaw = np.where(placed, self._target_yaw[ids], 0.0)
-        return seg % 2 == 0, xy, yaw, ids
+        return contacts_at(self._boundaries_of_foot[foot], step_ids, self._nominal_xy, moved,
+                           self.initial_feet_xy_m[foot], self._target_yaw, np.asarray(times_s, dtype=float))
 
     def _nominal_zmp(self, t: float) -> np.ndarray:
         """Piecewise linear: foot to foot in double support, stance-foot centre in single support."""
@@ -271,17 +268,13 @@ class WalkingPlan:
 
     def com_at(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``com`` at many times: positions (n, 3), velocities (n, 3)."""
-        x = np.minimum(np.maximum(times_s, 0.0), self.times_s[-1] - 1e-9) / PLAN_DT_S
-        i = x.astype(int)
-        a = (x - i)[:, None]
-        xy = (1 - a) * self.com_ref_m[i] + a * self.com_ref_m[i + 1]
-        vxy = (1 - a) * self.com_vel_ref_mps[i] + a * self.com_vel_ref_mps[i + 1]
+        times_s = np.asarray(times_s, dtype=float)
+        c, v = com_references_at(self.com_ref_m, self.com_vel_ref_mps, float(self.times_s[-1]), PLAN_DT_S,
+                                 float(self.com_height_m), times_s)
         if self.reference_shifts:
             dc, dv, _ = self._shifted(times_s)
-            xy, vxy = xy + dc, vxy + dv
-        c = np.empty((x.size, 3))
-        v = np.zeros((x.size, 3))
-        c[:, :2], c[:, 2], v[:, :2] = xy, self.com_height_m, vxy
+            c[:, :2] += dc
+            v[:, :2] += dv
         return c, v
 
     def zmp(self, t: float) -> np.ndarray:
