@@ -203,9 +203,9 @@ def test_qp_agrees_with_the_exact_nonlinear_problem_in_double_support():
     np.testing.assert_allclose(qp.com_m, nlp.com_m, atol=1e-3)
 
 
-def test_osqp_speed_ups_keep_the_solutions(icub):
-    """The product back-end (fixed constraint types + shifted warm start) against plain OSQP updates on
-    the QPs of a real 4 s walk: the first lift-off and landing switch constraint types, the forces agree."""
+@pytest.fixture(scope="module")
+def walk_qps(icub):
+    """The QPs the MPC solves during a real 4 s forward walk (the first lift-off and landing included)."""
     import copy
 
     import walktune as w
@@ -223,6 +223,17 @@ def test_osqp_speed_ups_keep_the_solutions(icub):
         assert w.simulate(icub, Gains.default(), "forward", 4.0).success
     finally:
         mpc_qp_backends.OsqpBackend.solve = original
+    return recorded
+
+
+def test_osqp_speed_ups_keep_the_solutions(walk_qps):
+    """The product back-end (fixed constraint types + shifted warm start) against plain OSQP updates on
+    the QPs of a real 4 s walk: the first lift-off and landing switch constraint types, the forces agree."""
+    import copy
+
+    from walktune.control import mpc_qp_backends
+
+    recorded = walk_qps
     b0 = recorded[0].n_eq + recorded[0].n_friction
     pinned = [tuple(d.l[b0:] == d.u[b0:]) for d in recorded]
     assert len(set(pinned)) > 2  # the contact pattern changes within the horizon
@@ -235,6 +246,28 @@ def test_osqp_speed_ups_keep_the_solutions(icub):
                                    atol=0.05)  # in units of the nominal corner force (about 2 N)
         in_air = data.u[b0:b0 + 8].reshape(2, 4) == 0  # knot 0's corners with a zero normal-force bound
         np.testing.assert_allclose(a.x[:24].reshape(2, 4, 3)[in_air], 0.0, atol=1e-3)
+
+
+def test_osqp_compiled_solver_object_path_equals_the_public_interface(walk_qps, monkeypatch):
+    """The back-end updates and solves through ``osqp.OSQP``'s compiled object (skipping the wrapper's
+    bookkeeping); where that object is missing it uses the public ``update``/``warm_start``/``solve``.
+    Both must give the same iterates, bit for bit, on a real walk's QPs: if a new osqp release changed
+    what the private object does, this fails instead of the walks silently changing."""
+    import copy
+
+    from walktune.control import mpc_qp_backends
+
+    direct = mpc_qp_backends.OsqpBackend(MpcSettings())
+    direct.solve(copy.deepcopy(walk_qps[0]))
+    assert direct._core is not None, "osqp's compiled solver object was not found: the fast path is unused"
+    monkeypatch.setattr(mpc_qp_backends, "_osqp_core", lambda solver: None)
+    public = mpc_qp_backends.OsqpBackend(MpcSettings())
+    public.solve(copy.deepcopy(walk_qps[0]))
+    assert public._core is None
+    for data in walk_qps[1:]:
+        a, b = direct.solve(copy.deepcopy(data)), public.solve(copy.deepcopy(data))
+        assert a.ok and b.ok and a.iterations == b.iterations
+        np.testing.assert_array_equal(a.x, b.x)
 
 
 def test_mpcs_sharing_a_cached_constraint_layout_do_not_disturb_each_other():
