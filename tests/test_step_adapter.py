@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from walktune.control.step_adapter import StepAdapter, StepAdapterSettings, disturbance, foothold_shift
+from walktune.control.step_adapter import (StepAdapter, StepAdapterSettings, distance_outside_soles, disturbance,
+                                           foothold_shift)
 from walktune.errors import ConfigurationError
 from walktune.planning.plan import WalkingPlan
 from walktune.planning.reference_shift import ReferenceShift
@@ -150,34 +151,73 @@ def test_a_steady_error_however_large_never_arms_the_adapter_a_jump_does():
     assert pushed.adaptations >= 1
 
 
+def test_the_distance_outside_the_soles_is_signed():
+    """Two 16 x 7.2 cm soles side by side, 13.2 cm apart: the hull spans y in [-0.102, 0.102], x in [-0.08, 0.08]."""
+    feet, yaws = FEET, np.zeros(2)
+    assert distance_outside_soles([0.0, -0.122], feet, yaws, SOLE) == pytest.approx(0.02)
+    assert distance_outside_soles([0.10, 0.0], feet, yaws, SOLE) == pytest.approx(0.02)
+    assert distance_outside_soles([0.0, 0.0], feet, yaws, SOLE) == pytest.approx(-0.08)  # nearest: the toe line
+    turned = distance_outside_soles([0.0, 0.0], np.array([[0.0, 0.0]]), [math.pi / 2], SOLE)
+    assert turned == pytest.approx(-0.036)  # one sole turned 90 degrees: its half width lies along x
+
+
+def _dcm_beyond_the_right_sole(plan: WalkingPlan, t: float, beyond_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The plan's CoM at t with a velocity that puts the DCM ``beyond_m`` outside the right sole's outer edge."""
+    com, velocity = plan.com(t)
+    right_xy, _ = plan.contact_xy_yaw(1, t)
+    dcm = np.array([right_xy[0], right_xy[1] - SOLE[1] - beyond_m])
+    return com[:2], (dcm - com[:2]) * OMEGA
+
+
 def test_in_double_support_the_next_swing_lifts_now_and_lands_where_the_lipm_needs_it():
-    """Double support 2.0-3.0 s, the right foot lifts next (at 3.0 s). A 5 cm DCM error to the right: the right
-    foot lifts now (2.5 s) for a swing of at most 0.5 s; 32 mm beyond the ankle needs 0.032 e^{omega 0.5} = 29 cm,
-    out of the 6 cm reach, so it lands after the ankle's excess has grown to the reach, but no sooner than 0.2 s:
-    at 2.7 s, moved the full 6 cm outward."""
+    """Double support 2.0-3.0 s, the right foot lifts next (at 3.0 s). With the DCM 2 cm beyond the right sole's
+    outer edge, the double support cannot hold it: the right foot lifts now (2.5 s) for a swing of at most 0.5 s.
+    The lateral error is more than 5 cm beyond the ankle (half the half width, 18 mm) and would need
+    excess e^{omega 0.5} (9x), out of the 12 cm outward reach of a step taken sooner: it lands as soon as allowed
+    (0.2 s, since the excess already exceeds 12 cm / e^{omega 0.2}), at 2.7 s, moved the full 12 cm outward."""
     plan = _plan()
     adapter = StepAdapter(StepAdapterSettings(step_sooner=True, **ARMED), plan, SOLE)
-    com, velocity = plan.com(2.5)
     assert plan.footsteps[1].foot == 1 and plan.footsteps[1].lift_s == pytest.approx(3.0)
-    assert adapter.update(2.5, com[:2], velocity[:2] + [0.0, -0.05 * OMEGA])
+    com, velocity = _dcm_beyond_the_right_sole(plan, 2.5, 0.02)
+    error = adapter.dcm_error(2.5, com, velocity)
+    assert -error[1] - 0.018 > 0.12 / math.exp(OMEGA * 0.2) and abs(error[0]) < 0.04  # no forward move
+    assert adapter.update(2.5, com, velocity)
     step = plan.footsteps[1]
     assert (step.lift_s, step.land_s) == pytest.approx((2.5, 2.7))
-    assert math.log(0.06 / 0.032) / OMEGA < 0.2  # the reach alone would allow 0.14 s
-    assert plan.adapted_m[1] == pytest.approx([0.0, -0.06]) and not plan.adapted_m[0].any()
+    assert plan.adapted_m[1] == pytest.approx([0.0, -0.12]) and not plan.adapted_m[0].any()
     assert not plan.in_contact(1, 2.6) and plan.in_contact(1, 2.71) and plan.in_contact(0, 2.6)
-    assert plan.foot(1, 2.7).position_m[:2] == pytest.approx(plan.footsteps[1].target_xy_m + [0.0, -0.06])
-    assert adapter.steps_sooner == 1 and not adapter.update(2.5, com[:2], velocity[:2] + [0.0, -0.05 * OMEGA])
+    assert plan.foot(1, 2.7).position_m[:2] == pytest.approx(plan.footsteps[1].target_xy_m + [0.0, -0.12])
+    assert adapter.steps_sooner == 1
+
+
+def test_in_double_support_a_dcm_the_feet_still_hold_takes_no_step():
+    plan = _plan()
+    adapter = StepAdapter(StepAdapterSettings(step_sooner=True, **ARMED), plan, SOLE)
+    com, velocity = _dcm_beyond_the_right_sole(plan, 2.5, -0.01)  # 1 cm inside the outer edge
+    assert np.hypot(*adapter.dcm_error(2.5, com, velocity)) > 0.05  # far off the plan, but held
+    assert not adapter.update(2.5, com, velocity) and plan.footsteps[1].lift_s == pytest.approx(3.0)
 
 
 def test_late_in_a_swing_the_next_swing_lifts_after_the_shortest_double_support():
-    """At 80 % of the left swing (lands at 2.0 s) the right foot's swing (planned 3.0-4.0 s) is taken at
-    2.0 + 0.1 s, for 0.5 s."""
+    """At 80 % of the left swing (lands at 2.0 s), the DCM beyond the right sole: the right foot's swing (planned
+    3.0-4.0 s) is taken at 2.0 + 0.1 s, for 0.5 s."""
     plan = _plan()
     adapter = StepAdapter(StepAdapterSettings(step_sooner=True, **ARMED), plan, SOLE)
-    com, velocity = plan.com(1.8)
-    assert adapter.update(1.8, com[:2], velocity[:2] + [0.0, -0.04 * OMEGA])
+    assert adapter.update(1.8, *_dcm_beyond_the_right_sole(plan, 1.8, 0.02))
     assert (plan.footsteps[1].lift_s, plan.footsteps[1].land_s) == pytest.approx((2.1, 2.6))
     assert plan.footsteps[0].land_s == pytest.approx(2.0) and plan.in_contact(1, 2.05) and not plan.in_contact(1, 2.2)
+
+
+def test_no_step_sooner_that_would_lift_the_foot_the_dcm_falls_over():
+    """The DCM beyond the left sole in double support while the right foot lifts next: lifting it would leave the
+    robot on the foot it falls over (it cannot cross), so nothing moves."""
+    plan = _plan()
+    adapter = StepAdapter(StepAdapterSettings(step_sooner=True, **ARMED), plan, SOLE)
+    com, velocity = plan.com(2.5)
+    left_xy, _ = plan.contact_xy_yaw(0, 2.5)
+    dcm = np.array([left_xy[0], left_xy[1] + SOLE[1] + 0.02])
+    assert not adapter.update(2.5, com[:2], (dcm - com[:2]) * OMEGA)
+    assert plan.footsteps[1].lift_s == pytest.approx(3.0) and not plan.reference_shifts
 
 
 @pytest.mark.parametrize("field, value", [("dcm_error_threshold_m", -0.01), ("ankle_fraction", 1.5),
@@ -189,11 +229,17 @@ def test_bad_settings_are_refused(field, value):
         StepAdapterSettings(**{field: value})
 
 
-def test_an_undisturbed_walk_is_bit_identical_with_the_adapter_on(icub):
+@pytest.mark.parametrize("trajectory, duration_s, error_alone_steps", [("forward", 3.0, False), ("walk-0.3", 4.0, True)])
+def test_an_undisturbed_walk_is_bit_identical_with_the_adapter_on(icub, trajectory, duration_s, error_alone_steps):
+    """No push arms the adapter. On walk-0.3 the DCM error to the plan alone (the trigger off) would step: its
+    lower layers' nominal tracking error exceeds the 3 cm the adapter acts on (7 cm over 20 s)."""
     from walktune import Gains, simulate
     from walktune.control.walking_controller import ControllerSettings
 
-    off = simulate(icub, Gains.default(), "forward", 3.0)
-    on = simulate(icub, Gains.default(), "forward", 3.0, settings=ControllerSettings(step_adapter=StepAdapterSettings()))
-    assert on.success and (on.walked_time_s, on.mean_torque_norm_nm, on.distance_m) == (
-        off.walked_time_s, off.mean_torque_norm_nm, off.distance_m)
+    def walk(settings: StepAdapterSettings | None):  # noqa: ANN202
+        result = simulate(icub, Gains.default(), trajectory, duration_s, settings=ControllerSettings(step_adapter=settings))
+        return result.success, result.walked_time_s, result.mean_torque_norm_nm, result.distance_m
+
+    off, on = walk(None), walk(StepAdapterSettings())
+    assert on[0] and on == off
+    assert (walk(StepAdapterSettings(disturbance_threshold_m=0.0)) != off) == error_alone_steps

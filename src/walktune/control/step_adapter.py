@@ -38,6 +38,7 @@ from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import ConvexHull
 
 from walktune.errors import ConfigurationError
 from walktune.planning.footsteps import Footstep
@@ -57,7 +58,7 @@ class StepAdapterSettings:
     # The share of the sole's half length / half width the ZMP may use to hold a DCM error without a step.
     ankle_fraction: float = 0.5
     # How far a touch-down may move from its nominal foothold, in the stance foot's frame.
-    max_forward_shift_m: float = 0.12
+    max_forward_shift_m: float = 0.04  # measured: 0.12 m (the first choice) and 0.06 m overstepped forward pushes
     max_backward_shift_m: float = 0.10
     max_outward_shift_m: float = 0.06  # measured: 0.12 m steps fell on the next swing more often (see README)
     # The swing foot keeps at least this lateral distance from the stance foot (no crossing, no collision).
@@ -72,6 +73,11 @@ class StepAdapterSettings:
     step_sooner: bool = False
     early_swing_s: float = 0.5
     min_double_support_s: float = 0.1
+    # ... only when the measured DCM is beyond the support polygon of both feet (where they stand or land) by
+    # more than this (m; negative: that close to its edge): inside it the double support holds the DCM.
+    step_sooner_margin_m: float = 0.0
+    # A step taken sooner may move this far outward (the DCM has left the support polygon sideways).
+    sooner_max_outward_shift_m: float = 0.12
     # Moves smaller than this are not made (no re-plan for a millimetre).
     min_shift_m: float = 0.002
     # On a move, the estimator takes the fast estimate (the push is motion, not servo lag) ...
@@ -81,10 +87,14 @@ class StepAdapterSettings:
 
     def __post_init__(self) -> None:
         for name in ("dcm_error_threshold_m", "disturbance_threshold_m", "max_forward_shift_m", "max_backward_shift_m",
-                     "max_outward_shift_m", "min_feet_width_m", "min_shift_m", "min_time_to_touchdown_s"):
+                     "max_outward_shift_m", "sooner_max_outward_shift_m", "min_feet_width_m", "min_shift_m",
+                     "min_time_to_touchdown_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigurationError(f"step adapter {name} must be a finite length >= 0 m, got {value!r}")
+        if not (isinstance(self.step_sooner_margin_m, (int, float)) and math.isfinite(self.step_sooner_margin_m)):
+            raise ConfigurationError(f"step adapter step_sooner_margin_m must be a finite length, got "
+                                     f"{self.step_sooner_margin_m!r}")
         for name in ("disturbance_window_s", "armed_s", "early_swing_s", "min_double_support_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -115,6 +125,18 @@ def disturbance(error_xy_m: np.ndarray, earlier_error_xy_m: np.ndarray, plan_dcm
     return float(np.hypot(*np.maximum(jump - moved, 0.0)))
 
 
+def distance_outside_soles(point_xy_m: np.ndarray, feet_xy_m: np.ndarray, feet_yaw_rad: np.ndarray,
+                           sole_half_extent_m: tuple[float, float]) -> float:
+    """Signed distance (m) of a point beyond the convex hull of the soles (rectangles of half extent
+    ``sole_half_extent_m`` centred on ``feet_xy_m`` (n, 2), turned by ``feet_yaw_rad`` (n,)): > 0 outside,
+    < 0 inside (the distance to the nearest edge line)."""
+    hx, hy = sole_half_extent_m
+    box = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
+    corners = np.vstack([np.asarray(xy, dtype=float) + box @ _rotation(yaw).T for xy, yaw in zip(feet_xy_m, feet_yaw_rad)])
+    hull = ConvexHull(corners)
+    return float(np.max(hull.equations[:, :2] @ np.asarray(point_xy_m, dtype=float) + hull.equations[:, 2]))
+
+
 def _rotation(yaw_rad: float) -> np.ndarray:
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     return np.array([[c, -s], [s, c]])
@@ -129,6 +151,7 @@ class StepAdapter:
         self.settings = settings
         self.plan = plan
         self.omega_per_s = math.sqrt(plan.gravity_mps2 / plan.com_height_m)
+        self.sole_half_extent_m = (float(sole_half_extent_m[0]), float(sole_half_extent_m[1]))
         self.ankle_capacity_xy_m = settings.ankle_fraction * np.asarray(sole_half_extent_m, dtype=float)
         self.largest_dcm_error_m = 0.0  # over the episode, for choosing the thresholds
         self.largest_disturbance_m = 0.0
@@ -183,16 +206,22 @@ class StepAdapter:
             return False
         swinging = self._swinging(t)
         if swinging is None:
-            return self.settings.step_sooner and self._step_sooner(t, error)
+            return self.settings.step_sooner and self._step_sooner(t, error, error + planned)
         step, stance = swinging
         if self._move_touchdown(t, step, stance, error):
             self.adaptations += 1
             return True
         return False
 
-    def _step_sooner(self, t: float, error: np.ndarray) -> bool:
-        """In double support or late in a swing: lift the next step sooner (once per step) and place it."""
+    def _step_sooner(self, t: float, error: np.ndarray, dcm_xy_m: np.ndarray) -> bool:
+        """In double support or late in a swing, with the DCM beyond both feet: lift the next step sooner (once
+        per step) and place it."""
         s = self.settings
+        feet = [self.plan.contact_xy_yaw(foot, t) for foot in (0, 1)]
+        outside = distance_outside_soles(dcm_xy_m, [xy for xy, _ in feet], [yaw for _, yaw in feet],
+                                         self.sole_half_extent_m)
+        if outside <= s.step_sooner_margin_m:
+            return False
         upcoming = [step for step in (self.plan.next_step(foot, t) for foot in (0, 1))
                     if step is not None and step.lift_s > t]
         if not upcoming:
@@ -227,13 +256,14 @@ class StepAdapter:
         landing = self.plan.adapted_target_xy(step) - own  # where it would land without this swing's moves
         nominal = to_foot.T @ (landing - np.asarray(stance_xy))
         before = to_foot.T @ own
-        total = self._reachable(nominal, before + wanted)
+        outward = self.settings.sooner_max_outward_shift_m if step.index in self._hastened else None
+        total = self._reachable(nominal, before + wanted, outward)
         if self.settings.adapt_timing and t >= step.lift_s:
             sooner = self._time_to_touchdown(error_foot, total - before, wanted, step.land_s - t)
             if sooner is not None:
                 step = self.plan.retime_landing(step, t, t + sooner)
                 wanted = foothold_shift(error_foot, self.ankle_capacity_xy_m, self.omega_per_s, sooner)
-                total = self._reachable(nominal, before + wanted)
+                total = self._reachable(nominal, before + wanted, outward)
         change = to_foot @ (total - before)
         if float(np.hypot(*change)) < self.settings.min_shift_m:
             return False
@@ -257,7 +287,8 @@ class StepAdapter:
         sooner = max(min(times), self.settings.min_time_to_touchdown_s)
         return sooner if sooner < time_left_s - 0.01 else None
 
-    def _reachable(self, nominal: np.ndarray, shift_foot_m: np.ndarray) -> np.ndarray:
+    def _reachable(self, nominal: np.ndarray, shift_foot_m: np.ndarray, max_outward_m: float | None = None
+                   ) -> np.ndarray:
         """The move (stance foot frame) clipped to the step limits and to the minimum distance from the stance
         foot; ``nominal`` is the landing without it, relative to the stance foot."""
         s = self.settings
@@ -265,8 +296,8 @@ class StepAdapter:
         side = 1.0 if nominal[1] >= 0 else -1.0  # which side of the stance foot the swing foot lands on
         outward = side * shift_foot_m[1]
         inward_room = max(abs(nominal[1]) - s.min_feet_width_m, 0.0)
-        y = side * min(max(outward, -inward_room), s.max_outward_shift_m)
+        y = side * min(max(outward, -inward_room), s.max_outward_shift_m if max_outward_m is None else max_outward_m)
         return np.array([x, y])
 
 
-__all__ = ["StepAdapter", "StepAdapterSettings", "disturbance", "foothold_shift"]
+__all__ = ["StepAdapter", "StepAdapterSettings", "disturbance", "distance_outside_soles", "foothold_shift"]
