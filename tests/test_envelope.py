@@ -77,12 +77,24 @@ def test_pushes_of_40_n_on_the_chest_at_random_phases_and_directions(icub):
 
 @pytest.mark.parametrize("push_n, duration_s, at_least", [(100, 0.1, 8), (150, 0.1, 4)])
 def test_the_step_adapter_recovers_from_harder_pushes(icub, push_n, duration_s, at_least):
-    """Measured on 10 draws (README, Envelope): 100 N 7/10 without the step adapter, 9/10 with it;
-    150 N 1/10 and 5/10. Asserted with one walk of margin."""
+    """Measured on the 10 draws it was developed on (README, Envelope): 100 N 7/10 without the step adapter,
+    9/10 with it (the default); 150 N 1/10 and 5/10. Asserted with one walk of margin."""
     settings = ControllerSettings(step_adapter=StepAdapterSettings())
     outcomes = [simulate(icub, Gains.default(), "forward", settings=settings, perturbation=Perturbation.draw(
         f"push={push_n}", icub, "forward", seed=seed, push_duration_s=duration_s)).success for seed in range(10)]
     assert sum(outcomes) >= at_least, outcomes
+
+
+@pytest.mark.parametrize("push_n, seed", [(100, 20), (150, 13)])
+def test_a_fresh_push_the_stock_controller_falls_under_is_survived_by_stepping(icub, push_n, seed):
+    """Draws outside the development seeds 0-9: 100 N (seed 20: 32 % into a right swing, pushed 76 degrees right
+    of forward) and 150 N (seed 13: in double support, 61 degrees right of forward) for 0.1 s on the chest."""
+    def push():  # noqa: ANN202
+        return Perturbation.draw(f"push={push_n}", icub, "forward", seed=seed)
+
+    stock = simulate(icub, Gains.default(), "forward", settings=ControllerSettings(step_adapter=None), perturbation=push())
+    stepping = simulate(icub, Gains.default(), "forward", perturbation=push())  # the default: the adapter on
+    assert not stock.success and stepping.success, (stock.failure_detail, stepping.failure_detail)
 
 
 def test_five_millimetres_of_com_noise(icub):

@@ -22,13 +22,15 @@ rolling on its edge, which is how a sideways push topples iCub.
 It acts only after a push. The error to the plan alone cannot tell one: undisturbed walks on the fast rungs
 reach 3-8 cm of it (tracking lag; the paper's walk 16 mm). A push is a *jump*: the DCM error moves by
 F dt / (m omega) within the push while the plan's DCM stays put, where the lower layers' nominal error changes
-by at most about what the plan's DCM moved (``disturbance``: over 0.1 s, at most 4.7 cm beyond it on every
+by at most about what the plan's DCM moved (``disturbance``: over 0.1 s, at most 4.8 cm beyond it on every
 shipped rung and gain set, measured; 100 N for 0.1 s: 4-7 cm, 150 N: 7-11 cm). Above
 ``disturbance_threshold_m`` the adapter is armed for ``armed_s``, and moves steps while the DCM error exceeds
-``dcm_error_threshold_m``. Unarmed it changes nothing: undisturbed walks stay bit-identical.
+``dcm_error_threshold_m``. Unarmed it changes nothing: undisturbed walks stay bit-identical, which is why it is
+on by default (``ControllerSettings.step_adapter``).
 
-``step_sooner`` (off: measured worse, README) also lifts the next swing sooner in double support or late in
-a swing (Khadiv et al. 2016; Griffin et al. 2017).
+``step_sooner`` (off: it changed no outcome on 90 measured draws, README) also lifts the next swing sooner in
+double support or late in a swing, when the DCM has left both soles' hull (Khadiv et al. 2016; Griffin et al.
+2017).
 """
 
 from __future__ import annotations
@@ -50,9 +52,10 @@ class StepAdapterSettings:
     # The adapter acts when the measured DCM is this far from the planned one ...
     dcm_error_threshold_m: float = 0.03
     # ... and only after a push: the DCM error jumped by this much within ``disturbance_window_s`` beyond what the
-    # plan's own DCM moved in that time (``disturbance``; undisturbed walks: at most 4.5 cm on every shipped rung,
-    # 100 N for 0.1 s on the chest: 4-7 cm, 150 N: 7-11 cm), and for ``armed_s`` after it. 0: on the error alone.
-    disturbance_threshold_m: float = 0.05
+    # plan's own DCM moved in that time (``disturbance``; undisturbed walks: at most 4.8 cm on every shipped rung
+    # and gain set, walk-0.3 under 1 cm CoM noise 4.75 cm; 100 N for 0.1 s on the chest: 4-7 cm, 150 N: 7-11 cm;
+    # 5 cm and 5.5 cm recover the same draws, 6 cm one fewer), and for ``armed_s`` after it. 0: on the error alone.
+    disturbance_threshold_m: float = 0.055
     disturbance_window_s: float = 0.1
     armed_s: float = 2.0
     # The share of the sole's half length / half width the ZMP may use to hold a DCM error without a step.

@@ -17,7 +17,6 @@ from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
 from walktune.control.step_adapter import StepAdapter, StepAdapterSettings
 from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, feet_rotations
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
-from walktune.errors import ConfigurationError
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
 from walktune.robot.builder import GRAVITY_MPS2
@@ -39,10 +38,9 @@ class ControllerSettings:
     # The LIPM Kalman filter between the sensors and every feedback layer: None feeds the raw readings.
     estimator: EstimatorSettings | None = EstimatorSettings()
     anchor_to_kinematic_feet: bool = True
-    # Push recovery by stepping (``control.step_adapter``): None (the default) leaves every touch-down where the
-    # plan and the MPC put it. Off by default: the fast rungs' nominal DCM errors reach its threshold. Needs the
-    # estimator.
-    step_adapter: StepAdapterSettings | None = None
+    # Push recovery by stepping (``control.step_adapter``): armed only by a push, so undisturbed walks are
+    # bit-identical to None, which leaves every touch-down where the plan and the MPC put it.
+    step_adapter: StepAdapterSettings | None = StepAdapterSettings()
 
 
 @dataclass
@@ -85,8 +83,6 @@ class WalkingController:
                           if self.settings.estimator is not None else None)
         self.step_adapter = None
         if self.settings.step_adapter is not None:
-            if self.estimator is None:
-                raise ConfigurationError("the step adapter needs the state estimator (ControllerSettings.estimator)")
             self.step_adapter = StepAdapter(self.settings.step_adapter, plan, robot.foot_half_extent_m,
                                             self.settings.control_period_s)
         self._foot_sites = robot.foot_site_ids
@@ -99,19 +95,19 @@ class WalkingController:
         t = measurement.time_s
         dt = self.settings.control_period_s
         feet = self.qp.data.site_xpos[self._foot_sites, :2] if self.settings.anchor_to_kinematic_feet else None
+        sensed_velocity = measurement.com_velocity_mps  # the floating-base estimate (IMU and kinematics)
         if self.estimator is not None:
             shift = (0.0, 0.0) if feet is None else anchor_shift(measurement, feet)
             planned_zmp = self.plan.zmp(t)
             zmp_shift = planned_zmp - (self._planned_zmp if self._planned_zmp is not None else self.plan.zmp(t - dt))
             self._planned_zmp = planned_zmp
-            sensed_velocity = measurement.com_velocity_mps  # the floating-base estimate (IMU and kinematics)
             measurement = self.estimator.update(measurement, self.qp.com_m, zmp_shift, shift)
         elif feet is not None:
             measurement = anchored(measurement, feet)
         adapted = False
         if self.step_adapter is not None:
             adapted = self.step_adapter.update(t, measurement.com_m, sensed_velocity)
-            if adapted and self.settings.step_adapter.resync_estimator:
+            if adapted and self.settings.step_adapter.resync_estimator and self.estimator is not None:
                 # the push is real motion, not servo lag: every layer now reads the sensed velocity
                 self.estimator.resync_velocity(sensed_velocity)
                 measurement = replace(measurement, com_velocity_mps=np.array([*sensed_velocity[:2],
