@@ -92,7 +92,8 @@ def test_a_fresh_push_the_stock_controller_falls_under_is_survived_by_stepping(i
     def push():  # noqa: ANN202
         return Perturbation.draw(f"push={push_n}", icub, "forward", seed=seed)
 
-    stock = simulate(icub, Gains.default(), "forward", settings=ControllerSettings(step_adapter=None), perturbation=push())
+    stock = simulate(icub, Gains.default(), "forward", settings=ControllerSettings(step_adapter=None),
+                     perturbation=push())
     stepping = simulate(icub, Gains.default(), "forward", perturbation=push())  # the default: the adapter on
     assert not stock.success and stepping.success, (stock.failure_detail, stepping.failure_detail)
 

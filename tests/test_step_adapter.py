@@ -74,7 +74,8 @@ def test_below_the_threshold_the_plan_is_untouched():
 
 def test_a_sideways_dcm_error_moves_the_swing_foot_and_every_later_one_outward():
     plan = _plan()
-    adapter = StepAdapter(StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.12, **ARMED), plan, SOLE)
+    settings = StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.12, **ARMED)
+    adapter = StepAdapter(settings, plan, SOLE)
     t = 1.5  # the left foot is half way, lands at 2.0 s; stance: right foot (yaw 0, world = foot frame)
     com, velocity = plan.com(t)
     assert adapter.update(t, com[:2], velocity[:2] + [0.0, 0.025 * OMEGA])  # DCM 25 mm to the left
@@ -88,7 +89,8 @@ def test_a_sideways_dcm_error_moves_the_swing_foot_and_every_later_one_outward()
 def test_a_move_out_of_reach_lands_sooner_where_the_reach_suffices():
     """With 30 mm of reach the 7 mm excess may grow for ln(30 / 7) / omega = 0.33 s, not the 0.5 s left."""
     plan = _plan()
-    adapter = StepAdapter(StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.03, **ARMED), plan, SOLE)
+    settings = StepAdapterSettings(dcm_error_threshold_m=0.02, max_outward_shift_m=0.03, **ARMED)
+    adapter = StepAdapter(settings, plan, SOLE)
     t = 1.5
     com, velocity = plan.com(t)
     foot_before = plan.foot(0, t).position_m
@@ -229,7 +231,8 @@ def test_bad_settings_are_refused(field, value):
         StepAdapterSettings(**{field: value})
 
 
-@pytest.mark.parametrize("trajectory, duration_s, error_alone_steps", [("forward", 3.0, False), ("walk-0.3", 4.0, True)])
+@pytest.mark.parametrize("trajectory, duration_s, error_alone_steps",
+                         [("forward", 3.0, False), ("walk-0.3", 4.0, True)])
 def test_an_undisturbed_walk_is_bit_identical_with_the_adapter_on(icub, trajectory, duration_s, error_alone_steps):
     """No push arms the adapter. On walk-0.3 the DCM error to the plan alone (the trigger off) would step: its
     lower layers' nominal tracking error exceeds the 3 cm the adapter acts on (7 cm over 20 s)."""
@@ -237,7 +240,8 @@ def test_an_undisturbed_walk_is_bit_identical_with_the_adapter_on(icub, trajecto
     from walktune.control.walking_controller import ControllerSettings
 
     def walk(settings: StepAdapterSettings | None):  # noqa: ANN202
-        result = simulate(icub, Gains.default(), trajectory, duration_s, settings=ControllerSettings(step_adapter=settings))
+        result = simulate(icub, Gains.default(), trajectory, duration_s,
+                          settings=ControllerSettings(step_adapter=settings))
         return result.success, result.walked_time_s, result.mean_torque_norm_nm, result.distance_m
 
     off, on = walk(None), walk(StepAdapterSettings())

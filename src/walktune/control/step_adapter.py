@@ -54,7 +54,7 @@ class StepAdapterSettings:
     # ... and only after a push: the DCM error jumped by this much within ``disturbance_window_s`` beyond what the
     # plan's own DCM moved in that time (``disturbance``; undisturbed walks: at most 4.8 cm on every shipped rung
     # and gain set, walk-0.3 under 1 cm CoM noise 4.75 cm; 100 N for 0.1 s on the chest: 4-7 cm, 150 N: 7-11 cm;
-    # 5 cm and 5.5 cm recover the same draws, 6 cm one fewer), and for ``armed_s`` after it. 0: on the error alone.
+    # 5 cm and 5.5 cm recover the same 120 draws, 6 cm two fewer), and for ``armed_s`` after it. 0: on the error alone.
     disturbance_threshold_m: float = 0.055
     disturbance_window_s: float = 0.1
     armed_s: float = 2.0
@@ -135,7 +135,8 @@ def distance_outside_soles(point_xy_m: np.ndarray, feet_xy_m: np.ndarray, feet_y
     < 0 inside (the distance to the nearest edge line)."""
     hx, hy = sole_half_extent_m
     box = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
-    corners = np.vstack([np.asarray(xy, dtype=float) + box @ _rotation(yaw).T for xy, yaw in zip(feet_xy_m, feet_yaw_rad)])
+    corners = np.vstack([np.asarray(xy, dtype=float) + box @ _rotation(yaw).T
+                         for xy, yaw in zip(feet_xy_m, feet_yaw_rad)])
     hull = ConvexHull(corners)
     return float(np.max(hull.equations[:, :2] @ np.asarray(point_xy_m, dtype=float) + hull.equations[:, 2]))
 
