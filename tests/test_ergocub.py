@@ -187,6 +187,21 @@ def test_default_gains_walk_the_20_s_forward_trajectory(ergocub):
 # --- errors (no model files needed) -----------------------------------------------------------
 
 
+def test_the_undisturbed_fast_walk_never_arms_the_step_adapter(ergocub):
+    """ergoCub's lower layers lag more than iCub's: its undisturbed walk-0.3 moves the DCM error by 6.35 cm
+    within 0.1 s in its first step (at 2.3 s), which a 5.5 cm trigger took for a push, stepped on and fell at
+    4.6 s. The trigger is a share of the sole (8.1 cm on ergoCub's 0.118 m half length), so the walk is
+    bit-identical with the adapter on and off."""
+    from walktune.control.walking_controller import ControllerSettings
+
+    def walk(settings):  # noqa: ANN001, ANN202
+        result = simulate(ergocub, Gains.default(), "walk-0.3", 4.0, settings=settings)
+        return result.success, result.walked_time_s, result.mean_torque_norm_nm, result.distance_m
+
+    on = walk(ControllerSettings())
+    assert on[0] and on == walk(ControllerSettings(step_adapter=None))
+
+
 def test_no_model_given_is_a_clear_error(monkeypatch):
     monkeypatch.delenv("WALKTUNE_ERGOCUB_MODEL", raising=False)
     with pytest.raises(RobotModelError, match="not shipped with walktune.*--robot-model PATH or set WALKTUNE_ERGOCUB_MODEL"):

@@ -18,7 +18,7 @@ G, Z = 9.81, 0.5
 OMEGA = math.sqrt(G / Z)
 SOLE = (0.08, 0.036)  # half length, half width (m)
 FEET = np.array([[0.0, 0.066], [0.0, -0.066]])  # left, right: 0.132 m apart
-ARMED = {"disturbance_threshold_m": 0.0}  # acts on the DCM error alone: the geometry tests below
+ARMED = {"disturbance_sole_fraction": 0.0}  # acts on the DCM error alone: the geometry tests below
 
 
 def _plan() -> WalkingPlan:
@@ -224,7 +224,7 @@ def test_no_step_sooner_that_would_lift_the_foot_the_dcm_falls_over():
 
 @pytest.mark.parametrize("field, value", [("dcm_error_threshold_m", -0.01), ("ankle_fraction", 1.5),
                                           ("max_outward_shift_m", float("nan")), ("freeze_fraction", -0.1),
-                                          ("disturbance_threshold_m", -0.05), ("armed_s", 0.0),
+                                          ("disturbance_sole_fraction", -0.05), ("armed_s", 0.0),
                                           ("early_swing_s", float("inf"))])
 def test_bad_settings_are_refused(field, value):
     with pytest.raises(ConfigurationError, match=field):
@@ -246,4 +246,4 @@ def test_an_undisturbed_walk_is_bit_identical_with_the_adapter_on(icub, trajecto
 
     off, on = walk(None), walk(StepAdapterSettings())
     assert on[0] and on == off
-    assert (walk(StepAdapterSettings(disturbance_threshold_m=0.0)) != off) == error_alone_steps
+    assert (walk(StepAdapterSettings(disturbance_sole_fraction=0.0)) != off) == error_alone_steps

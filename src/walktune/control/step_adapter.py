@@ -24,7 +24,7 @@ reach 3-8 cm of it (tracking lag; the paper's walk 16 mm). A push is a *jump*: t
 F dt / (m omega) within the push while the plan's DCM stays put, where the lower layers' nominal error changes
 by at most about what the plan's DCM moved (``disturbance``: over 0.1 s, at most 4.8 cm beyond it on every
 shipped rung and gain set, measured; 100 N for 0.1 s: 4-7 cm, 150 N: 7-11 cm). Above
-``disturbance_threshold_m`` the adapter is armed for ``armed_s``, and moves steps while the DCM error exceeds
+``disturbance_sole_fraction`` of the sole's half length the adapter is armed for ``armed_s``, and moves steps while the DCM error exceeds
 ``dcm_error_threshold_m``. Unarmed it changes nothing: undisturbed walks stay bit-identical, which is why it is
 on by default (``ControllerSettings.step_adapter``).
 
@@ -51,11 +51,15 @@ from walktune.planning.plan import WalkingPlan
 class StepAdapterSettings:
     # The adapter acts when the measured DCM is this far from the planned one ...
     dcm_error_threshold_m: float = 0.03
-    # ... and only after a push: the DCM error jumped by this much within ``disturbance_window_s`` beyond what the
-    # plan's own DCM moved in that time (``disturbance``; undisturbed walks: at most 4.8 cm on every shipped rung
-    # and gain set, walk-0.3 under 1 cm CoM noise 4.75 cm; 100 N for 0.1 s on the chest: 4-7 cm, 150 N: 7-11 cm;
-    # 5 cm and 5.5 cm recover the same 120 draws, 6 cm two fewer), and for ``armed_s`` after it. 0: on the error alone.
-    disturbance_threshold_m: float = 0.055
+    # ... and only after a push: the DCM error jumped by this share of the sole's half length within
+    # ``disturbance_window_s`` beyond what the plan's own DCM moved in that time (``disturbance``), and for
+    # ``armed_s`` after it. 0: on the error alone. A share of the sole because a larger sole holds a larger jump
+    # and a larger robot's lower layers lag more: 11/16 is 5.5 cm on iCub (half length 0.08 m; undisturbed
+    # walks: at most 4.8 cm on every shipped rung and gain set, walk-0.3 under 1 cm CoM noise 4.75 cm; 100 N for
+    # 0.1 s on the chest: 4-7 cm, 150 N: 7-11 cm; 5 cm and 5.5 cm recover the same 120 draws, 6 cm two fewer)
+    # and 8.1 cm on ergoCub (0.118 m; its undisturbed walk-0.3 reaches 6.35 cm, which a 5.5 cm threshold armed
+    # and felled).
+    disturbance_sole_fraction: float = 11 / 16
     disturbance_window_s: float = 0.1
     armed_s: float = 2.0
     # The share of the sole's half length / half width the ZMP may use to hold a DCM error without a step.
@@ -89,12 +93,15 @@ class StepAdapterSettings:
     replan_mpc: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("dcm_error_threshold_m", "disturbance_threshold_m", "max_forward_shift_m", "max_backward_shift_m",
-                     "max_outward_shift_m", "sooner_max_outward_shift_m", "min_feet_width_m", "min_shift_m",
-                     "min_time_to_touchdown_s"):
+        for name in ("dcm_error_threshold_m", "max_forward_shift_m", "max_backward_shift_m", "max_outward_shift_m",
+                     "sooner_max_outward_shift_m", "min_feet_width_m", "min_shift_m", "min_time_to_touchdown_s"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
                 raise ConfigurationError(f"step adapter {name} must be a finite length >= 0 m, got {value!r}")
+        share = self.disturbance_sole_fraction
+        if not (isinstance(share, (int, float)) and math.isfinite(share) and share >= 0):
+            raise ConfigurationError(f"step adapter disturbance_sole_fraction must be a finite share >= 0 of the "
+                                     f"sole's half length, got {self.disturbance_sole_fraction!r}")
         if not (isinstance(self.step_sooner_margin_m, (int, float)) and math.isfinite(self.step_sooner_margin_m)):
             raise ConfigurationError(f"step adapter step_sooner_margin_m must be a finite length, got "
                                      f"{self.step_sooner_margin_m!r}")
@@ -157,6 +164,7 @@ class StepAdapter:
         self.omega_per_s = math.sqrt(plan.gravity_mps2 / plan.com_height_m)
         self.sole_half_extent_m = (float(sole_half_extent_m[0]), float(sole_half_extent_m[1]))
         self.ankle_capacity_xy_m = settings.ankle_fraction * np.asarray(sole_half_extent_m, dtype=float)
+        self.disturbance_threshold_m = settings.disturbance_sole_fraction * self.sole_half_extent_m[0]
         self.largest_dcm_error_m = 0.0  # over the episode, for choosing the thresholds
         self.largest_disturbance_m = 0.0
         self.adaptations = 0
@@ -189,14 +197,14 @@ class StepAdapter:
 
     def _armed(self, t: float, error: np.ndarray, planned: np.ndarray) -> bool:
         """Whether a push came within the last ``armed_s`` (see ``disturbance``); always with a zero threshold."""
-        if self.settings.disturbance_threshold_m == 0:
+        if self.disturbance_threshold_m == 0:
             return True
         history = self._history
         if len(history) == history.maxlen:
             earlier_error, earlier_planned = history[0]
             jump = disturbance(error, earlier_error, planned, earlier_planned)
             self.largest_disturbance_m = max(self.largest_disturbance_m, jump)
-            if jump >= self.settings.disturbance_threshold_m:
+            if jump >= self.disturbance_threshold_m:
                 self._armed_until_s = t + self.settings.armed_s
         history.append((error, planned))
         return t < self._armed_until_s
