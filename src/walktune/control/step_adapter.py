@@ -130,9 +130,9 @@ def disturbance(error_xy_m: np.ndarray, earlier_error_xy_m: np.ndarray, plan_dcm
     max(|e - e_earlier| - |xi_ref - xi_ref_earlier|, 0) per axis. The lower layers follow a moving DCM reference
     with a lag, so its motion bounds how fast their nominal error changes; a push moves the measured DCM by
     F dt / (m omega) without moving the plan."""
-    jump = np.abs(np.asarray(error_xy_m, dtype=float) - earlier_error_xy_m)
-    moved = np.abs(np.asarray(plan_dcm_xy_m, dtype=float) - earlier_plan_dcm_xy_m)
-    return float(np.hypot(*np.maximum(jump - moved, 0.0)))
+    (ex, ey), (fx, fy) = error_xy_m, earlier_error_xy_m  # plain floats: this runs every control tick
+    (px, py), (qx, qy) = plan_dcm_xy_m, earlier_plan_dcm_xy_m
+    return float(np.hypot(max(abs(ex - fx) - abs(px - qx), 0.0), max(abs(ey - fy) - abs(py - qy), 0.0)))
 
 
 def distance_outside_soles(point_xy_m: np.ndarray, feet_xy_m: np.ndarray, feet_yaw_rad: np.ndarray,
@@ -172,19 +172,23 @@ class StepAdapter:
         self._own_shift_m: dict[int, np.ndarray] = {}  # per step: what this swing's adaptations moved it (world)
         self._hastened: set[int] = set()  # steps lifted sooner
         window = max(1, int(round(settings.disturbance_window_s / control_period_s)))
-        self._history: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=window + 1)  # (error, plan DCM) per tick
+        # (error, plan DCM) per tick, as plain floats
+        self._history: deque[tuple[tuple[float, float], tuple[float, float]]] = deque(maxlen=window + 1)
         self._armed_until_s = -math.inf
 
     def dcm_error(self, t: float, com_xy_m: np.ndarray, com_velocity_xy_mps: np.ndarray) -> np.ndarray:
         """Measured minus planned DCM (2,), world."""
-        return self._error_and_plan_dcm(t, com_xy_m, com_velocity_xy_mps)[0]
+        return np.array(self._error_and_plan_dcm(t, com_xy_m, com_velocity_xy_mps)[0])
 
     def _error_and_plan_dcm(self, t: float, com_xy_m: np.ndarray, com_velocity_xy_mps: np.ndarray
-                            ) -> tuple[np.ndarray, np.ndarray]:
-        com_ref, velocity_ref = self.plan.com(t)
+                            ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The DCM error and the plan's DCM, (x, y) each, as plain floats (this runs every control tick; the
+        same element-wise arithmetic as the numpy vectors', so the same bits)."""
+        x, y, vx, vy = self.plan.com_xy(t)
         w = self.omega_per_s
-        planned = com_ref[:2] + velocity_ref[:2] / w
-        return (np.asarray(com_xy_m[:2]) + np.asarray(com_velocity_xy_mps[:2]) / w) - planned, planned
+        px, py = x + vx / w, y + vy / w
+        (cx, cy), (ux, uy) = np.asarray(com_xy_m)[:2].tolist(), np.asarray(com_velocity_xy_mps)[:2].tolist()
+        return ((cx + ux / w) - px, (cy + uy / w) - py), (px, py)
 
     def _swinging(self, t: float) -> tuple[Footstep, int] | None:
         """The step in the air at t (before ``freeze_fraction``) and its stance foot."""
@@ -195,7 +199,7 @@ class StepAdapter:
                     return step, 1 - foot
         return None
 
-    def _armed(self, t: float, error: np.ndarray, planned: np.ndarray) -> bool:
+    def _armed(self, t: float, error: tuple[float, float], planned: tuple[float, float]) -> bool:
         """Whether a push came within the last ``armed_s`` (see ``disturbance``); always with a zero threshold."""
         if self.disturbance_threshold_m == 0:
             return True
@@ -216,6 +220,7 @@ class StepAdapter:
         self.largest_dcm_error_m = max(self.largest_dcm_error_m, size)
         if not self._armed(t, error, planned) or size < self.settings.dcm_error_threshold_m:
             return False
+        error, planned = np.array(error), np.array(planned)
         swinging = self._swinging(t)
         if swinging is None:
             return self.settings.step_sooner and self._step_sooner(t, error, error + planned)

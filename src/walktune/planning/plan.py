@@ -258,13 +258,21 @@ class WalkingPlan:
 
     def com(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """CoM position (3,) and velocity (3,) references (constant height)."""
+        x, y, vx, vy = self.com_xy(t)
+        return np.array([x, y, self.com_height_m]), np.array([vx, vy, 0.0])
+
+    def com_xy(self, t: float) -> tuple[float, float, float, float]:
+        """``com``'s horizontal position and velocity as plain floats (the step adapter reads them every control
+        tick; the same element-wise arithmetic as numpy's, so the same bits)."""
         i, a = self._index(t)
-        xy = (1 - a) * self.com_ref_m[i] + a * self.com_ref_m[i + 1]
-        vxy = (1 - a) * self.com_vel_ref_mps[i] + a * self.com_vel_ref_mps[i + 1]
+        (x0, y0), (x1, y1) = self.com_ref_m[i: i + 2].tolist()
+        (u0, w0), (u1, w1) = self.com_vel_ref_mps[i: i + 2].tolist()
+        x, y, vx, vy = (1 - a) * x0 + a * x1, (1 - a) * y0 + a * y1, (1 - a) * u0 + a * u1, (1 - a) * w0 + a * w1
         if self.reference_shifts:
             dc, dv, _ = self._shifted(np.array([t]))
-            xy, vxy = xy + dc[0], vxy + dv[0]
-        return np.array([xy[0], xy[1], self.com_height_m]), np.array([vxy[0], vxy[1], 0.0])
+            (dx, dy), (dvx, dvy) = dc[0].tolist(), dv[0].tolist()
+            x, y, vx, vy = x + dx, y + dy, vx + dvx, vy + dvy
+        return x, y, vx, vy
 
     def com_at(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``com`` at many times: positions (n, 3), velocities (n, 3)."""
