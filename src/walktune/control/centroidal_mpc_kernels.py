@@ -234,3 +234,33 @@ def unpacked(x: np.ndarray, x0: np.ndarray, c_ref: np.ndarray, v_ref: np.ndarray
             offsets[foot, a] = x[i] * d_foot
             i += 1
     return forces, states, offsets
+
+
+
+@numba.njit(cache=True, nogil=True)
+def schedule_foot(active: np.ndarray, position: np.ndarray, yaw: np.ndarray, adjustable: np.ndarray, foot: int,
+                  in_contact: np.ndarray, xy: np.ndarray, heading: np.ndarray, times: np.ndarray, landing: bool,
+                  land_s: float, until_s: float, target_x: float, target_y: float) -> None:
+    """Write ``foot``'s column of a contact schedule (``MpcLayer._schedule``): its contacts (``in_contact``, ``xy``,
+    ``heading`` at the knots ``times``, from ``WalkingPlan.contacts``) and, with ``landing``, the knots after knot
+    0 at which it stands on the landing at ``land_s`` and before ``until_s`` (its next lift; inf: none), the first
+    contiguous run only: those are adjustable and placed at the target (the foothold offset moves them). The
+    dozen numpy masks and assignments it replaces cost about 10 us a solve."""
+    n = times.size
+    started = False
+    stopped = not landing
+    for j in range(n):
+        active[j, foot] = in_contact[j]
+        yaw[j, foot] = heading[j]
+        landed = False
+        if not stopped and j > 0:
+            if in_contact[j] and times[j] > land_s and times[j] < until_s:
+                landed = True
+                started = True
+            elif started:
+                stopped = True
+        adjustable[j, foot] = landed
+        if landed:
+            position[j, foot, 0], position[j, foot, 1] = target_x, target_y
+        else:
+            position[j, foot, 0], position[j, foot, 1] = xy[j, 0], xy[j, 1]

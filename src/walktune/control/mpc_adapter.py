@@ -11,6 +11,8 @@ Foothold offsets the MPC chooses retarget the swing foot's landing until the swi
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from walktune.control.centroidal_mpc import (
@@ -20,6 +22,7 @@ from walktune.control.centroidal_mpc import (
     MpcSettings,
     MpcWeights,
 )
+from walktune.control.centroidal_mpc_kernels import schedule_foot
 from walktune.control.measurement import Measurement
 from walktune.control.zmp import zmp_from_point_forces
 from walktune.gains import Gains
@@ -39,6 +42,8 @@ class MpcLayer:
         self.mpc = CentroidalMPC(robot.mass_kg, robot.corner_offsets_m(), self.mpc_settings, MpcWeights.from_gains(gains))
         self.n = self.mpc_settings.horizon_knots
         self.dt = self.mpc_settings.sampling_time_s
+        self._knot_times = self.dt * np.arange(self.n + 1)  # from the solve's time: the references' knots
+        self._knot_middles = (np.arange(self.n) + 0.5) * self.dt  # the contacts', mid-interval
         self._t0 = 0.0
         # the state the reference is integrated from, as plain floats: reference() runs every tick
         self._c0 = [0.0, 0.0, 0.0]
@@ -49,12 +54,12 @@ class MpcLayer:
         self.last_solution = None
 
     def _schedule(self, t: float) -> ContactSchedule:
-        plan, n, dt = self.plan, self.n, self.dt
-        times = t + (np.arange(n) + 0.5) * dt
+        plan, n = self.plan, self.n
+        times = t + self._knot_middles
         active = np.empty((n, 2), dtype=bool)
-        position = np.zeros((n, 2, 3))
+        position = np.zeros((n, 2, 3))  # z stays 0
         yaw = np.empty((n, 2))
-        adjustable = np.zeros((n, 2), dtype=bool)
+        adjustable = np.empty((n, 2), dtype=bool)
         next_steps = []
         for foot in (0, 1):
             step = plan.next_step(foot, t)
@@ -64,21 +69,17 @@ class MpcLayer:
                     step = None
             next_steps.append(step)
             in_contact, xy, heading, _ = plan.contacts(foot, times)
-            active[:, foot] = in_contact
-            yaw[:, foot] = heading
-            if step is not None:
-                # The landing of the next step, until the foot lifts again (knot 0 is never adjustable).
+            if step is None:
+                schedule_foot(active, position, yaw, adjustable, foot, in_contact, xy, heading, times, False,
+                              0.0, 0.0, 0.0, 0.0)
+            else:
+                # The landing of the next step, until the foot lifts again (knot 0 is never adjustable), one
+                # contiguous run (the schedule checks it), placed where it lands before the MPC's offset (the
+                # MPC returns the offset from there).
                 following = plan.next_step(foot, step.land_s + 1e-6)
-                landed = in_contact & (times > step.land_s)
-                if following is not None:
-                    landed &= times < following.lift_s
-                landed[0] = False
-                if landed.any():  # keep the run contiguous (the schedule checks it)
-                    first = int(np.argmax(landed))
-                    landed[first:] = np.cumprod(landed[first:]).astype(bool)
-                    xy[landed] = plan.adapted_target_xy(step)  # the MPC returns the offset from it
-                adjustable[:, foot] = landed
-            position[:, foot, :2] = xy
+                target_x, target_y = plan.adapted_target_xy(step).tolist()
+                schedule_foot(active, position, yaw, adjustable, foot, in_contact, xy, heading, times, True,
+                              step.land_s, math.inf if following is None else following.lift_s, target_x, target_y)
         self._next_steps = next_steps
         return ContactSchedule.trusted(active, position, yaw, adjustable)
 
@@ -91,7 +92,7 @@ class MpcLayer:
         else:
             c, v = self._integrated(t)
             state = CentroidalState(c, v, self.last_solution.angular_momentum[1])
-        com_ref, vel_ref = self.plan.com_at(t + self.dt * np.arange(self.n + 1))
+        com_ref, vel_ref = self.plan.com_at(t + self._knot_times)
         schedule = self._schedule(t)
         solution = self.mpc.solve(state, com_ref, vel_ref, schedule)
         for foot in (0, 1):
