@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from walktune.control.centroidal_mpc_kernels import linearisation_forces, qp_values, unpacked
+from walktune.control.centroidal_mpc_kernels import linearisation_forces, nominal_corners, qp_values, unpacked
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import Gains
 
@@ -527,12 +527,9 @@ class CentroidalQp:
         schedule (a schedule is immutable; a solve asks twice)."""
         if self._corners_of is not None and self._corners_of[0] is schedule:
             return self._corners_of[1]
-        cy, sy = np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad)  # (N, 2)
-        ox, oy = self.corners[:, 0], self.corners[:, 1]
-        nominal = np.empty((schedule.horizon_knots, 2, 4, 3))
-        nominal[..., 0] = schedule.position_m[:, :, None, 0] + cy[..., None] * ox - sy[..., None] * oy
-        nominal[..., 1] = schedule.position_m[:, :, None, 1] + sy[..., None] * ox + cy[..., None] * oy
-        nominal[..., 2] = schedule.position_m[:, :, None, 2]
+        # the sines and cosines by numpy's own (its SIMD loops may round otherwise than libm), the rest compiled
+        nominal = nominal_corners(schedule.position_m, np.cos(schedule.yaw_rad), np.sin(schedule.yaw_rad),
+                                  self.corners)
         nominal.setflags(write=False)
         self._corners_of = (schedule, nominal)
         return nominal

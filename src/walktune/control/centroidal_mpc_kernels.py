@@ -264,3 +264,23 @@ def schedule_foot(active: np.ndarray, position: np.ndarray, yaw: np.ndarray, adj
             position[j, foot, 0], position[j, foot, 1] = target_x, target_y
         else:
             position[j, foot, 0], position[j, foot, 1] = xy[j, 0], xy[j, 1]
+
+
+@numba.njit(cache=True, nogil=True)
+def nominal_corners(position: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarray, offsets: np.ndarray
+                    ) -> np.ndarray:
+    """(N, 2, 4, 3) world corners of the soles at ``position`` (N, 2, 3) turned by the yaws (their cosines and sines
+    (N, 2)), ``offsets`` (4, >= 2) in the sole's frame (``CentroidalQp._nominal_corners``; the same expressions as
+    its numpy broadcasts, in the same order)."""
+    n = position.shape[0]
+    corners = np.empty((n, 2, 4, 3))
+    for k in range(n):
+        for foot in range(2):
+            c, s = cos_yaw[k, foot], sin_yaw[k, foot]
+            px, py, pz = position[k, foot, 0], position[k, foot, 1], position[k, foot, 2]
+            for corner in range(4):
+                ox, oy = offsets[corner, 0], offsets[corner, 1]
+                corners[k, foot, corner, 0] = px + c * ox - s * oy
+                corners[k, foot, corner, 1] = py + s * ox + c * oy
+                corners[k, foot, corner, 2] = pz
+    return corners
