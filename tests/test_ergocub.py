@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from walktune import Gains, simulate
+from walktune import Gains, load_trajectory, simulate
 from walktune.errors import RobotModelError
 from walktune.robot import load_robot
 from walktune.robot.builder import GRAVITY_MPS2, build_robot
@@ -200,6 +200,27 @@ def test_the_undisturbed_fast_walk_never_arms_the_step_adapter(ergocub):
 
     on = walk(ControllerSettings())
     assert on[0] and on == walk(ControllerSettings(step_adapter=None))
+
+
+def test_the_default_controller_does_not_step_on_ergocub(ergocub):
+    """ergoCub's profile switches push stepping off: at the edge of its undisturbed envelope the adapter armed and
+    walked 76 of 120 gaits instead of 83 (0.3 s swings, 0.1 s double support, 0.24 m strides: 20 s off, a fall at
+    13.1 s on). A walk without settings is the walk with the adapter off; explicit settings still turn it on."""
+    from walktune.control.walking_controller import ControllerSettings
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from envelope import Gait
+
+    spec = Gait(0.3, 0.1, 0.24).trajectory(load_trajectory("forward"), 17.0)
+
+    def walk(settings):  # noqa: ANN001, ANN202
+        result = simulate(ergocub, Gains.default(), spec, 14.0, settings=settings)
+        return result.success, result.walked_time_s, result.mean_torque_norm_nm
+
+    assert ControllerSettings.for_robot(ergocub).step_adapter is None
+    default = walk(None)
+    assert default[0] and default == walk(ControllerSettings(step_adapter=None))
+    assert walk(ControllerSettings()) != default  # explicitly on: it arms and falls
 
 
 def test_no_model_given_is_a_clear_error(monkeypatch):

@@ -80,3 +80,28 @@ def test_the_body_collides_with_the_floor_but_not_with_itself(icub):
     mujoco.mj_forward(m, data)
     touching = {int(g) for pair in data.contact.geom[: data.ncon] for g in pair}
     assert touching & set(body)
+
+
+def test_a_profile_sets_whether_the_default_controller_steps_after_pushes(icub):
+    """iCub's profile keeps push stepping on, ergoCub's switches it off (measured: it armed at the edge of
+    ergoCub's undisturbed envelope); a value that is not a boolean is refused, not read as truthy."""
+    import copy
+
+    import yaml
+    from importlib import resources
+
+    from walktune.control.walking_controller import ControllerSettings
+    from walktune.robot.profile import RobotProfile, load_builtin_profile
+
+    assert icub.profile.push_stepping and ControllerSettings.for_robot(icub).step_adapter is not None
+    assert load_builtin_profile("ergocub").push_stepping is False
+    data = yaml.safe_load((resources.files("walktune.robot") / "profiles" / "icub.yaml").read_text())
+    for bad in ("no", 1, None):
+        broken = copy.deepcopy(data)
+        broken["controller"] = {"push_stepping": bad}
+        with pytest.raises(RobotModelError, match="controller.push_stepping must be true or false"):
+            RobotProfile.from_dict(broken, "test")
+    broken = copy.deepcopy(data)
+    broken["controller"] = "off"
+    with pytest.raises(RobotModelError, match="controller must be a mapping"):
+        RobotProfile.from_dict(broken, "test")

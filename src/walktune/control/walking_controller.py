@@ -42,6 +42,11 @@ class ControllerSettings:
     # bit-identical to None, which leaves every touch-down where the plan and the MPC put it.
     step_adapter: StepAdapterSettings | None = StepAdapterSettings()
 
+    @classmethod
+    def for_robot(cls, robot: Robot) -> ControllerSettings:
+        """The defaults for a robot: its profile may switch push stepping off (``controller.push_stepping``)."""
+        return cls() if robot.profile.push_stepping else cls(step_adapter=None)
+
 
 @dataclass
 class ControllerReferences:
@@ -60,7 +65,7 @@ class WalkingController:
         self.robot = robot
         self.gains = gains
         self.plan = plan
-        self.settings = settings or ControllerSettings()
+        self.settings = settings or ControllerSettings.for_robot(robot)
         self.zmp_com_gains = ZmpComGains(gains.k_zmp, gains.k_com)
         self.qp = WholeBodyQP(
             robot,

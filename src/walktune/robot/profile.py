@@ -66,6 +66,9 @@ class RobotProfile:
     # lets a 33 kg robot rock on its soles as on a mattress; see the builder).
     contact_time_constant_s: float = 0.007
     friction_cone: str = "elliptic"
+    # Whether the walking controller's default settings step to recover from pushes (``controller.push_stepping``;
+    # explicit ``ControllerSettings`` always win): off where it was measured to arm on undisturbed gaits.
+    push_stepping: bool = True
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -79,6 +82,10 @@ class RobotProfile:
             feet = data["feet"]
             stance = data["stance"]
             sim = data.get("simulation", {})
+            controller = data.get("controller", {})
+            push_stepping = controller.get("push_stepping", True)
+            if not isinstance(push_stepping, bool):
+                raise ValueError(f"controller.push_stepping must be true or false, got {push_stepping!r}")
             groups = tuple(
                 ActuatorGroup(
                     joints=tuple(g["joints"]),
@@ -114,6 +121,7 @@ class RobotProfile:
                 floor_friction=_number(sim.get("floor_friction", 1.0)),
                 contact_time_constant_s=_number(sim.get("contact_time_constant_s", 0.007)),
                 friction_cone=str(sim.get("friction_cone", "elliptic")),
+                push_stepping=push_stepping,
                 extra=dict(data.get("extra", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
@@ -164,7 +172,7 @@ def _check_ranges(profile: RobotProfile, origin: str) -> None:
 
 
 _TEXT_KEYS = ("name", "base_link", "torso_frame")
-_MAPPING_KEYS = ("source", "feet", "stance")
+_MAPPING_KEYS = ("source", "feet", "stance", "simulation", "controller")
 
 
 def _check_shape(data: Any, origin: str) -> None:

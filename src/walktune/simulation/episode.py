@@ -100,7 +100,7 @@ def simulate(
         raise ConfigurationError(f"duration must be in (0, 600] s, got {duration}")
     if not isinstance(gains, Gains):
         raise ConfigurationError("gains must be a walktune.Gains")
-    settings = settings or ControllerSettings()
+    settings = settings or ControllerSettings.for_robot(robot)
     criteria = criteria or FallCriteria()
     model = robot.model
     sensed_robot = robot  # whose model the sensors read: the plant's

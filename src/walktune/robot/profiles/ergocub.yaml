@@ -129,3 +129,9 @@ stance:
 simulation:
   timestep_s: 0.002
   floor_friction: 1.0
+controller:
+  # Push recovery by stepping off by default (ControllerSettings(step_adapter=StepAdapterSettings()) turns it
+  # on): over benchmarks/envelope.py's 120 undisturbed gaits it arms at the envelope's edge and walks fewer,
+  # the default gains 76 instead of 83, ergocub-walk-0.2 80 instead of 84 (main 876c8dc); its push
+  # recovery on ergoCub is not measured.
+  push_stepping: false
