@@ -52,7 +52,13 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from walktune.control.centroidal_mpc_kernels import linearisation_forces, nominal_corners, qp_values, unpacked
+from walktune.control.centroidal_mpc_kernels import (
+    linearisation_forces,
+    nominal_corners,
+    qp_values,
+    shifted_corners,
+    unpacked,
+)
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import Gains
 
@@ -536,10 +542,10 @@ class CentroidalQp:
 
     def corner_positions(self, schedule: ContactSchedule, offsets_m: np.ndarray | None = None) -> np.ndarray:
         """(N, 2, 4, 3) world corner positions; ``offsets_m`` (2, 2) shifts the adjustable knots."""
-        pos = self._nominal_corners(schedule).copy()
-        if offsets_m is not None and schedule.adjustable.any():
-            pos[..., :2] += (schedule.adjustable[:, :, None] * 1.0)[..., None] * offsets_m[None, :, None, :]
-        return pos
+        if offsets_m is None:
+            return self._nominal_corners(schedule).copy()
+        return shifted_corners(self._nominal_corners(schedule), schedule.adjustable,
+                               np.asarray(offsets_m, dtype=float))
 
     def _friction_values(self, yaw_rad: np.ndarray) -> np.ndarray:
         """Pyramid rows (knot, foot, corner, face, axis) for the soles' yaws; cached, yaws change only at steps."""

@@ -284,3 +284,26 @@ def nominal_corners(position: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.ndarr
                 corners[k, foot, corner, 1] = py + s * ox + c * oy
                 corners[k, foot, corner, 2] = pz
     return corners
+
+
+@numba.njit(cache=True, nogil=True)
+def shifted_corners(nominal: np.ndarray, adjustable: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """A copy of the corners ``nominal`` (N, 2, 4, 3) with the foothold ``offsets`` (2, 2) added on the ``adjustable``
+    (N, 2) knots (``CentroidalQp.corner_positions``: numpy's ``p + (adjustable * 1.0) * offset``, the same
+    operations)."""
+    corners = nominal.copy()
+    n = nominal.shape[0]
+    any_adjustable = False
+    for k in range(n):
+        for foot in range(2):
+            if adjustable[k, foot]:
+                any_adjustable = True
+    if not any_adjustable:
+        return corners
+    for k in range(n):
+        for foot in range(2):
+            weight = 1.0 if adjustable[k, foot] else 0.0
+            for corner in range(nominal.shape[2]):
+                for axis in range(2):
+                    corners[k, foot, corner, axis] = nominal[k, foot, corner, axis] + weight * offsets[foot, axis]
+    return corners
