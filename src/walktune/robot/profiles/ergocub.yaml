@@ -132,6 +132,6 @@ simulation:
 controller:
   # Push recovery by stepping off by default (ControllerSettings(step_adapter=StepAdapterSettings()) turns it
   # on): over benchmarks/envelope.py's 120 undisturbed gaits it arms at the envelope's edge and walks fewer,
-  # the default gains 76 instead of 83, ergocub-walk-0.2 80 instead of 84 (main 876c8dc); its push
-  # recovery on ergoCub is not measured.
+  # the default gains 76 instead of 83, ergocub-walk-0.2 80 instead of 84 (main 876c8dc), and on the paper's
+  # walk it gains little: chest pushes for 0.1 s, 20 draws, 100 N 16 -> 16, 150 N 16 -> 16, 200 N 12 -> 14.
   push_stepping: false
