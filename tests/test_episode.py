@@ -78,9 +78,9 @@ def test_a_diverging_state_is_a_nan_failure_even_after_mujocos_reset(icub):
     the fall check reads MuJoCo's bad-state warnings instead, and still catches a NaN base height."""
     import mujoco
 
-    from walktune.simulation.episode import FallCriteria, _check_fall
+    from walktune.simulation.episode import FallCriteria, _body_geom_mask, _check_fall
 
-    body_geoms = frozenset(range(icub.model.ngeom)) - {icub.floor_geom_id, *icub.foot_geom_ids}
+    body_geoms = _body_geom_mask(icub)
     data = icub.new_data()
     data.qpos[:] = icub.stance_qpos
     mujoco.mj_forward(icub.model, data)

@@ -70,3 +70,18 @@ def test_only_the_loaded_wrenches_count():
     forces = np.array([[0, 0, 300.0], [0, 0, 100.0]])
     np.testing.assert_allclose(zmp_from_wrenches(points, forces, None, np.array([False, True])), [1.0, 0.0])
     assert zmp_from_wrenches(points, forces, None, np.array([False, False])) is None
+
+
+def test_the_sensing_kernel_zmp_is_zmp_from_wrenches(icub):
+    """``measure`` reads the ZMP through a compiled copy of ``zmp_from_wrenches`` (``sensing_kernels.read_sensors``,
+    the same terms in the same order): on a leaning robot both give the same point, to the last bits."""
+    from walktune.simulation.measurements import CONTACT_FORCE_THRESHOLD_N, foot_wrenches, measure
+
+    data = icub.new_data()
+    data.ctrl[icub.actuator_indices[icub.joint_names.index("torso_pitch")]] += 0.15
+    mujoco.mj_step(icub.model, data, nstep=500)
+    points, forces, torques = foot_wrenches(icub, data)
+    loaded = forces[:, 2] > CONTACT_FORCE_THRESHOLD_N
+    assert loaded.all()
+    np.testing.assert_allclose(measure(icub, data).zmp_m, zmp_from_wrenches(points, forces, torques, loaded),
+                               rtol=0, atol=1e-12)

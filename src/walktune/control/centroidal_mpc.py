@@ -41,7 +41,8 @@ Cost (each term weighted by one gain, summed over the knots):
 * W_homega: sum_{k=1..N} ||(L - L_ref)/L_nom||^2;
 * W_p:      sum_feet ||delta / d_foot||^2.
 
-Hot path: numpy only; the sparse matrices keep one sparsity pattern for the life of the object, only values change.
+Hot path: compiled kernels (``centroidal_mpc_kernels``) write the values; the sparse matrices keep one sparsity pattern
+for the life of the object, only values change.
 """
 
 from __future__ import annotations

@@ -34,19 +34,17 @@ def qp_values(nominal_corners: np.ndarray, active: np.ndarray, adjustable: np.nd
         for foot in range(2):
             if adjustable[k, foot]:
                 any_adjustable = True
-    # lever arms (p - c_bar) of every corner, as skew entries: order (k, foot, corner, pair)
+    # lever arms (p - c_bar) of every corner, the footholds moved by delta_bar, as skew entries: order
+    # (k, foot, corner, pair)
+    corners = shifted_corners(nominal_corners, adjustable, delta_bar)
     lever_coefficient = -dt * f_nom / l_nom
     lever = np.empty(3)
     i = lever_start
     for k in range(n):
         for foot in range(2):
-            shift = 1.0 * adjustable[k, foot] if any_adjustable else 0.0
             for corner in range(4):
                 for a in range(3):
-                    p = nominal_corners[k, foot, corner, a]
-                    if any_adjustable and a < 2:
-                        p += shift * delta_bar[foot, a]
-                    lever[a] = p - c_bar[k, a]
+                    lever[a] = corners[k, foot, corner, a] - c_bar[k, a]
                 for pair in range(off_source.size):
                     values[i] = lever_coefficient * (lever[off_source[pair]] * off_sign[pair])
                     i += 1

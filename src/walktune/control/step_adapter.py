@@ -239,15 +239,14 @@ class StepAdapter:
                                          self.sole_half_extent_m)
         if outside <= s.step_sooner_margin_m:
             return False
-        upcoming = [step for step in (self.plan.next_step(foot, t) for foot in (0, 1))
-                    if step is not None and step.lift_s > t]
+        next_steps = [step for step in (self.plan.next_step(foot, t) for foot in (0, 1)) if step is not None]
+        upcoming = [step for step in next_steps if step.lift_s > t]
         if not upcoming:
             return False
         step = min(upcoming, key=lambda candidate: candidate.lift_s)
         if step.index in self._hastened:
             return False
-        in_air = [other.land_s for other in (self.plan.next_step(foot, t) for foot in (0, 1))
-                  if other is not None and other.lift_s <= t < other.land_s]
+        in_air = [other.land_s for other in next_steps if other.lift_s <= t < other.land_s]
         lift = max([t, *(land + s.min_double_support_s for land in in_air)])
         if lift >= step.lift_s - s.min_double_support_s:
             return False  # it lifts soon anyway

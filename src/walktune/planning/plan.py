@@ -128,17 +128,15 @@ class WalkingPlan:
         to touch-down in the time left; later steps keep their times (the double support grows)."""
         phase = self._swing_phase(step, t)
         self._swing_warps[step.index] = (float(t), phase)
-        new = dataclasses.replace(step, land_s=float(land_s))
-        self.footsteps[step.index] = new
-        own = self._steps_of_foot[step.foot]
-        j = next(k for k, s in enumerate(own) if s.index == step.index)
-        own[j] = new
-        self._boundaries_of_foot[step.foot][2 * j + 1] = new.land_s
-        return new
+        return self._retimed(step, step.lift_s, land_s)
 
     def retime_step(self, step: Footstep, lift_s: float, land_s: float) -> Footstep:
         """Lift ``step`` (not yet in the air) at ``lift_s`` and land it at ``land_s`` instead: a step taken sooner
         (its double support shrinks); later steps keep their times."""
+        return self._retimed(step, lift_s, land_s)
+
+    def _retimed(self, step: Footstep, lift_s: float, land_s: float) -> Footstep:
+        """``step`` with new lift and landing times, in every table the lookups read."""
         new = dataclasses.replace(step, lift_s=float(lift_s), land_s=float(land_s))
         self.footsteps[step.index] = new
         own = self._steps_of_foot[step.foot]

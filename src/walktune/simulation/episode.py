@@ -55,11 +55,9 @@ def _body_geom_mask(robot: Robot) -> np.ndarray:
 
 
 def _check_fall(robot: Robot, data: mujoco.MjData, criteria: FallCriteria, min_base_z: float,
-                body_geoms: np.ndarray | frozenset[int]) -> tuple[Failure, str]:
+                body_geoms: np.ndarray) -> tuple[Failure, str]:
     """This runs after every control tick: one compiled test (``episode_kernels.fall_code``), the words only
-    for a fall. ``body_geoms``: the ``_body_geom_mask`` (or the set of those geoms)."""
-    if not isinstance(body_geoms, np.ndarray):
-        body_geoms = np.isin(np.arange(robot.model.ngeom), list(body_geoms))
+    for a fall. ``body_geoms``: the ``_body_geom_mask``."""
     code, value = fall_code(data.warning.number, _BAD_STATE_WARNINGS, data.qpos, data.xmat, robot.pelvis_body_id,
                             data.contact.geom if data.ncon else _NO_CONTACTS, body_geoms, min_base_z,
                             math.cos(criteria.max_tilt_rad))
