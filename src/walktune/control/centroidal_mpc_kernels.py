@@ -12,6 +12,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+# cache=True: numba keeps each compiled kernel in __pycache__ beside this file (the user's cache directory where
+# that is read-only); its index is a pickle. Like Python's .pyc files, it is written by this installation for
+# this source and checked against it; nothing read from a study, gains, task or model file goes through it.
+
 
 @numba.njit(cache=True, nogil=True)
 def qp_values(nominal_corners: np.ndarray, active: np.ndarray, adjustable: np.ndarray, c_bar: np.ndarray,

@@ -13,6 +13,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+# cache=True: numba keeps each compiled kernel in __pycache__ beside this file (the user's cache directory where
+# that is read-only); its index is a pickle. Like Python's .pyc files, it is written by this installation for
+# this source and checked against it; nothing read from a study, gains, task or model file goes through it.
+
 
 @numba.njit(cache=True, nogil=True)
 def _rotation_error(target: np.ndarray, current: np.ndarray, out: np.ndarray, row: int) -> None:

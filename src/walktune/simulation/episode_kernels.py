@@ -14,6 +14,10 @@ import numpy as np
 
 FALL_NONE, FALL_BAD_STATE, FALL_NON_FINITE, FALL_BASE_LOW, FALL_TILTED, FALL_BODY_CONTACT = range(6)
 
+# cache=True: numba keeps each compiled kernel in __pycache__ beside this file (the user's cache directory where
+# that is read-only); its index is a pickle. Like Python's .pyc files, it is written by this installation for
+# this source and checked against it; nothing read from a study, gains, task or model file goes through it.
+
 
 @numba.njit(cache=True, nogil=True)
 def fall_code(warning_counts: np.ndarray, bad_state_warnings: np.ndarray, qpos: np.ndarray, xmat: np.ndarray,

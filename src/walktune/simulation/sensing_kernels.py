@@ -14,6 +14,10 @@ import math
 import numba
 import numpy as np
 
+# cache=True: numba keeps each compiled kernel in __pycache__ beside this file (the user's cache directory where
+# that is read-only); its index is a pickle. Like Python's .pyc files, it is written by this installation for
+# this source and checked against it; nothing read from a study, gains, task or model file goes through it.
+
 
 @numba.njit(cache=True, nogil=True)
 def foot_wrenches_world(site_xmat: np.ndarray, sensordata: np.ndarray, ft_sites: np.ndarray,
