@@ -27,7 +27,7 @@ SPEC = "mass=0.1,friction=0.3,latency=0.01,noise=0.01,push=40"
 def test_spec_parses_and_prints():
     spec = PerturbationSpec.parse(SPEC)
     assert spec == PerturbationSpec(mass=0.1, friction=0.3, latency=0.01, noise=0.01, push=40)
-    assert spec.kinds == KINDS and str(spec) == SPEC
+    assert spec.kinds == KINDS[:5] and str(spec) == SPEC
     assert PerturbationSpec.parse(" push = 40 , mass=0.05 ").kinds == ("mass", "push")
     assert PerturbationSpec.parse("none").is_nominal and PerturbationSpec.parse("").is_nominal
     assert spec.only("push") == PerturbationSpec(push=40)

@@ -44,6 +44,24 @@ def _parse_options(items: list[str]) -> dict[str, Any]:
     return options
 
 
+def _robust_by_default(task: Any, explicit: dict[str, Any], nominal: bool,
+                       preset: str | None) -> tuple[Any, dict[str, Any]]:
+    """A new study scores the real robot's error model (``tasks.robust_default``) unless ``--nominal`` (or the
+    paper's preset: the paper's experiment is nominal)."""
+    from walktune.tasks.robust_default import DEFAULT_FIDELITY, robust_settings, robust_task
+
+    if nominal or (preset == "paper" and "robust_k" not in explicit):
+        if nominal and (explicit.get("robust_k") or (task is not None and task.trials)):
+            raise ConfigurationError("--nominal conflicts with --robust K or a task with perturbation trials")
+        return task, explicit
+    if task is not None:
+        if not task.trials:
+            task = robust_task(task)
+            explicit = {**explicit, "fidelity": explicit.get("fidelity", DEFAULT_FIDELITY)}
+        return task, explicit
+    return None, robust_settings(explicit)
+
+
 def _default_study_path(algorithm: str, objective: str, seed: int) -> Path:
     return Path("studies") / f"{algorithm}-{objective}-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}.sqlite"
 
@@ -71,8 +89,10 @@ def tune(
     preset: Optional[str] = typer.Option(None, help="paper (pop 100, 30k evaluations, 20 s, GA), laptop (pop 10, 40 evaluations) or default."),
     out: Optional[Path] = typer.Option(None, "--out", help="Best gains file \\[default: <study>.best.yaml]."),
     export: bool = typer.Option(False, "--export", help="Also write <study>.csv and <study>.parquet at the end."),
-    robust: Optional[int] = typer.Option(None, "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal]."),
-    robust_perturb: Optional[str] = typer.Option(None, "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb \\[default: mass=0.1,friction=0.1,latency=0.02,noise=0.003,push=25]."),
+    robust: Optional[int] = typer.Option(None, "--robust", help="Score each vector on K draws of --robust-perturb \\[default: 8 draws of the real robot's error model, multi-fidelity]."),
+    robust_perturb: Optional[str] = typer.Option(None, "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb \\[default: real, the real robot's error model]."),
+    nominal: bool = typer.Option(False, "--nominal", help="Score the one nominal (unperturbed) walk instead of the error model's draws."),
+    verdict_trials: int = typer.Option(20, "--verdict-trials", help="Held-out draws of the error model the best gains and the defaults walk at the end (0: none)."),
     task: TaskOption = None,
     fidelity: FidelityOption = None,
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
@@ -106,7 +126,10 @@ def tune(
         explicit["options"] = options
     if robust_perturb is not None:
         parse_perturb(robust_perturb, "--robust-perturb")
-    explicit = apply_task(load_task_option(task), explicit, objective_key=None if resume else "objective")
+    task_spec = load_task_option(task)
+    if not resume and problem == "walk":
+        task_spec, explicit = _robust_by_default(task_spec, explicit, nominal, preset)
+    explicit = apply_task(task_spec, explicit, objective_key=None if resume else "objective")
     explicit = study_preset(preset, explicit)
     if problem != "walk":
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
@@ -166,11 +189,29 @@ def tune(
         gains_path = out or Path(str(result.path) + ".best.yaml")
         result.best_gains.save(gains_path)
         typer.echo(f"best gains written to {gains_path}")
+        if verdict_trials and problem == "walk":
+            _verdict(result.path, verdict_trials, executor, workers, address)
     if export:
         from walktune.storage import export_study
 
         for written in export_study(result.path):
             typer.echo(f"exported {written}")
+
+
+def _verdict(path: Path, trials: int, executor: str, workers: int | None, address: str | None) -> None:
+    """The held-out verdict (``validation.verdict``): printed, stored in the study, a warning when fragile."""
+    from walktune.validation.verdict import judge_study
+
+    del address  # the verdict's 2 x trials walks run on this machine's processes, not on the cluster
+    typer.echo(f"held-out verdict: the best and the default gains walk {trials} fresh draws each ...", err=True)
+    verdict = judge_study(path, trials=trials, executor="serial" if executor == "serial" else "process",
+                          workers=workers)
+    if verdict is None:
+        return
+    typer.echo(verdict.line())
+    warning = verdict.warning()
+    if warning:
+        typer.echo(warning, err=True)
 
 
 class _ProgressDisplay:

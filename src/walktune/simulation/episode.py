@@ -135,13 +135,19 @@ def simulate(
     physics_s = 0.0
     centroidal = log_signals or settings.mpc_measured_state or settings.step_adapter is not None
     tick_times = [round(tick * dt_ctrl, 9) for tick in range(n_ticks)]
+    # the real robot's error model's hooks (encoders, FT sensors, actuation delay); other perturbations lack them
+    sensing_data = getattr(perturbation, "sensing_data", None)
+    command = getattr(perturbation, "command", None)
     for tick in range(n_ticks):
         t = tick_times[tick]
         measurement = measure(sensed_robot, data, centroidal)
         sensed = measurement
         if perturbation is not None:
-            # What the controller reads (delayed, noisy); the log keeps the true state too.
-            sensed = perturbation.corrupt(measurement, t)  # type: ignore[attr-defined]
+            # What the controller reads (noisy encoders and FT sensors, delayed, noisy); the log keeps the true state.
+            noisy_data = sensing_data(model, data) if sensing_data is not None else None
+            if noisy_data is not None:
+                sensed = measure(sensed_robot, noisy_data, centroidal)
+            sensed = perturbation.corrupt(sensed, t)  # type: ignore[attr-defined]
         try:
             joints = controller.update(sensed)
         except IkFailure as exc:
@@ -152,6 +158,8 @@ def simulate(
             break
         if perturbation is not None:
             perturbation.before_step(data, t)  # type: ignore[attr-defined]
+            if command is not None:
+                joints = command(joints, t)
         data.ctrl[act] = joints
         physics_start = time.perf_counter()
         mujoco.mj_step(model, data, nstep=n_sub)

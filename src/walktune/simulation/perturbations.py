@@ -67,9 +67,19 @@ from walktune.robot.builder import GRAVITY_MPS2
 from walktune.robot.model import Robot
 from walktune.simulation.result import EpisodeResult, Failure
 
-KINDS: tuple[str, ...] = ("mass", "friction", "latency", "noise", "push")
-UNITS = {"mass": "relative", "friction": "relative", "latency": "s", "noise": "m", "push": "N"}
-LIMITS = {"mass": 0.9, "friction": 0.9, "latency": 0.5, "noise": 0.1, "push": 2000.0}
+# The first five kinds are the original ones; the real robot's error model (``walktune.simulation.error_model``)
+# added the others after them, so each kind keeps its random stream (stream i of KINDS[i]) and every stored
+# draw of the first five is unchanged.
+KINDS: tuple[str, ...] = ("mass", "friction", "latency", "noise", "push", "encoder", "ft", "imu", "actuation",
+                          "com_offset", "joint_friction", "joint_damping", "stiffness", "tilt")
+UNITS = {"mass": "relative", "friction": "relative", "latency": "s", "noise": "m", "push": "N", "encoder": "rad",
+         "ft": "N", "imu": "rad", "actuation": "s", "com_offset": "m", "joint_friction": "N m",
+         "joint_damping": "N m s/rad", "stiffness": "relative", "tilt": "rad"}
+LIMITS = {"mass": 0.9, "friction": 0.9, "latency": 0.5, "noise": 0.1, "push": 2000.0, "encoder": 0.05, "ft": 100.0,
+          "imu": 0.2, "actuation": 0.1, "com_offset": 0.05, "joint_friction": 10.0, "joint_damping": 10.0,
+          "stiffness": 0.9, "tilt": 0.2}
+FT_TORQUE_ARM_M = 0.02  # FT torque noise = ft noise (N) * this lever (N m)
+ENCODER_VELOCITY_TIME_S = 0.05  # joint-velocity noise = encoder noise / this (a 50 ms differentiating filter)
 PUSH_DURATION_S = 0.1
 CONTROL_PERIOD_S = 0.01
 NOISE_TIME_S = 1.0  # velocity noise = noise / NOISE_TIME_S
@@ -90,6 +100,15 @@ class PerturbationSpec:
     latency: float = 0.0
     noise: float = 0.0
     push: float = 0.0
+    encoder: float = 0.0
+    ft: float = 0.0
+    imu: float = 0.0
+    actuation: float = 0.0
+    com_offset: float = 0.0
+    joint_friction: float = 0.0
+    joint_damping: float = 0.0
+    stiffness: float = 0.0
+    tilt: float = 0.0
 
     def __post_init__(self) -> None:
         for kind in KINDS:
@@ -119,6 +138,11 @@ class PerturbationSpec:
         stripped = text.strip()
         if stripped.lower() in ("", "none", "nominal"):
             return cls()
+        from walktune.simulation.error_model import named_error_model
+
+        named = named_error_model(stripped)
+        if named is not None:
+            return cls.parse(named)
         values: dict[str, float] = {}
         for item in stripped.split(","):
             item = item.strip()
@@ -184,6 +208,13 @@ def _rotation_from_vector(w: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
 
 
+def _world_fixed(per_body: np.ndarray) -> np.ndarray:
+    """Per-body values with the world body's (row 0) zeroed: the world has no mass to misplace."""
+    per_body = np.array(per_body, dtype=float)
+    per_body[0] = 0.0
+    return per_body
+
+
 def _orthonormalise(matrix: np.ndarray) -> np.ndarray:
     u, _, vt = np.linalg.svd(matrix)
     r = u @ vt
@@ -230,7 +261,25 @@ class Perturbation:
     push_duration_s: float = PUSH_DURATION_S
     push_body: str = ""
     control_period_s: float = CONTROL_PERIOD_S
+    # the real robot's error model (see ``walktune.simulation.error_model`` for each size's source)
+    encoder_std_rad: float = 0.0
+    ft_std_n: float = 0.0
+    imu_std_rad: float = 0.0
+    imu_bias_rad: np.ndarray | None = None  # (3,) constant orientation error of the IMU, per trial
+    actuation_delay_s: float = 0.0
+    com_offset_m: np.ndarray | None = None  # (nbody, 3) shift of each body's CoM, body frame
+    joint_friction_nm: np.ndarray | None = None  # (n_joints,) Coulomb friction (frictionloss)
+    joint_damping_nms: np.ndarray | None = None  # (n_joints,) viscous damping
+    stiffness_scale: np.ndarray | None = None  # (n_joints,) factor on each servo's kp
+    tilt_rad: np.ndarray | None = None  # (2,) floor slope about world x and y
+    noise_seed_sensing: int = 0
     _history: deque = field(default_factory=deque, init=False, repr=False, compare=False)
+    _commands: deque = field(default_factory=deque, init=False, repr=False, compare=False)
+    _sense_data: Any = field(default=None, init=False, repr=False, compare=False)
+    _sense_rng: np.random.Generator | None = field(default=None, init=False, repr=False, compare=False)
+    _joint_qpos: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _joint_dofs: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+    _ft_indices: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
     _rng: np.random.Generator | None = field(default=None, init=False, repr=False, compare=False)
     _push_body_id: int = field(default=-1, init=False, repr=False, compare=False)
     _pushing: bool = field(default=False, init=False, repr=False, compare=False)
@@ -264,6 +313,17 @@ class Perturbation:
         noise_seed = int(streams["noise"].integers(0, 2**31 - 1))
         push_angle = streams["push"].uniform(0.0, 2 * math.pi)
         u_push_time = streams["push"].uniform(0.0, 1.0)
+        n_joints = robot.n_joints
+        sense_seed = int(streams["encoder"].integers(0, 2**31 - 1))  # encoder and FT noise share one generator
+        streams["ft"].uniform()  # reserved: keeps the stream consumed the same way whatever the sizes
+        u_imu_bias = streams["imu"].uniform(-1.0, 1.0, 3)
+        u_actuation = streams["actuation"].uniform(0.0, 1.0)
+        u_com = streams["com_offset"].uniform(-1.0, 1.0, (robot.model.nbody, 3))
+        u_friction_joint = streams["joint_friction"].uniform(0.5, 1.5, n_joints)
+        u_damping = streams["joint_damping"].uniform(0.5, 1.5, n_joints)
+        u_stiffness = streams["stiffness"].uniform(-1.0, 1.0, n_joints)
+        tilt_angle = streams["tilt"].uniform(0.0, 2 * math.pi)
+        u_tilt = streams["tilt"].uniform(0.0, 1.0)
 
         mass_scale = None
         if spec.mass > 0:
@@ -289,6 +349,18 @@ class Perturbation:
             push_start_s=round(push_start, 9),
             push_duration_s=push_duration_s,
             push_body=robot.profile.torso_frame,
+            encoder_std_rad=spec.encoder,
+            ft_std_n=spec.ft,
+            imu_std_rad=spec.imu,
+            imu_bias_rad=spec.imu * u_imu_bias if spec.imu > 0 else None,
+            noise_seed_sensing=sense_seed,
+            actuation_delay_s=spec.actuation * u_actuation if spec.actuation > 0 else 0.0,
+            com_offset_m=_world_fixed(spec.com_offset * u_com) if spec.com_offset > 0 else None,
+            joint_friction_nm=spec.joint_friction * u_friction_joint if spec.joint_friction > 0 else None,
+            joint_damping_nms=spec.joint_damping * u_damping if spec.joint_damping > 0 else None,
+            stiffness_scale=1.0 + spec.stiffness * u_stiffness if spec.stiffness > 0 else None,
+            tilt_rad=(spec.tilt * u_tilt * np.array([math.cos(tilt_angle), math.sin(tilt_angle)])
+                      if spec.tilt > 0 else None),
         )
 
     def describe(self) -> dict[str, Any]:
@@ -308,6 +380,20 @@ class Perturbation:
             out["push_start_s"] = self.push_start_s
             out["push_duration_s"] = self.push_duration_s
             out["push_body"] = self.push_body
+        for name, value in (("encoder_std_rad", self.encoder_std_rad), ("ft_std_n", self.ft_std_n),
+                            ("imu_std_rad", self.imu_std_rad), ("actuation_delay_s", self.actuation_delay_s)):
+            if value > 0:
+                out[name] = value
+        if self.imu_bias_rad is not None:
+            out["imu_bias_rad"] = [float(v) for v in self.imu_bias_rad]
+        if self.com_offset_m is not None:
+            out["com_offset_max_m"] = float(np.abs(self.com_offset_m).max())
+        for name, array in (("joint_friction_nm", self.joint_friction_nm), ("joint_damping_nms", self.joint_damping_nms),
+                            ("stiffness_scale", self.stiffness_scale)):
+            if array is not None:
+                out[name + "_range"] = [float(array.min()), float(array.max())]
+        if self.tilt_rad is not None:
+            out["tilt_rad"] = [float(v) for v in self.tilt_rad]
         return out
 
     # --- simulate() hooks ------------------------------------------------------------------
@@ -323,18 +409,60 @@ class Perturbation:
             self._push_body_id = mujoco.mj_name2id(robot.model, mujoco.mjtObj.mjOBJ_BODY, self.push_body)
             if self._push_body_id < 0:
                 raise ConfigurationError(f"robot has no body {self.push_body!r} to push")
-        if self.mass_scale is None and self.friction_scale == 1.0:
-            return robot.model
-        model = copy.deepcopy(robot.model)
+        self._commands = deque(maxlen=int(math.ceil(self.actuation_delay_s / self.control_period_s)) + 2)
+        self._joint_qpos = np.asarray(robot.qpos_indices)
+        self._joint_dofs = np.asarray(robot.dof_indices)
+        self._ft_indices = np.asarray(robot.ft_sensor_indices).reshape(-1)
+        self._sense_rng = np.random.default_rng(self.noise_seed_sensing)
+        if not self.changes_model:
+            model = robot.model
+        else:
+            model = copy.deepcopy(robot.model)
+            self._apply_model_errors(robot, model)
+        self._sense_data = mujoco.MjData(model) if self.encoder_std_rad > 0 or self.ft_std_n > 0 else None
+        return model
+
+    @property
+    def changes_model(self) -> bool:
+        return (self.mass_scale is not None or self.friction_scale != 1.0 or self.com_offset_m is not None
+                or self.joint_friction_nm is not None or self.joint_damping_nms is not None
+                or self.stiffness_scale is not None or self.tilt_rad is not None)
+
+    def _apply_model_errors(self, robot: Robot, model: mujoco.MjModel) -> None:
+        """The plant's errors on ``model`` (a copy): what the URDF and the controller's model leave out."""
+        for name in ("mass_scale", "com_offset_m"):
+            value = getattr(self, name)
+            if value is not None and value.shape[0] != model.nbody:
+                raise ConfigurationError(f"{name.split('_')[0]} perturbation was drawn for another robot")
         if self.mass_scale is not None:
-            if self.mass_scale.shape != (model.nbody,):
-                raise ConfigurationError("mass perturbation was drawn for another robot")
             model.body_mass[:] = model.body_mass * self.mass_scale
             model.body_inertia[:] = model.body_inertia * self.mass_scale[:, None]
+        if self.com_offset_m is not None:
+            model.body_ipos[:] = model.body_ipos + self.com_offset_m
+        if self.mass_scale is not None or self.com_offset_m is not None:
             mujoco.mj_setConst(model, mujoco.MjData(model))
         if self.friction_scale != 1.0:
             model.geom_friction[:] = model.geom_friction * self.friction_scale
-        return model
+        dofs = np.asarray(robot.dof_indices)
+        for name, array in (("joint_friction_nm", self.joint_friction_nm), ("joint_damping_nms", self.joint_damping_nms),
+                            ("stiffness_scale", self.stiffness_scale)):
+            if array is not None and array.shape != (len(dofs),):
+                raise ConfigurationError(f"{name} perturbation was drawn for another robot")
+        if self.joint_friction_nm is not None:
+            model.dof_frictionloss[dofs] = model.dof_frictionloss[dofs] + self.joint_friction_nm
+        if self.joint_damping_nms is not None:
+            model.dof_damping[dofs] = model.dof_damping[dofs] + self.joint_damping_nms
+        if self.stiffness_scale is not None:
+            # position servos: force = kp (ctrl - q) - kv qdot, i.e. gainprm[0] = kp, biasprm[1] = -kp
+            actuators = np.asarray(robot.actuator_indices)
+            model.actuator_gainprm[actuators, 0] *= self.stiffness_scale
+            model.actuator_biasprm[actuators, 1] *= self.stiffness_scale
+        if self.tilt_rad is not None:
+            # A floor tilted by (rx, ry) is, for the robot, gravity tilted the other way; the IMU is aligned to
+            # the floor it stands on, so the controller does not see the slope.
+            g = float(np.linalg.norm(model.opt.gravity))
+            rotation = _rotation_from_vector(np.array([-self.tilt_rad[0], -self.tilt_rad[1], 0.0]))
+            model.opt.gravity[:] = rotation @ np.array([0.0, 0.0, -g])
 
     def _delayed(self, measurement: Measurement) -> Measurement:
         self._history.append(measurement)
@@ -377,7 +505,63 @@ class Perturbation:
             measurement = self._delayed(measurement)
         if self.noise_std > 0:
             measurement = self._noisy(measurement)
+        if self.imu_std_rad > 0:
+            measurement = self._imu(measurement)
         return measurement
+
+    def sensing_data(self, model: mujoco.MjModel, data: mujoco.MjData) -> mujoco.MjData | None:
+        """What the sensors read: a copy of ``data`` whose joint encoders and foot FT sensors are noisy (None
+        without encoder or FT noise: the sensors read ``data`` itself).
+
+        Encoder noise goes through the robot's kinematics (the CoM and feet the leg odometry computes move as a
+        real robot's would), FT noise through the ZMP computed from the noisy wrenches."""
+        sense = self._sense_data
+        if sense is None:
+            return None
+        rng = self._sense_rng
+        assert rng is not None, "apply_model starts the episode"
+        sense.time = data.time
+        sense.qpos[:] = data.qpos
+        sense.qvel[:] = data.qvel
+        if self.encoder_std_rad > 0:
+            sense.qpos[self._joint_qpos] += rng.normal(0.0, self.encoder_std_rad, len(self._joint_qpos))
+            sense.qvel[self._joint_dofs] += rng.normal(0.0, self.encoder_std_rad / ENCODER_VELOCITY_TIME_S,
+                                                       len(self._joint_dofs))
+        mujoco.mj_kinematics(model, sense)
+        mujoco.mj_comPos(model, sense)
+        mujoco.mj_comVel(model, sense)
+        sense.sensordata[:] = data.sensordata
+        if self.ft_std_n > 0:
+            n = len(self._ft_indices)
+            noise = rng.normal(0.0, self.ft_std_n, n).reshape(-1, 6) if n % 6 == 0 else rng.normal(0.0, self.ft_std_n, n)
+            if noise.ndim == 2:
+                noise[:, 3:] *= FT_TORQUE_ARM_M  # the torque channels: the force noise times a small lever
+            sense.sensordata[self._ft_indices] += noise.reshape(-1)
+        return sense
+
+    def _imu(self, m: Measurement) -> Measurement:
+        """The IMU's orientation error: a constant bias of the trial plus white noise, on torso and pelvis (the
+        base estimate rotates with the IMU)."""
+        rng = self._sense_rng
+        assert rng is not None and self.imu_bias_rad is not None
+        error = _rotation_from_vector(self.imu_bias_rad + rng.normal(0.0, self.imu_std_rad, 3))
+        values = {name: None if getattr(m, name) is None else error @ getattr(m, name) for name in _ROTATIONS}
+        return replace(m, **values)
+
+    def command(self, joints: np.ndarray, t: float) -> np.ndarray:
+        """The joint references the servos receive at ``t``: delayed by the actuation delay (interpolated
+        between the two neighbouring past commands, the oldest held at the start)."""
+        del t
+        if self.actuation_delay_s <= 0:
+            return joints
+        self._commands.append(np.array(joints, dtype=float))
+        ticks = self.actuation_delay_s / self.control_period_s
+        k = int(math.floor(ticks + 1e-9))
+        f = ticks - k if ticks - k > 1e-9 else 0.0
+        newest = len(self._commands) - 1
+        a = self._commands[max(newest - k, 0)]
+        b = self._commands[max(newest - k - 1, 0)]
+        return a if f == 0.0 else (1.0 - f) * a + f * b
 
     def push_active(self, t: float) -> bool:
         return (self.push_force_n is not None

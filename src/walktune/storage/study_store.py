@@ -101,6 +101,7 @@ _INSERT_TRIAL = f"INSERT INTO trials VALUES ({', '.join('?' * len(TrialRecord.CO
 # What a study file may hold: these tables and indexes (``snapshots``: schema 1), nothing else.
 _TABLES = {"meta", "studies", "asks", "evaluations", "lost_attempts", "trials", "snapshots"}
 _INDEXES = {"evaluations_score"}
+MAX_VERDICT_CHARS = 65_536
 
 
 class StudyStore:
@@ -394,6 +395,30 @@ class StudyStore:
         """Commit more trials of an evaluation already stored (a multi-fidelity promotion)."""
         with self._db:
             self._db.executemany(_INSERT_TRIAL, [t.row() for t in trials])
+
+    def record_verdict(self, verdict: Mapping[str, Any]) -> None:
+        """Store the held-out verdict (``validation.verdict``) as one JSON value in ``meta`` (no new table:
+        files with a verdict keep the schema every reader checks)."""
+        text = json.dumps(dict(verdict), sort_keys=True)
+        with self._db:
+            self._db.execute("INSERT OR REPLACE INTO meta VALUES ('verdict', ?)", (text,))
+
+    def verdict(self) -> dict[str, Any] | None:
+        """The stored verdict's JSON object (None without one); its fields are checked by the reader
+        (``validation.verdict.Verdict.from_dict``)."""
+        rows = self._read("SELECT value FROM meta WHERE key = 'verdict'", lambda rows: rows)
+        if not rows:
+            return None
+        text = rows[0][0]
+        if not isinstance(text, str) or len(text) > MAX_VERDICT_CHARS:
+            raise StudyError(f"study {str(self.path)!r}: its verdict is not a short JSON text; refused")
+        try:
+            value = json.loads(text)
+        except ValueError:
+            raise StudyError(f"study {str(self.path)!r}: its verdict is not JSON; refused") from None
+        if not isinstance(value, dict):
+            raise StudyError(f"study {str(self.path)!r}: its verdict is not a JSON object; refused")
+        return value
 
     def add_lost_attempt(self, lost: LostAttempt) -> None:
         with self._db:

@@ -1,0 +1,64 @@
+"""Robust by default: what ``walktune tune`` scores when the user does not ask for the nominal walk.
+
+A nominal tune at the envelope's edge finds gains that walk the simulator's one deterministic walk and
+fall under 5 % mass error or 10 ms of latency. So ``tune`` scores every gain vector on ``DEFAULT_TRIALS``
+draws of the real robot's error model (``simulation.error_model``, common random numbers), with
+multi-fidelity on (``DEFAULT_FIDELITY``: a vector walks 1 draw, the best third 3, the best ninth all 8),
+and ranks by ``success`` (complete trials first). ``--nominal`` restores the one nominal walk.
+
+Why these numbers (measured; the README's robust-tuning section has the tables):
+
+* K = 8 draws: a gain set that walks 8/8 of the study's draws walked 16-20 of 20 held-out draws on the
+  edge gaits measured; 4 draws let lucky vectors through (4/4 in the study, 9/20 held out).
+* ASHA eta = 3 from 1 draw: rungs 1, 3, 8, i.e. about 2.2 walks per vector when every vector reached its
+  rung's share; at the edge most vectors fall within seconds on their first draw, so a robust tune costs
+  1.3-2.5x a nominal one of the same budget.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from walktune.simulation.error_model import REAL_ROBOT
+from walktune.simulation.perturbations import PerturbationSpec
+from walktune.tasks.task import Task
+
+DEFAULT_TRIALS = 8
+DEFAULT_FIDELITY = "asha:eta=3,min=1"
+DEFAULT_OBJECTIVE = "success"
+ERROR_MODEL_NAME = "real"
+
+
+def error_model_text() -> str:
+    """The error model's sizes as stored in a study (expanded, so a later change of the named model does not
+    change what a stored study means)."""
+    return str(PerturbationSpec.parse(REAL_ROBOT))
+
+
+def robust_task(task: Task, trials: int = DEFAULT_TRIALS) -> Task:
+    """A nominal ``task`` scored on ``trials`` draws of the error model (a task with its own draws is kept)."""
+    if task.trials:
+        return task
+    return dataclasses.replace(task, name=f"{task.name}+{ERROR_MODEL_NAME}", perturb=error_model_text(),
+                               trials=trials, objective=DEFAULT_OBJECTIVE,
+                               description=(task.description + " " if task.description else "")
+                               + f"under {trials} draws of the real robot's error model")
+
+
+def robust_settings(explicit: dict[str, Any]) -> dict[str, Any]:
+    """The settings of a tune without a task, robust unless they already say how to score (``robust_k``)."""
+    out = dict(explicit)
+    if "robust_k" in out:  # --robust K: the user chose; the error model is its default perturbation
+        if out["robust_k"]:
+            out.setdefault("robust_perturb", error_model_text())
+        return out
+    out["robust_k"] = DEFAULT_TRIALS
+    out.setdefault("robust_perturb", error_model_text())
+    out.setdefault("fidelity", DEFAULT_FIDELITY)
+    out.setdefault("objective", DEFAULT_OBJECTIVE)
+    return out
+
+
+__all__ = ["DEFAULT_FIDELITY", "DEFAULT_OBJECTIVE", "DEFAULT_TRIALS", "ERROR_MODEL_NAME", "error_model_text",
+           "robust_settings", "robust_task"]

@@ -1,0 +1,186 @@
+"""The held-out verdict: do the tuned gains walk draws of the error model that no tune saw, and do the
+defaults?
+
+A tune ranks gain vectors on its own K draws (``ROBUST_STREAM``); a gain set picked as the best of a
+hundred on 8 draws is flattered by them. The verdict walks the best gains and the default gains on
+``n`` fresh draws of the same error model from ``VERDICT_STREAM`` (neither the tune's stream nor
+``validate``'s), trial j on trajectory j mod n_traj, and reports each success count with its 95 % Wilson
+interval. A nominal study is judged on the real robot's error model: that is what it is carried to.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from walktune.errors import ConfigurationError
+from walktune.execution.evaluation import EvaluationSpec, worker_context
+from walktune.gains import Gains
+from walktune.simulation.error_model import REAL_ROBOT
+from walktune.simulation.perturbations import Perturbation, PerturbationSpec, trial_seed
+from walktune.validation.run import run_walks
+from walktune.validation.summary import wilson_interval
+
+VERDICT_STREAM = 2  # trial_seed's stream: the tune draws from 1 (ROBUST_STREAM), validate from 0
+DEFAULT_VERDICT_TRIALS = 20
+ROBUST_SHARE = 0.8  # walks at least 16 of 20 held-out draws: robust
+MAX_VERDICT_TRIALS = 1000
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The best gains and the defaults on the same ``trials`` held-out draws of ``perturb``."""
+
+    trials: int
+    perturb: str
+    seed: int
+    trajectories: tuple[str, ...]
+    best_walked: int
+    default_walked: int
+    best_walked_time_mean_s: float
+    default_walked_time_mean_s: float
+
+    @property
+    def robust(self) -> bool:
+        return self.best_walked >= math.ceil(ROBUST_SHARE * self.trials)
+
+    def line(self) -> str:
+        """One line for a terminal or a report."""
+        lo, hi = wilson_interval(self.best_walked, self.trials)
+        dlo, dhi = wilson_interval(self.default_walked, self.trials)
+        return (f"held-out verdict: best gains walk {self.best_walked}/{self.trials} fresh draws of the error model "
+                f"(95 % CI {lo:.0%}-{hi:.0%}); the default gains {self.default_walked}/{self.trials} "
+                f"({dlo:.0%}-{dhi:.0%})")
+
+    def warning(self) -> str | None:
+        if self.robust:
+            return None
+        return (f"warning: the best gains walk {self.best_walked}/{self.trials} held-out draws of the error model: "
+                f"not robust; do not take them to a robot as they are (a robust tune, without --nominal, with a "
+                f"larger --budget, or a gentler gait)")
+
+    def to_dict(self) -> dict[str, Any]:
+        data = asdict(self)
+        data["trajectories"] = list(self.trajectories)
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Verdict:
+        """A stored verdict, every field of its type (ConfigurationError otherwise: a study file is data)."""
+        if not isinstance(data, dict) or set(data) != {f for f in cls.__dataclass_fields__}:
+            raise ConfigurationError("the study's verdict is not a walktune verdict record")
+        ints = ("trials", "seed", "best_walked", "default_walked")
+        if any(isinstance(data[k], bool) or not isinstance(data[k], int) or data[k] < 0 for k in ints):
+            raise ConfigurationError("the study's verdict has counts that are not integers >= 0")
+        if not 1 <= data["trials"] <= MAX_VERDICT_TRIALS or max(data["best_walked"], data["default_walked"]) > data["trials"]:
+            raise ConfigurationError("the study's verdict counts more walks than trials")
+        for key in ("best_walked_time_mean_s", "default_walked_time_mean_s"):
+            if isinstance(data[key], bool) or not isinstance(data[key], (int, float)) or not math.isfinite(data[key]):
+                raise ConfigurationError("the study's verdict has a walked time that is not a finite number")
+        if not isinstance(data["perturb"], str) or len(data["perturb"]) > 1000:
+            raise ConfigurationError("the study's verdict names no perturbation")
+        try:
+            PerturbationSpec.parse(data["perturb"])
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"the study's verdict has a bad perturbation: {exc}") from None
+        trajectories = data["trajectories"]
+        if not isinstance(trajectories, list) or not trajectories or not all(
+                isinstance(t, str) and 0 < len(t) <= 300 for t in trajectories):
+            raise ConfigurationError("the study's verdict names no trajectories")
+        return cls(**{**data, "trajectories": tuple(trajectories),
+                      "best_walked_time_mean_s": float(data["best_walked_time_mean_s"]),
+                      "default_walked_time_mean_s": float(data["default_walked_time_mean_s"])})
+
+
+def verdict_perturbation(robust_k: int, robust_perturb: str) -> str:
+    """What the verdict draws: the study's own perturbation when it had one, else the real robot's error model."""
+    return str(PerturbationSpec.parse(robust_perturb if robust_k else REAL_ROBOT))
+
+
+def verdict_seeds(trials: int, seed: int) -> list[int]:
+    """The held-out draws' seeds (``VERDICT_STREAM``)."""
+    return [trial_seed(seed, j, VERDICT_STREAM) for j in range(trials)]
+
+
+def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT_VERDICT_TRIALS, seed: int = 0,
+                     perturb: str | None = None, executor: Any = "process", workers: int | None = None,
+                     progress: Callable[[int, int], None] | None = None) -> Verdict:
+    """Walk ``best`` and the default gains on ``trials`` held-out draws (see the module docstring)."""
+    if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_VERDICT_TRIALS:
+        raise ConfigurationError(f"--verdict-trials must be an integer in [1, {MAX_VERDICT_TRIALS}], got {trials!r}")
+    perturb = perturb or verdict_perturbation(spec.robust_k, spec.robust_perturb)
+    trajectories = spec.trajectories
+    seeds = verdict_seeds(trials, seed)
+    counts = {"best": [0, 0.0], "default": [0, 0.0]}
+    done = [0]
+    for t_index, trajectory in enumerate(trajectories):
+        walk_spec = EvaluationSpec(robot=spec.robot, robot_model=spec.robot_model, trajectory=trajectory,
+                                   duration_s=spec.duration_s)
+        context = worker_context(walk_spec)
+        draws = [Perturbation.draw(perturb, context.robot, context.trajectory, spec.duration_s, seeds[j])
+                 for j in range(trials) if j % len(trajectories) == t_index]
+        walks: list[tuple[tuple[float, ...], Any]] = []
+        for gains in (best, Gains.default()):
+            vector = tuple(map(float, gains.to_vector()))
+            walks.extend((vector, p) for p in draws)
+
+        def on_result(_index: int, _result: Any) -> None:
+            done[0] += 1
+            if progress is not None:
+                progress(done[0], 2 * trials)
+
+        results = run_walks(walk_spec, walks, executor, workers, on_result, label="held-out verdict")
+        for label, chunk in (("best", results[:len(draws)]), ("default", results[len(draws):])):
+            counts[label][0] += sum(r.success for r in chunk)
+            counts[label][1] += sum(r.walked_time_s for r in chunk)
+    return Verdict(trials=trials, perturb=perturb, seed=int(seed), trajectories=tuple(trajectories),
+                   best_walked=int(counts["best"][0]), default_walked=int(counts["default"][0]),
+                   best_walked_time_mean_s=counts["best"][1] / trials,
+                   default_walked_time_mean_s=counts["default"][1] / trials)
+
+
+def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: Any = "process",
+                workers: int | None = None, progress: Callable[[int, int], None] | None = None) -> Verdict | None:
+    """The verdict of a study's best gains, stored in the study (None when it has no best or walks nothing)."""
+    from walktune.execution.study import stored_settings
+    from walktune.storage import StudyStore
+
+    with StudyStore.open(path, readonly=True) as store:
+        settings = stored_settings(store)
+        best = store.best()
+    if best is None or settings.problem != "walk":
+        return None
+    verdict = held_out_verdict(settings.evaluation_spec(), Gains.from_vector(best.gains), trials=trials,
+                               seed=settings.robust_seed, executor=executor, workers=workers, progress=progress)
+    with StudyStore.open(path) as store:
+        store.record_verdict(verdict.to_dict())
+    return verdict
+
+
+def stored_verdict(store: Any) -> Verdict | None:
+    """A study's verdict (None without one); a malformed one is a StudyError."""
+    from walktune.errors import StudyError
+
+    data = store.verdict()
+    if data is None:
+        return None
+    try:
+        return Verdict.from_dict(data)
+    except ConfigurationError as exc:
+        raise StudyError(f"study {str(store.path)!r}: {exc}") from None
+
+
+def verdict_table(rows: Sequence[tuple[str, Verdict]]) -> list[str]:
+    """Markdown rows for a report: one per run."""
+    out = ["| run | best walks | 95 % CI | defaults walk | robust |", "|---|---|---|---|---|"]
+    for name, v in rows:
+        lo, hi = wilson_interval(v.best_walked, v.trials)
+        out.append(f"| {name} | {v.best_walked}/{v.trials} | {lo:.0%}-{hi:.0%} | {v.default_walked}/{v.trials} | "
+                   f"{'yes' if v.robust else 'no'} |")
+    return out
+
+
+__all__ = ["DEFAULT_VERDICT_TRIALS", "ROBUST_SHARE", "VERDICT_STREAM", "Verdict", "held_out_verdict", "judge_study",
+           "stored_verdict", "verdict_perturbation", "verdict_seeds", "verdict_table"]
