@@ -61,6 +61,7 @@ def campaign(
     fidelity: FidelityOption = None,
     preset: Optional[str] = typer.Option(None, help="paper (10 runs x 30000 evaluations, pop 100) or laptop (5 x 40, pop 10) \\[default: laptop]."),
     resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out to its full budgets."),
+    verdict_trials: int = typer.Option(20, "--verdict-trials", help="Held-out draws of the error model each run's best gains (and the defaults, once) walk at the end (0: none)."),
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
@@ -121,7 +122,33 @@ def campaign(
         typer.echo(f"interrupted: every finished evaluation is saved; continue with: walktune campaign --resume --out {out}",
                    err=True)
         raise typer.Exit(code=130 if flag.signal in (None, signal.SIGINT) else 128 + int(flag.signal))
+    if verdict_trials and problem == "walk":
+        _verdicts(result, verdict_trials, executor, workers)
     typer.echo(f"report: walktune report {out}")
+
+
+def _verdicts(result: Any, trials: int, executor: str, workers: Optional[int]) -> None:
+    """Each finished run's held-out verdict (``validation.verdict``), stored in its study; the defaults walk once."""
+    from walktune.validation.verdict import judge_study
+
+    cache: dict = {}
+    fragile = 0
+    judged = 0
+    typer.echo(f"held-out verdicts: each run's best gains walk {trials} fresh draws of the error model ...", err=True)
+    for study in result.studies:
+        if study.best_score is None:
+            continue
+        verdict = judge_study(result.directory / study.entry.path, trials=trials,
+                              executor="serial" if executor == "serial" else "process", workers=workers,
+                              defaults_cache=cache)
+        if verdict is None:
+            continue
+        judged += 1
+        fragile += not verdict.robust
+        typer.echo(f"{study.entry.path}: {verdict.line()}")
+    if fragile:
+        typer.echo(f"warning: {fragile} of {judged} runs' best gains are not robust (under 80 % of the held-out "
+                   "draws walked): do not take them to a robot as they are", err=True)
 
 
 class _CampaignDisplay:

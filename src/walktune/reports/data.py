@@ -39,6 +39,7 @@ class StudyData:
     status: str
     evaluations: pd.DataFrame = field(repr=False)
     task: str = ""  # the name of the study's task ("" for a study made without --task)
+    verdict: Any = None  # the held-out verdict (validation.verdict.Verdict) stored at the end of its run, or None
 
     @property
     def n_done(self) -> int:
@@ -122,6 +123,7 @@ def _study_files(directory: Path) -> list[Path]:
 def load_study(path: Path, run: int | None = None) -> StudyData:
     """One study's data; the whole file is checked first (a study may come from someone else)."""
     from walktune.execution.study import stored_settings
+    from walktune.validation.verdict import stored_verdict
 
     with StudyStore.open(path, readonly=True) as store:
         store.check()
@@ -130,6 +132,7 @@ def load_study(path: Path, run: int | None = None) -> StudyData:
         trials = store.trials()
         settings = stored_settings(store)
         task = settings.task
+        verdict = stored_verdict(store)
     # share of the task's K trials walked to the end (a single walk: its success; older files have no
     # trial rows, so a robust study's evaluation counts as walked only if all its walks did). The
     # denominator is K, not the trials walked: a multi-fidelity vector stopped at a low rung has walked
@@ -146,7 +149,7 @@ def load_study(path: Path, run: int | None = None) -> StudyData:
         path=path, algorithm=row.algorithm, objective=row.objective.lower(),
         run=int(run) if run is not None else -1, seed=row.seed, budget=row.budget, popsize=row.popsize,
         duration_s=row.duration_s, lower=np.asarray(row.lower, dtype=float), upper=np.asarray(row.upper, dtype=float),
-        status=row.status.value, evaluations=frame, task=str(task["name"]) if task else "",
+        status=row.status.value, evaluations=frame, task=str(task["name"]) if task else "", verdict=verdict,
     )
 
 

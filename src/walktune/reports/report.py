@@ -270,6 +270,21 @@ def _img(path: Path, out: Path, alt: str) -> str:
     return f"![{alt}]({os.path.relpath(path, out).replace(os.sep, '/')})"
 
 
+def _verdict_lines(rd: ReportData) -> list[str]:
+    """The held-out verdict of each run that has one: its best gains and the defaults on the same fresh draws."""
+    from walktune.validation.verdict import verdict_table
+
+    judged = [(f"{s.algorithm} {s.objective} run {s.run}", s.verdict) for s in rd.data.studies if s.verdict is not None]
+    if not judged:
+        return []
+    fragile = sum(not v.robust for _, v in judged)
+    return ["## Held-out verdict", "",
+            f"Each run's best gains and the default gains on the same {judged[0][1].trials} fresh draws of the error "
+            "model (draws no tune used); robust: at least 80 % walked. "
+            + (f"**{fragile} of {len(judged)} runs are not robust.**" if fragile else "Every run is robust."),
+            "", *verdict_table(judged), ""]
+
+
 def _report_markdown(rd: ReportData, out: Path, figures: dict[str, list[Path]]) -> str:
     data = rd.data
     name = data.directory.resolve().name
@@ -293,6 +308,7 @@ def _report_markdown(rd: ReportData, out: Path, figures: dict[str, list[Path]]) 
         "",
         *[f"- {line}" for line in _findings(rd)],
         "",
+        *_verdict_lines(rd),
         "## Convergence (the paper's Fig. 4)",
         "",
         "Best objective so far against function evaluations (completion order), log scale, one line per run, "

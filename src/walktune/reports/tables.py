@@ -76,6 +76,9 @@ def runs_table(data: CampaignData) -> pd.DataFrame:
             "first_walk": study.first_walk,
             "full_walks": int(frame["success"].sum()),
             "mean_eval_wall_time_s": float(frame["wall_time_s"].mean()) if len(frame) else float("nan"),
+            "verdict_trials": None if study.verdict is None else study.verdict.trials,
+            "verdict_best_walked": None if study.verdict is None else study.verdict.best_walked,
+            "verdict_default_walked": None if study.verdict is None else study.verdict.default_walked,
         })
     return pd.DataFrame(rows)
 

@@ -140,11 +140,14 @@ class PerturbationSpec:
             return cls()
         from walktune.simulation.error_model import named_error_model
 
-        named = named_error_model(stripped)
-        if named is not None:
-            return cls.parse(named)
+        items = stripped.split(",")
+        base: dict[str, float] = {}
+        named = named_error_model(items[0]) if "=" not in items[0] else None
+        if named is not None:  # a named error model, then KEY=VALUE pairs that change its sizes: real,stiffness=0.2
+            base = {k: v for k, v in cls.parse(named).to_dict().items() if v > 0}
+            items = items[1:]
         values: dict[str, float] = {}
-        for item in stripped.split(","):
+        for item in items:
             item = item.strip()
             match = re.fullmatch(r"([A-Za-z_]+)\s*=\s*(\S+)", item)
             if not match:
@@ -162,7 +165,7 @@ class PerturbationSpec:
             except ValueError:
                 raise ConfigurationError(f"perturbation {key!r} must be a number, got {raw!r}") from None
             values[key] = number
-        return cls(**values)
+        return cls(**(base | values))
 
     @property
     def kinds(self) -> tuple[str, ...]:

@@ -106,8 +106,12 @@ def verdict_seeds(trials: int, seed: int) -> list[int]:
 
 def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT_VERDICT_TRIALS, seed: int = 0,
                      perturb: str | None = None, executor: Any = "process", workers: int | None = None,
-                     progress: Callable[[int, int], None] | None = None) -> Verdict:
-    """Walk ``best`` and the default gains on ``trials`` held-out draws (see the module docstring)."""
+                     progress: Callable[[int, int], None] | None = None,
+                     defaults_cache: dict | None = None) -> Verdict:
+    """Walk ``best`` and the default gains on ``trials`` held-out draws (see the module docstring).
+
+    ``defaults_cache``: a dict kept across calls (a campaign's runs) so that the defaults walk each set of draws
+    once."""
     if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_VERDICT_TRIALS:
         raise ConfigurationError(f"--verdict-trials must be an integer in [1, {MAX_VERDICT_TRIALS}], got {trials!r}")
     perturb = perturb or verdict_perturbation(spec.robust_k, spec.robust_perturb)
@@ -121,18 +125,23 @@ def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT
         context = worker_context(walk_spec)
         draws = [Perturbation.draw(perturb, context.robot, context.trajectory, spec.duration_s, seeds[j])
                  for j in range(trials) if j % len(trajectories) == t_index]
+        key = (walk_spec, perturb, trials, int(seed))
+        cached = None if defaults_cache is None else defaults_cache.get(key)
         walks: list[tuple[tuple[float, ...], Any]] = []
-        for gains in (best, Gains.default()):
+        for gains in (best,) if cached is not None else (best, Gains.default()):
             vector = tuple(map(float, gains.to_vector()))
             walks.extend((vector, p) for p in draws)
 
         def on_result(_index: int, _result: Any) -> None:
             done[0] += 1
             if progress is not None:
-                progress(done[0], 2 * trials)
+                progress(done[0], len(walks))
 
         results = run_walks(walk_spec, walks, executor, workers, on_result, label="held-out verdict")
-        for label, chunk in (("best", results[:len(draws)]), ("default", results[len(draws):])):
+        defaults = cached if cached is not None else results[len(draws):]
+        if defaults_cache is not None:
+            defaults_cache[key] = defaults
+        for label, chunk in (("best", results[:len(draws)]), ("default", defaults)):
             counts[label][0] += sum(r.success for r in chunk)
             counts[label][1] += sum(r.walked_time_s for r in chunk)
     return Verdict(trials=trials, perturb=perturb, seed=int(seed), trajectories=tuple(trajectories),
@@ -142,7 +151,8 @@ def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT
 
 
 def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: Any = "process",
-                workers: int | None = None, progress: Callable[[int, int], None] | None = None) -> Verdict | None:
+                workers: int | None = None, progress: Callable[[int, int], None] | None = None,
+                defaults_cache: dict | None = None) -> Verdict | None:
     """The verdict of a study's best gains, stored in the study (None when it has no best or walks nothing)."""
     from walktune.execution.study import stored_settings
     from walktune.storage import StudyStore
@@ -153,7 +163,8 @@ def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: An
     if best is None or settings.problem != "walk":
         return None
     verdict = held_out_verdict(settings.evaluation_spec(), Gains.from_vector(best.gains), trials=trials,
-                               seed=settings.robust_seed, executor=executor, workers=workers, progress=progress)
+                               seed=settings.robust_seed, executor=executor, workers=workers, progress=progress,
+                               defaults_cache=defaults_cache)
     with StudyStore.open(path) as store:
         store.record_verdict(verdict.to_dict())
     return verdict

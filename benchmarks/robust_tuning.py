@@ -1,0 +1,120 @@
+"""Robust by default, measured: on gaits beyond the default gains' envelope, a robust `walktune tune` (its
+defaults) against a `--nominal` one of the same budget, both judged on the same held-out draws.
+
+For each gait: `walktune tune --trajectory GAIT --budget B` and the same with `--nominal`, each in its own
+process (CPU-seconds: the tune process and its workers, from the kernel's rusage), then both best gain sets
+and the defaults on the same N held-out draws of the real robot's error model (``validation.verdict``).
+
+    python benchmarks/robust_tuning.py --gaits walk-0.4,benchmarks/walks/walk-0.33-long.yaml --budget 150 \\
+        --out docs/results/robust-by-default
+
+Writes ``results.json`` and ``README.md`` (a table) into ``--out``; state the host's load with the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from walktune.gains import Gains
+from walktune.storage import StudyStore
+from walktune.validation.summary import wilson_interval
+
+
+def _tune(gait: str, budget: int, study: Path, nominal: bool, workers: int, seed: int) -> dict:
+    for suffix in ("", ".best.yaml", ".lock", "-wal", "-shm"):
+        Path(str(study) + suffix).unlink(missing_ok=True)
+    command = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune", "--trajectory", gait, "--budget", str(budget),
+               "--study", str(study), "--workers", str(workers), "--seed", str(seed), "--verdict-trials", "0"]
+    if nominal:
+        command.append("--nominal")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise SystemExit(f"tune failed ({done.returncode}): {done.stderr.strip()[-500:]}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    with StudyStore.open(study, readonly=True) as store:
+        best = store.best()
+        frame = store.evaluations()
+    first = frame[frame["success"]]
+    return {"study": str(study), "cpu_s": round(cpu, 1), "wall_s": round(wall, 1), "best_score": best.score,
+            "best_gains": list(best.gains), "first_complete_eval": int(first["eval_id"].min()) if len(first) else None,
+            "stdout": done.stdout.strip().splitlines()[-4:]}
+
+
+def _verdict(gait: str, gains: dict[str, list[float]], trials: int, workers: int) -> dict[str, dict]:
+    """Every gain set and the defaults on the same held-out draws."""
+    from walktune.execution.evaluation import EvaluationSpec
+    from walktune.tasks.robust_default import error_model_text
+    from walktune.validation.verdict import held_out_verdict
+
+    spec = EvaluationSpec(trajectory=gait, duration_s=20.0, robust_k=8, robust_perturb=error_model_text())
+    out = {}
+    cache: dict = {}
+    for name, vector in gains.items():
+        v = held_out_verdict(spec, Gains.from_vector(vector), trials=trials, workers=workers, defaults_cache=cache)
+        out[name] = {"walked": v.best_walked, "trials": v.trials, "walked_time_mean_s": v.best_walked_time_mean_s}
+        out["default"] = {"walked": v.default_walked, "trials": v.trials,
+                          "walked_time_mean_s": v.default_walked_time_mean_s}
+    return out
+
+
+def _ci(walked: int, n: int) -> str:
+    lo, hi = wilson_interval(walked, n)
+    return f"{lo:.0%}-{hi:.0%}"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--gaits", default="walk-0.4")
+    parser.add_argument("--budget", type=int, default=150)
+    parser.add_argument("--trials", type=int, default=20, help="held-out draws")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=Path("docs/results/robust-by-default"))
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    results_file = args.out / "results.json"
+    results = json.loads(results_file.read_text()) if results_file.is_file() else {}
+    for gait in args.gaits.split(","):
+        name = Path(gait).stem
+        if name in results:
+            continue
+        row: dict = {"gait": gait, "budget": args.budget, "load_before": os.getloadavg()[0]}
+        for mode in ("robust", "nominal"):
+            row[mode] = _tune(gait, args.budget, args.out / f"{name}-{mode}.sqlite", mode == "nominal",
+                              args.workers, args.seed)
+            print(f"{name} {mode}: {row[mode]['cpu_s']} CPU-s, best {row[mode]['best_score']:.4g}", flush=True)
+        row["verdict"] = _verdict(gait, {m: row[m]["best_gains"] for m in ("robust", "nominal")}, args.trials,
+                                  args.workers)
+        row["load_after"] = os.getloadavg()[0]
+        print(f"{name} verdict: {row['verdict']}", flush=True)
+        results[name] = row
+        results_file.write_text(json.dumps(results, indent=1))
+    lines = ["| gait | robust tune: held-out walked (95 % CI) | nominal tune | defaults | CPU-s robust / nominal | ratio |",
+             "|---|---|---|---|---|---|"]
+    for name, row in results.items():
+        v = row["verdict"]
+        cells = [f"{v[m]['walked']}/{v[m]['trials']} ({_ci(v[m]['walked'], v[m]['trials'])})"
+                 for m in ("robust", "nominal", "default")]
+        ratio = row["robust"]["cpu_s"] / row["nominal"]["cpu_s"]
+        lines.append(f"| {name} | {' | '.join(cells)} | {row['robust']['cpu_s']:.0f} / {row['nominal']['cpu_s']:.0f} | "
+                     f"{ratio:.2f} |")
+    (args.out / "README.md").write_text("# Robust by default, measured\n\n"
+                                        f"Budget {args.budget} gain vectors per tune, {args.trials} held-out draws of "
+                                        "the real robot's error model (`benchmarks/robust_tuning.py`).\n\n"
+                                        + "\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""`walktune tune` is robust by default: the error model's draws, multi-fidelity, the held-out verdict stored in
+the study and shown by `report` (real walks, short ones)."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+
+import pytest
+from typer.testing import CliRunner
+
+from walktune.cli.main import app
+from walktune.simulation.perturbations import PerturbationSpec
+from walktune.storage import StudyStore
+from walktune.tasks.robust_default import DEFAULT_FIDELITY, DEFAULT_TRIALS, error_model_text
+from walktune.validation.verdict import stored_verdict
+
+COMMON = ["--trajectory", "walk-0.4", "--duration", "2.5", "--budget", "2", "--popsize", "2", "--executor", "serial",
+          "--verdict-trials", "2"]
+
+
+def _cli(*args: str):
+    return CliRunner().invoke(app, list(args))
+
+
+def _settings(path) -> dict:
+    with StudyStore.open(path, readonly=True) as store:
+        return store.settings()
+
+
+def test_a_named_model_takes_changed_sizes():
+    spec = PerturbationSpec.parse("real,stiffness=0.2,push=0")
+    real = PerturbationSpec.parse("real")
+    assert spec.stiffness == 0.2 and spec.push == 0 and spec.mass == real.mass and spec.tilt == real.tilt
+    with pytest.raises(Exception, match="twice"):
+        PerturbationSpec.parse("real,mass=0.1,mass=0.2")
+
+
+def test_tune_scores_the_error_model_and_ends_with_a_stored_verdict(tmp_path):
+    study = tmp_path / "robust.sqlite"
+    result = _cli("tune", *COMMON, "--study", str(study))
+    assert result.exit_code == 0, result.output
+    settings = _settings(study)
+    assert settings["robust_k"] == DEFAULT_TRIALS and settings["robust_perturb"] == error_model_text()
+    assert settings["fidelity"] == DEFAULT_FIDELITY and settings["objective"] == "success"
+    assert "held-out verdict: best gains walk" in result.output
+    with StudyStore.open(study, readonly=True) as store:
+        verdict = stored_verdict(store)
+    assert verdict is not None and verdict.trials == 2 and verdict.perturb == error_model_text()
+    assert 0 <= verdict.best_walked <= 2 and verdict.trajectories == ("walk-0.4",)
+    report = _cli("report", str(tmp_path), "--out", str(tmp_path / "report"))
+    assert report.exit_code == 0, report.output
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "## Held-out verdict" in text and f"{verdict.best_walked}/2" in text
+
+
+def test_nominal_is_asked_for_and_judged_on_the_error_model(tmp_path):
+    study = tmp_path / "nominal.sqlite"
+    result = _cli("tune", *COMMON, "--nominal", "--study", str(study))
+    assert result.exit_code == 0, result.output
+    settings = _settings(study)
+    assert settings["robust_k"] == 0 and settings["fidelity"] == "full"
+    with StudyStore.open(study, readonly=True) as store:
+        verdict = stored_verdict(store)
+    assert verdict.perturb == error_model_text()  # judged on what a robot brings, not on its one nominal walk
+
+
+def test_nominal_conflicts_with_robust_trials(tmp_path):
+    result = _cli("tune", *COMMON, "--nominal", "--robust", "4", "--study", str(tmp_path / "x.sqlite"))
+    assert result.exit_code == 2 and "--nominal conflicts" in result.output
+    assert not (tmp_path / "x.sqlite").exists()
+
+
+def test_a_nominal_task_becomes_robust_and_a_robust_task_keeps_its_draws(tmp_path):
+    a, b = tmp_path / "a.sqlite", tmp_path / "b.sqlite"
+    args = ["--duration", "2.5", "--budget", "2", "--popsize", "2", "--executor", "serial", "--verdict-trials", "0"]
+    task = tmp_path / "short.yaml"
+    task.write_text("name: short\ntrajectories: [walk-0.4]\nduration_s: 2.5\nobjective: g2\n")
+    assert _cli("tune", "--task", str(task), *args[2:], "--study", str(a)).exit_code == 0
+    stored = _settings(a)
+    assert stored["task"]["name"] == "short+real" and stored["task"]["trials"] == DEFAULT_TRIALS
+    assert stored["robust_k"] == DEFAULT_TRIALS and stored["fidelity"] == DEFAULT_FIDELITY
+    robust = tmp_path / "robust.yaml"
+    robust.write_text("name: pushes\ntrajectories: [walk-0.4]\nduration_s: 2.5\nperturb: push=30\ntrials: 3\n")
+    assert _cli("tune", "--task", str(robust), *args[2:], "--study", str(b)).exit_code == 0
+    assert _settings(b)["robust_k"] == 3 and _settings(b)["task"]["name"] == "pushes"
+
+
+def test_a_tampered_verdict_is_refused_in_one_line(tmp_path):
+    study = tmp_path / "robust.sqlite"
+    assert _cli("tune", *COMMON, "--study", str(study)).exit_code == 0
+    db = sqlite3.connect(study)
+    with db:
+        db.execute("UPDATE meta SET value = ? WHERE key = 'verdict'", (json.dumps({"trials": "many"}),))
+    db.close()
+    result = _cli("report", str(tmp_path), "--out", str(tmp_path / "report"))
+    assert result.exit_code == 2 and "verdict" in result.output and "Traceback" not in result.output
