@@ -30,8 +30,9 @@ from walktune.validation.summary import wilson_interval
 def _tune(gait: str, budget: int, study: Path, nominal: bool, workers: int, seed: int) -> dict:
     for suffix in ("", ".best.yaml", ".lock", "-wal", "-shm"):
         Path(str(study) + suffix).unlink(missing_ok=True)
-    command = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune", "--trajectory", gait, "--budget", str(budget),
-               "--study", str(study), "--workers", str(workers), "--seed", str(seed), "--verdict-trials", "0"]
+    command = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune", "--trajectory", gait,
+               "--budget", str(budget), "--study", str(study), "--workers", str(workers), "--seed", str(seed),
+               "--verdict-trials", "0"]
     if nominal:
         command.append("--nominal")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -86,7 +87,7 @@ def main() -> None:
     results_file = args.out / "results.json"
     results = json.loads(results_file.read_text()) if results_file.is_file() else {}
     for gait in args.gaits.split(","):
-        name = Path(gait).stem
+        name = Path(gait).stem if gait.endswith((".yaml", ".yml")) else gait
         if name in results:
             continue
         row: dict = {"gait": gait, "budget": args.budget, "load_before": os.getloadavg()[0]}

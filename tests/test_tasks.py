@@ -93,7 +93,7 @@ def test_a_tune_on_a_task_file_scores_as_the_same_options_and_stores_its_task(tm
     and resuming it with another task is refused in one line."""
     task = tmp_path / "short.yaml"
     task.write_text("name: short\ntrajectories: [forward]\nduration_s: 3.0\nobjective: g2\n")
-    common = ["--algo", "random", "--budget", "2", "--popsize", "2", "--executor", "serial"]
+    common = ["--algo", "random", "--budget", "2", "--popsize", "2", "--executor", "serial", "--nominal"]
     a, b = tmp_path / "a.sqlite", tmp_path / "b.sqlite"
     assert cli("tune", *common, "--task", str(task), "--study", str(a)).exit_code == 0
     assert cli("tune", *common, "--duration", "3", "--study", str(b)).exit_code == 0
