@@ -51,9 +51,9 @@ def real_simulate_available() -> bool:
 def batch(n: int, seed: int, problem: str = "real") -> list[Job]:
     """Half complete walks (the default gains; the synthetic optimum), half random gain sets
     (mostly early falls), interleaved: the mix of long and short evaluations a study sees."""
-    from walktune.execution.evaluation import _SYNTHETIC_OPTIMUM
+    from walktune.execution.synthetic import SYNTHETIC_OPTIMUM
 
-    walk = Gains.default() if problem == "real" else Gains.from_normalised(_SYNTHETIC_OPTIMUM)
+    walk = Gains.default() if problem == "real" else Gains.from_normalised(SYNTHETIC_OPTIMUM)
     rng = np.random.default_rng(seed)
     gains = [walk if i % 2 == 0 else Gains.from_normalised(rng.random(14)) for i in range(n)]
     return [Job(i, tuple(map(float, g.to_vector()))) for i, g in enumerate(gains)]

@@ -29,10 +29,11 @@ import numpy as np
 
 from walktune.execution import make_executor
 from walktune.execution.evaluation import EvaluationContext, RobustTrial
-from walktune.execution.fidelity_study import FidelityStudy
+from walktune.tuning.fidelity_study import FidelityStudy
 from walktune.execution.scheduler import Scheduler
-from walktune.execution.settings import StudySettings, apply_task
-from walktune.execution.study import Study
+from walktune.tuning.settings import StudySettings, apply_task
+from walktune.tuning.study import Study
+from walktune.tuning.studies import create_study
 from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.simulation.perturbations import combine_results
@@ -55,7 +56,7 @@ def run(label: str, path: Path, settings: StudySettings, workers: int) -> dict:
     executor = make_executor("process", settings.evaluation_spec(), workers)
     executor.start()
     started = time.perf_counter()
-    study = Study.create(path, settings)
+    study = create_study(path, settings)
     curve: list[tuple[float, int, float, int]] = []
 
     def on_record(study: Study, record) -> None:
@@ -89,7 +90,7 @@ def run_interleaved(studies: dict[str, tuple[Path, StudySettings]], workers: int
     first = next(iter(studies.values()))[1]
     executor = make_executor("process", first.evaluation_spec(), workers)
     executor.start()
-    opened = {label: Study.create(path, settings, label=label) for label, (path, settings) in studies.items()}
+    opened = {label: create_study(path, settings, label=label) for label, (path, settings) in studies.items()}
     spent = dict.fromkeys(opened, 0.0)
     handled: list = []
     wait = executor.wait

@@ -20,7 +20,7 @@ import pytest
 from typer.testing import CliRunner
 
 from walktune.cli.main import app
-from walktune.execution.campaign import (
+from walktune.tuning.campaign import (
     PAPER_ALGORITHM_OPTIONS,
     PRESETS,
     CampaignSettings,
@@ -77,7 +77,7 @@ def test_run_seeds_are_deterministic_distinct_and_32_bit() -> None:
 
 
 def test_presets() -> None:
-    from walktune.execution.presets import study_preset
+    from walktune.tuning.presets import study_preset
 
     # the same paper settings as `walktune tune --preset paper`
     assert study_preset("paper", {"algorithm": "cmaes"})["options"] == PAPER_ALGORITHM_OPTIONS["cmaes"]
@@ -153,7 +153,7 @@ def test_studies_are_interleaved_over_the_executor(serial_campaign) -> None:
 
 def test_random_search_points_are_those_of_its_own_study(serial_campaign, tmp_path: Path) -> None:
     """A study run inside a campaign asks what the same study run alone asks (deterministic optimisers)."""
-    from walktune.execution.tuning import run_study
+    from walktune.tuning.run import run_study
 
     directory, settings, _ = serial_campaign
     for entry in [e for e in settings.studies() if e.algorithm in ("random", "ga")][:3]:

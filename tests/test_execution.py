@@ -14,8 +14,9 @@ pytest.importorskip("walktune.execution")
 
 from walktune.errors import WalktuneError  # noqa: E402
 from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
-from walktune.execution.evaluation import EvaluationContext, score_outcome, synthetic_walked_fraction  # noqa: E402
-from walktune.execution.tuning import StudySettings, run_study  # noqa: E402
+from walktune.execution.evaluation import EvaluationContext, score_outcome  # noqa: E402
+from walktune.execution.synthetic import SYNTHETIC_OPTIMUM, synthetic_walked_fraction  # noqa: E402
+from walktune.tuning.run import StudySettings, run_study  # noqa: E402
 from walktune.gains import Gains  # noqa: E402
 from walktune.storage import load_evaluations  # noqa: E402
 from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
@@ -74,11 +75,10 @@ def test_ray_executor_on_two_cpus_gives_the_serial_results(serial_results: dict[
 def test_a_fall_frees_its_worker_at_once() -> None:
     """Asynchronous: short (falling) walks finish while a long one still runs."""
     spec = dataclasses.replace(SPEC, synthetic_cost_s=1.5)
-    from walktune.execution.evaluation import _SYNTHETIC_OPTIMUM  # a complete synthetic walk
 
-    walk = Job(0, tuple(Gains.from_normalised(_SYNTHETIC_OPTIMUM).to_vector()))
+    walk = Job(0, tuple(Gains.from_normalised(SYNTHETIC_OPTIMUM).to_vector()))
     falls = [Job(i, tuple(Gains.from_normalised(np.full(14, 0.02)).to_vector())) for i in range(1, 7)]
-    assert synthetic_walked_fraction(_SYNTHETIC_OPTIMUM) == 1.0
+    assert synthetic_walked_fraction(SYNTHETIC_OPTIMUM) == 1.0
     with make_executor("process", spec, n_workers=2) as executor:
         executor.submit([walk, *falls])
         order = []
@@ -105,9 +105,8 @@ def test_workers_run_one_blas_thread_and_keep_their_context() -> None:
 
 def test_a_dead_worker_returns_its_job_as_lost_and_is_replaced() -> None:
     spec = dataclasses.replace(SPEC, synthetic_cost_s=30.0)
-    from walktune.execution.evaluation import _SYNTHETIC_OPTIMUM
 
-    long_walk = Job(0, tuple(Gains.from_normalised(_SYNTHETIC_OPTIMUM).to_vector()))
+    long_walk = Job(0, tuple(Gains.from_normalised(SYNTHETIC_OPTIMUM).to_vector()))
     with make_executor("process", spec, n_workers=1) as executor:
         executor.submit([long_walk])
         time.sleep(0.5)
@@ -150,7 +149,7 @@ def test_unexpected_worker_exception_stops_the_study_with_the_evaluations_saved(
     def broken(self, gains, perturbation=None):
         if self.spec.problem == "synthetic" and gains.k_zmp > 0.9:
             raise ZeroDivisionError("boom")
-        return evaluation._synthetic_episode(gains, self.spec)
+        return self.synthetic.episode(gains)
 
     monkeypatch.setattr(EvaluationContext, "episode", broken)
     monkeypatch.setattr(evaluation, "_CONTEXTS", {})

@@ -11,11 +11,11 @@ import pytest
 
 from walktune.errors import ConfigurationError, StudyError
 from walktune.execution.evaluation import EvaluationContext, EvaluationSpec, RobustTrial
-from walktune.execution.fidelity import FidelitySpec
-from walktune.execution.fidelity_study import fidelity_summary
-from walktune.execution.study import Study
-from walktune.execution.synthetic import _SYNTHETIC_OPTIMUM, _SYNTHETIC_SCALES
-from walktune.execution.tuning import StudySettings, run_study
+from walktune.tuning.fidelity import FidelitySpec
+from walktune.tuning.fidelity_study import fidelity_summary
+from walktune.tuning.studies import resume_study
+from walktune.execution.synthetic import SYNTHETIC_OPTIMUM, SYNTHETIC_SCALES
+from walktune.tuning.run import StudySettings, run_study
 from walktune.gains import LOWER_BOUNDS, UPPER_BOUNDS, Gains
 from walktune.simulation.perturbations import combine_results
 from walktune.storage import StudyStore
@@ -25,7 +25,7 @@ K = 8
 
 def near_optimum(half_width: float) -> dict[str, tuple[float, ...]]:
     """A box around the synthetic problem's known optimum, where random vectors differ (no floor)."""
-    u_low, u_high = np.clip(_SYNTHETIC_OPTIMUM - half_width, 0, 1), np.clip(_SYNTHETIC_OPTIMUM + half_width, 0, 1)
+    u_low, u_high = np.clip(SYNTHETIC_OPTIMUM - half_width, 0, 1), np.clip(SYNTHETIC_OPTIMUM + half_width, 0, 1)
     span = UPPER_BOUNDS - LOWER_BOUNDS
     return {"lower": tuple(LOWER_BOUNDS + u_low * span), "upper": tuple(LOWER_BOUNDS + u_high * span)}
 
@@ -77,8 +77,8 @@ def test_multi_fidelity_promotes_the_best_of_a_synthetic_problem(tmp_path: Path)
     assert multi.best.score == pytest.approx(full_scores[best], rel=1e-12)  # the same K draws: the same score
     # the known optimum: the promoted best lies nearer to it than most of the vectors asked
     with StudyStore.open(tmp_path / "asha.sqlite", readonly=True) as store:
-        distance = {r.eval_id: float(np.linalg.norm((Gains.from_vector(r.gains).to_normalised() - _SYNTHETIC_OPTIMUM)
-                                                    * _SYNTHETIC_SCALES)) for r in store.records()}
+        distance = {r.eval_id: float(np.linalg.norm((Gains.from_vector(r.gains).to_normalised() - SYNTHETIC_OPTIMUM)
+                                                    * SYNTHETIC_SCALES)) for r in store.records()}
     assert distance[best] < np.median(list(distance.values()))
     summary = fidelity_summary(tmp_path / "asha.sqlite")
     assert summary.rungs == (1, 2, 4, 8) and summary.vectors_per_rung[0] == 32
@@ -93,7 +93,7 @@ def _terminal_asha(path: Path, eta: int) -> None:
         walked = {i: {t.trial: t for t in trials} for i, trials in store.trials().items()}
         settings = store.settings()
     rungs = FidelitySpec.parse(settings["fidelity"]).rungs(settings["robust_k"])
-    from walktune.execution.fidelity_study import episode_of_trial
+    from walktune.tuning.fidelity_study import episode_of_trial
     from walktune.objectives import g2
 
     for i, vector in walked.items():
@@ -148,7 +148,7 @@ def test_a_study_file_with_a_foreign_episode_is_refused(tmp_path: Path) -> None:
     with sqlite3.connect(path) as db:  # an episode beyond the task's K trials
         db.execute("UPDATE trials SET trial = 99 WHERE eval_id = 0 AND trial = 0")
     with pytest.raises(StudyError, match="trial 99 of evaluation 0 was never asked"):
-        Study.resume(path)
+        resume_study(path)
 
 
 def test_a_trial_job_walks_the_robust_objectives_trial() -> None:

@@ -15,7 +15,7 @@ import pytest
 pytest.importorskip("walktune.optimisers")
 
 from walktune.errors import ConfigurationError  # noqa: E402
-from walktune.execution.evaluation import synthetic_walked_fraction  # noqa: E402
+from walktune.execution.synthetic import synthetic_walked_fraction  # noqa: E402
 from walktune.gains import GAIN_NAMES, LOWER_BOUNDS, UPPER_BOUNDS, Gains  # noqa: E402
 from walktune.optimisers import ALGORITHMS, Optimiser, OptimiserSettings, SearchSpace, make_optimiser  # noqa: E402
 

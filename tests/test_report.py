@@ -17,8 +17,8 @@ import pytest
 from typer.testing import CliRunner
 
 from walktune.cli.main import app
-from walktune.execution.campaign import CampaignSettings, run_campaign
-from walktune.execution.tuning import StudySettings, run_study
+from walktune.tuning.campaign import CampaignSettings, run_campaign
+from walktune.tuning.run import StudySettings, run_study
 from walktune.gains import GAIN_NAMES
 from walktune.reports.convergence import quantile_with_inf
 from walktune.reports.report import build_report
@@ -297,7 +297,7 @@ def test_report_bad_input_exits_2(tmp_path: Path) -> None:
 def test_report_of_a_task_study_counts_the_share_of_trials_walked_and_cpu_seconds(tmp_path: Path) -> None:
     """A task of 2 perturbed trials: each evaluation's share of trials walked is that of its stored
     trials, the CPU-seconds are the summed evaluation wall times, and --task selects its studies."""
-    from walktune.execution.settings import apply_task
+    from walktune.tuning.settings import apply_task
     from walktune.reports.effort import cpu_seconds, effort_table
     from walktune.reports.report import compute_report
     from walktune.storage import StudyStore

@@ -22,8 +22,8 @@ from typer.testing import CliRunner
 
 from walktune.cli.main import app
 from walktune.errors import StudyError
-from walktune.execution.campaign import CampaignSettings, run_campaign
-from walktune.execution.tuning import StudySettings, run_study
+from walktune.tuning.campaign import CampaignSettings, run_campaign
+from walktune.tuning.run import StudySettings, run_study
 from walktune.storage import Lease, StudyStore, load_evaluations
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")

@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from walktune.cli.main import app
 from walktune.errors import ConfigurationError
 from walktune.execution.evaluation import EvaluationContext, EvaluationSpec
-from walktune.execution.settings import StudySettings, apply_task
+from walktune.tuning.settings import StudySettings, apply_task
 from walktune.gains import Gains
 from walktune.storage import StudyStore
 from walktune.tasks import Task, TaskError, builtin_task_names, load_task, plan_trials
@@ -152,7 +152,7 @@ def test_a_robust_evaluation_keeps_each_trial_and_its_mean_is_robust_episode() -
 def test_evaluate_trials_walks_a_range_of_the_task_and_numbers_its_trials() -> None:
     """Multi-fidelity's entry point: trials [1, 3) of a 3-trial task are trials 1 and 2 of the full one."""
     from walktune.execution.evaluation import evaluate_trials
-    from walktune.execution.study import trial_records
+    from walktune.tuning.study import trial_records
 
     spec = EvaluationSpec(duration_s=2.5, robust_k=3, robust_perturb="push=300", robust_seed=4)
     full = EvaluationContext(spec).episode(Gains.default())

@@ -18,7 +18,7 @@ try:
 except ImportError as exc:  # part of the package is not there yet
     pytest.skip(f"walktune CLI not importable: {exc}", allow_module_level=True)
 
-from walktune.execution.tuning import StudySettings, run_study  # noqa: E402
+from walktune.tuning.run import StudySettings, run_study  # noqa: E402
 from walktune.gains import Gains  # noqa: E402
 from walktune.storage import load_evaluations  # noqa: E402
 from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402

@@ -18,11 +18,11 @@ from walktune.simulation import EpisodeResult, Failure, simulate
 __version__ = "0.1.0"
 
 _LAZY = {
-    "tune": ("walktune.execution.api", "tune"),
-    "campaign": ("walktune.execution.api", "campaign"),
+    "tune": ("walktune.tuning.api", "tune"),
+    "campaign": ("walktune.tuning.api", "campaign"),
     "validate": ("walktune.validation", "validate"),
-    "StudySettings": ("walktune.execution.settings", "StudySettings"),
-    "CampaignSettings": ("walktune.execution.campaign", "CampaignSettings"),
+    "StudySettings": ("walktune.tuning.settings", "StudySettings"),
+    "CampaignSettings": ("walktune.tuning.campaign", "CampaignSettings"),
 }
 
 

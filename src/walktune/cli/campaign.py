@@ -23,8 +23,8 @@ from walktune.cli._options import (
     load_task_option,
     parse_bounds,
 )
-from walktune.cli.main import StopFlag as _StopFlag
-from walktune.cli.main import app, handles_errors
+from walktune.cli.app import StopFlag as _StopFlag
+from walktune.cli.app import app, handles_errors
 from walktune.errors import ConfigurationError
 
 
@@ -65,8 +65,8 @@ def campaign(
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
     """Run the comparison: every algorithm x objective x run as a study, all scheduled over one executor."""
-    from walktune.execution.campaign import CampaignSettings, run_campaign
-    from walktune.execution.settings import apply_task
+    from walktune.tuning.campaign import CampaignSettings, run_campaign
+    from walktune.tuning.settings import apply_task
 
     explicit: dict[str, Any] = {
         k: v for k, v in {

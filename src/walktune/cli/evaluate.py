@@ -15,7 +15,7 @@ from walktune.cli._options import (
     check_robot,
     resolve_gains,
 )
-from walktune.cli.main import app, handles_errors
+from walktune.cli.app import app, handles_errors
 
 
 @app.command()

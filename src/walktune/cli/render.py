@@ -28,7 +28,7 @@ from walktune.cli._options import (
     parse_perturb,
     resolve_gains,
 )
-from walktune.cli.main import app, fail, handles_errors
+from walktune.cli.app import app, fail, handles_errors
 
 
 @app.command()

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from walktune.cli.main import app, handles_errors
+from walktune.cli.app import app, handles_errors
 
 
 @app.command()

@@ -19,8 +19,8 @@ from walktune.cli._options import (
     parse_bounds,
     parse_perturb,
 )
-from walktune.cli.main import StopFlag as _StopFlag
-from walktune.cli.main import app, handles_errors
+from walktune.cli.app import StopFlag as _StopFlag
+from walktune.cli.app import app, handles_errors
 from walktune.errors import ConfigurationError
 
 
@@ -79,10 +79,10 @@ def tune(
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
     """Tune the 14 gains: run (or --resume) a study, then write the best gains file."""
-    from walktune.execution.presets import preset as check_preset
-    from walktune.execution.presets import study_preset
-    from walktune.execution.settings import apply_task
-    from walktune.execution.tuning import StudySettings, run_study
+    from walktune.tuning.presets import preset as check_preset
+    from walktune.tuning.presets import study_preset
+    from walktune.tuning.settings import apply_task
+    from walktune.tuning.run import StudySettings, run_study
 
     if study_argument is not None and study is not None and study_argument != study:
         raise ConfigurationError(f"two study files given: {study_argument} and --study {study}")
@@ -148,7 +148,7 @@ def tune(
             f"best: evaluation {b.eval_id}, score {b.score:.6g}, walked {b.walked_time_s:.2f}/"
             f"{b.duration_s:.0f} s ({'complete walk' if b.success else b.failure})"
         )
-    from walktune.execution.fidelity_study import fidelity_summary
+    from walktune.tuning.fidelity_study import fidelity_summary
 
     summary = fidelity_summary(result.path)
     if summary is not None:

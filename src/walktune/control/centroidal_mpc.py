@@ -60,6 +60,7 @@ from walktune.control.centroidal_mpc_kernels import (
     shifted_corners,
     unpacked,
 )
+from walktune.control.mpc_qp_backends import BACKENDS, QpData, make_backend
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import Gains
 
@@ -68,7 +69,7 @@ N_FEET = 2
 N_CORNERS = 4
 FORCES_PER_KNOT = N_FEET * N_CORNERS * 3  # 24
 STATES_PER_KNOT = 9
-SOLVERS = ("osqp", "piqp", "clarabel", "daqp")
+SOLVERS = tuple(BACKENDS)
 
 # iCub sole rectangle used by the paper's code: (+-0.1, +-0.05) m in the sole frame.
 DEFAULT_CORNER_OFFSETS_M = np.array([[0.1, 0.05], [0.1, -0.05], [-0.1, -0.05], [-0.1, 0.05]])
@@ -307,26 +308,6 @@ class _Pattern:
 _LAYOUT_FIELDS = ("_off_skew", "_dl_skew", "_sl_lever", "_sl_com", "_sl_delta", "_sl_friction", "_A_pattern",
                   "_A_values")
 _CONSTRAINT_LAYOUTS: dict[tuple[float, MpcSettings], dict[str, object]] = {}
-
-
-@dataclass
-class QpData:
-    """min 1/2 x'Px + q'x  s.t.  l <= A x <= u. Rows: [dynamics (eq), friction, variable bounds]. P upper triangle.
-
-    ``shift_x`` / ``shift_y`` turn the previous solve's primal / dual vector into a warm start for this one:
-    ``x_prev[shift_x]`` is the previous plan moved one knot earlier, its last knot repeated (what a solve one
-    sampling period later expects)."""
-
-    P: sp.csc_matrix
-    q: np.ndarray
-    A: sp.csc_matrix
-    l: np.ndarray
-    u: np.ndarray
-    n_eq: int
-    n_friction: int
-    n_vars: int
-    shift_x: np.ndarray | None = None
-    shift_y: np.ndarray | None = None
 
 
 class CentroidalQp:
@@ -627,8 +608,6 @@ class CentroidalMPC:
         self.settings = settings or MpcSettings()
         self.weights = weights or MpcWeights()
         self.qp = CentroidalQp(mass_kg, corner_offsets_m, self.settings, self.weights)
-        from walktune.control.mpc_qp_backends import make_backend
-
         self._backend = make_backend(self.settings)
         self._previous: MpcSolution | None = None
         self._previous_adjustable: np.ndarray | None = None

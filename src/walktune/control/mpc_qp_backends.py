@@ -10,12 +10,42 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
 
-from walktune.control.centroidal_mpc import MpcSettings, QpData
 from walktune.control.centroidal_mpc_kernels import twin_row_values
+
+
+class QpSolverOptions(Protocol):
+    """What a back-end reads of the MPC's settings (``centroidal_mpc.QpSolverOptions`` has these fields)."""
+
+    solver: str
+    eps_abs: float
+    max_iterations: int
+    accept_inaccurate: bool
+    osqp_scaling_iterations: int
+
+
+@dataclass
+class QpData:
+    """min 1/2 x'Px + q'x  s.t.  l <= A x <= u. Rows: [dynamics (eq), friction, variable bounds]. P upper triangle.
+
+    ``shift_x`` / ``shift_y`` turn the previous solve's primal / dual vector into a warm start for this one:
+    ``x_prev[shift_x]`` is the previous plan moved one knot earlier, its last knot repeated (what a solve one
+    sampling period later expects)."""
+
+    P: sp.csc_matrix
+    q: np.ndarray
+    A: sp.csc_matrix
+    l: np.ndarray
+    u: np.ndarray
+    n_eq: int
+    n_friction: int
+    n_vars: int
+    shift_x: np.ndarray | None = None
+    shift_y: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -33,7 +63,7 @@ def _finite(x) -> bool:
 
 
 class _Backend:
-    def __init__(self, settings: MpcSettings) -> None:
+    def __init__(self, settings: QpSolverOptions) -> None:
         self.settings = settings
 
     def reset(self) -> None:
@@ -64,7 +94,7 @@ class OsqpBackend(_Backend):
     knot-0 forces within 0.09 N of those with the test on).
     """
 
-    def __init__(self, settings: MpcSettings, fixed_types: bool = True, shifted_warm_start: bool = True) -> None:
+    def __init__(self, settings: QpSolverOptions, fixed_types: bool = True, shifted_warm_start: bool = True) -> None:
         """The two flags exist for ``benchmarks/bench_mpc_osqp.py``; both on is the product."""
         super().__init__(settings)
         self.fixed_types = fixed_types
@@ -182,7 +212,7 @@ def _osqp_core(solver):  # noqa: ANN001, ANN202
 class PiqpBackend(_Backend):
     """PIQP sparse interior point; equalities, friction rows and variable bounds passed separately."""
 
-    def __init__(self, settings: MpcSettings) -> None:
+    def __init__(self, settings: QpSolverOptions) -> None:
         super().__init__(settings)
         self._solver = None
         self._perm_eq = self._perm_g = None
@@ -285,6 +315,9 @@ class DaqpBackend(_Backend):
                         float(fval))
 
 
-def make_backend(settings: MpcSettings) -> _Backend:
-    return {"osqp": OsqpBackend, "piqp": PiqpBackend, "clarabel": ClarabelBackend, "daqp": DaqpBackend}[
-        settings.solver](settings)
+BACKENDS: dict[str, type[_Backend]] = {"osqp": OsqpBackend, "piqp": PiqpBackend, "clarabel": ClarabelBackend,
+                                       "daqp": DaqpBackend}
+
+
+def make_backend(settings: QpSolverOptions) -> _Backend:
+    return BACKENDS[settings.solver](settings)

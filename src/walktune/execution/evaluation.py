@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from walktune.errors import ConfigurationError
-from walktune.execution.synthetic import _SYNTHETIC_OPTIMUM, _synthetic_episode, synthetic_walked_fraction  # noqa: F401 - re-exported
+from walktune.execution.synthetic import SyntheticProblem
 from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.planning.trajectory import MAX_DURATION_S
@@ -228,12 +228,13 @@ class EvaluationContext:
             self.trajectory = self.trajectories[spec.trajectory]
             self._simulate = walktune.simulate
         self.trials = spec.trials()
+        self.synthetic = SyntheticProblem(spec.duration_s, spec.robust_k, spec.synthetic_cost_s, spec.synthetic_cost)
 
     def episode(self, gains: Gains, perturbation: Any = None) -> EpisodeResult:
         """The walk that scores ``gains``: a single walk, or the mean of the task's trials (each kept
         in ``trials``); ``perturbation`` (a validation trial) walks ``trajectory`` under it alone."""
         if self.spec.problem == "synthetic":
-            return _synthetic_episode(gains, self.spec, perturbation.index if isinstance(perturbation, RobustTrial) else None)
+            return self.synthetic.episode(gains, perturbation.index if isinstance(perturbation, RobustTrial) else None)
         if isinstance(perturbation, RobustTrial):  # one trial of the task (a multi-fidelity job)
             return self.walk_trials(gains, perturbation.index, perturbation.index + 1)[0]
         if perturbation is None and (len(self.trials) > 1 or self.trials[0].seed is not None):
@@ -305,6 +306,5 @@ __all__ = [
     "evaluate",
     "evaluate_trials",
     "score_outcome",
-    "synthetic_walked_fraction",
     "worker_context",
 ]

@@ -1,23 +1,22 @@
 """The synthetic test problem: a cheap deterministic stand-in for a walk, with the same 14 bounds,
-for optimiser and executor mechanics only (``EvaluationSpec(problem="synthetic")``)."""
+for optimiser and executor mechanics only (``EvaluationSpec(problem="synthetic")`` builds a
+``SyntheticProblem`` from plain values, so this module needs nothing of the worker's)."""
 
 from __future__ import annotations
 
 import math
 import time
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from walktune.gains import GAIN_NAMES, Gains
 from walktune.simulation.result import EpisodeResult, Failure
 
-if TYPE_CHECKING:
-    from walktune.execution.evaluation import EvaluationSpec
-
 _SYNTHETIC_RNG = np.random.default_rng(20240918)
-_SYNTHETIC_OPTIMUM = _SYNTHETIC_RNG.uniform(0.2, 0.8, len(GAIN_NAMES))
-_SYNTHETIC_SCALES = _SYNTHETIC_RNG.uniform(0.4, 1.6, len(GAIN_NAMES))  # per-gain sensitivity
+SYNTHETIC_OPTIMUM = _SYNTHETIC_RNG.uniform(0.2, 0.8, len(GAIN_NAMES))
+SYNTHETIC_SCALES = _SYNTHETIC_RNG.uniform(0.4, 1.6, len(GAIN_NAMES))  # per-gain sensitivity
 _SYNTHETIC_TRAPS = _SYNTHETIC_RNG.uniform(0.0, 1.0, (6, len(GAIN_NAMES)))  # local optima
 
 
@@ -29,7 +28,7 @@ def synthetic_walked_fraction(unit_vector: Any) -> float:
     coordinates, so custom bounds see the same landscape.
     """
     u = np.asarray(unit_vector, dtype=float)
-    z = (u - _SYNTHETIC_OPTIMUM) * _SYNTHETIC_SCALES
+    z = (u - SYNTHETIC_OPTIMUM) * SYNTHETIC_SCALES
     value = 1.15 * math.exp(-float(z @ z) / (2 * 0.3**2))
     for k, trap in enumerate(_SYNTHETIC_TRAPS):
         d = u - trap
@@ -49,39 +48,59 @@ def synthetic_trial_fraction(unit_vector: Any, trial: int) -> float:
     return float(min(1.0, max(0.01, synthetic_walked_fraction(u) * (1.1 - 0.4 * noise))))
 
 
-def _synthetic_episode(gains: Gains, spec: EvaluationSpec, trial: int | None = None) -> EpisodeResult:
-    """The nominal synthetic walk; trial ``trial`` of the robust one; the mean of ``spec.robust_k``
-    trials when robust and no trial is named (as ``robust_episode``)."""
-    if trial is None and spec.robust_k:
-        from walktune.simulation.perturbations import combine_results
+@dataclass(frozen=True)
+class SyntheticProblem:
+    """The synthetic walk of one study: its duration, robust K and the wall time a complete walk costs.
 
-        return combine_results([_synthetic_episode(gains, spec, j) for j in range(spec.robust_k)])
-    started = time.perf_counter()
-    u = gains.to_normalised()
-    fraction = synthetic_walked_fraction(u) if trial is None else synthetic_trial_fraction(u, trial)
-    success = fraction >= 1.0
-    cost_s = spec.synthetic_cost_s * fraction
-    if cost_s > 0:
-        if spec.synthetic_cost == "sleep":
+    Attributes:
+        duration_s: simulated time of one walk, in [s].
+        robust_k: 0 scores the nominal walk; K > 0 the mean of K synthetic trials.
+        cost_s: wall time one *complete* walk costs, in [s] (a fall costs in proportion).
+        cost: ``sleep`` (frees the core) or ``cpu`` (busy loop, occupies the core).
+    """
+
+    duration_s: float
+    robust_k: int = 0
+    cost_s: float = 0.0
+    cost: str = "sleep"
+
+    def episode(self, gains: Gains, trial: int | None = None) -> EpisodeResult:
+        """The nominal synthetic walk; trial ``trial`` of the robust one; the mean of ``robust_k``
+        trials when robust and no trial is named (as ``robust_episode``)."""
+        if trial is None and self.robust_k:
+            from walktune.simulation.perturbations import combine_results
+
+            return combine_results([self.episode(gains, j) for j in range(self.robust_k)])
+        started = time.perf_counter()
+        u = gains.to_normalised()
+        fraction = synthetic_walked_fraction(u) if trial is None else synthetic_trial_fraction(u, trial)
+        success = fraction >= 1.0
+        self._spend(self.cost_s * fraction)
+        torque = 40.0 + 60.0 * float(np.sum((u - 0.35) ** 2))
+        walked = self.duration_s if success else fraction * self.duration_s
+        return EpisodeResult(
+            success=success,
+            walked_time_s=walked,
+            duration_s=self.duration_s,
+            failure=Failure.NONE if success else Failure.BASE_TOO_LOW,
+            distance_m=0.05 * walked,
+            mean_torque_norm_nm=torque,
+            wall_time_s=time.perf_counter() - started,
+            failure_detail="" if success else "synthetic fall",
+        )
+
+    def _spend(self, cost_s: float) -> None:
+        if cost_s <= 0:
+            return
+        if self.cost == "sleep":
             time.sleep(cost_s)
-        else:
-            deadline = time.perf_counter() + cost_s
-            x = 0.0
-            while time.perf_counter() < deadline:
-                for _ in range(1000):
-                    x += 1e-9
-    torque = 40.0 + 60.0 * float(np.sum((u - 0.35) ** 2))
-    walked = spec.duration_s if success else fraction * spec.duration_s
-    return EpisodeResult(
-        success=success,
-        walked_time_s=walked,
-        duration_s=spec.duration_s,
-        failure=Failure.NONE if success else Failure.BASE_TOO_LOW,
-        distance_m=0.05 * walked,
-        mean_torque_norm_nm=torque,
-        wall_time_s=time.perf_counter() - started,
-        failure_detail="" if success else "synthetic fall",
-    )
+            return
+        deadline = time.perf_counter() + cost_s
+        x = 0.0
+        while time.perf_counter() < deadline:
+            for _ in range(1000):
+                x += 1e-9
 
 
-__all__ = ["synthetic_trial_fraction", "synthetic_walked_fraction"]
+__all__ = ["SYNTHETIC_OPTIMUM", "SYNTHETIC_SCALES", "SyntheticProblem", "synthetic_trial_fraction",
+           "synthetic_walked_fraction"]

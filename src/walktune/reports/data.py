@@ -121,7 +121,7 @@ def _study_files(directory: Path) -> list[Path]:
 
 def load_study(path: Path, run: int | None = None) -> StudyData:
     """One study's data; the whole file is checked first (a study may come from someone else)."""
-    from walktune.execution.study import stored_settings
+    from walktune.tuning.study import stored_settings
 
     with StudyStore.open(path, readonly=True) as store:
         store.check()
@@ -159,7 +159,7 @@ def _full_fidelity_scores(frame: pd.DataFrame, trials: dict, k: int, objective: 
     falls), exact for the vectors promoted to the top rung, so the best and the curves compare with
     a full-fidelity study's. Its ``success`` is then "walked all K".
     """
-    from walktune.execution.fidelity_study import k_trial_lower_bound
+    from walktune.tuning.fidelity_study import k_trial_lower_bound
     from walktune.objectives import get_objective
 
     score = get_objective(objective)

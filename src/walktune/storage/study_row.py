@@ -18,7 +18,7 @@ JSON_COLUMNS: tuple[str, ...] = ("lower", "upper", "options", "settings")
 @dataclass(frozen=True)
 class StudyRecord:
     """A study's row: the settings a report groups by, its status, and the full settings JSON
-    (``settings``: a JSON object whose meaning the engine checks, ``execution.study.stored_settings``)."""
+    (``settings``: a JSON object whose meaning the engine checks, ``tuning.study.stored_settings``)."""
 
     algorithm: str
     objective: str

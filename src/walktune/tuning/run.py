@@ -1,6 +1,6 @@
 """``run_study``: one study (created or resumed) driven by the scheduler over one executor.
 
-See ``execution.study`` for how a study resumes and ``execution.scheduler`` for the loop.
+See ``tuning.study`` for how a study resumes and ``execution.scheduler`` for the loop.
 """
 
 from __future__ import annotations
@@ -15,14 +15,15 @@ from walktune.errors import ConfigurationError
 from walktune.execution import EXECUTORS, make_executor
 from walktune.execution.base import Executor
 from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
-from walktune.execution.settings import (
+from walktune.tuning.settings import (
     DEFAULT_ALGORITHM,
     DEFAULT_BUDGET,
     DEFAULT_OBJECTIVE,
     StudySettings,
     walktune_version,
 )
-from walktune.execution.study import ReplayDiverged, Study, replay
+from walktune.tuning.study import ReplayDiverged, Study, replay
+from walktune.tuning.studies import create_study, resume_study
 from walktune.gains import Gains
 from walktune.storage import EvaluationRecord, StudyStatus
 
@@ -94,7 +95,7 @@ def run_study(
     check_executor(executor, workers)
     path = Path(path)
     if resume:
-        study = Study.resume(path, requested)
+        study = resume_study(path, requested)
         resolved = study.settings
     else:
         resolved = (settings or StudySettings()).resolved()
@@ -105,7 +106,7 @@ def run_study(
         try:
             if study is None:
                 pool.start()  # a setup error (robot, model, trajectory) comes before the file exists
-                study = Study.create(path, resolved)
+                study = create_study(path, resolved)
             return _drive(study, pool, on_progress, on_start, should_stop, poll_s, max_attempts)
         finally:
             if owned:

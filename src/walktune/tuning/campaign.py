@@ -6,7 +6,7 @@ Every (algorithm, objective, run) is an ordinary study - one SQLite file written
     DIR/campaign.json                        the manifest: settings, the list of studies, sessions
     DIR/studies/<algo>-<objective>-run<k>.sqlite
 
-The studies are ``execution.study.Study`` objects driven by the one ``execution.scheduler``
+The studies are ``tuning.study.Study`` objects driven by the one ``execution.scheduler``
 loop, as ``tune`` drives one: each study scores outcomes with its own objective, so one executor
 serves them all (every other part of the walk - robot, model, trajectory, duration, problem - is
 the campaign's, shared). Resume is the study's own: a killed campaign continued with
@@ -31,7 +31,7 @@ from typing import Any
 from walktune.errors import ConfigurationError, StudyError
 from walktune.execution import make_executor
 from walktune.execution.base import Executor
-from walktune.execution.campaign_settings import (
+from walktune.tuning.campaign_settings import (
     DEFAULT_ALGORITHMS,
     DEFAULT_OBJECTIVES,
     DEFAULT_PRESET,
@@ -41,11 +41,12 @@ from walktune.execution.campaign_settings import (
     run_seed,
     study_filename,
 )
-from walktune.execution.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
+from walktune.tuning.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
 from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
-from walktune.execution.settings import walktune_version
-from walktune.execution.study import Study
-from walktune.execution.tuning import check_executor
+from walktune.tuning.settings import walktune_version
+from walktune.tuning.study import Study
+from walktune.tuning.studies import create_study, resume_study
+from walktune.tuning.run import check_executor
 from walktune.storage import EvaluationRecord, Lease, StudyStatus
 from walktune.storage.manifest import (
     CAMPAIGN_FILE,
@@ -173,9 +174,9 @@ def _open_studies(directory: Path, settings: CampaignSettings) -> list[Study]:
             label = entry.path
             if path.exists():
                 checked = {k: v for k, v in expected.to_dict().items() if k not in ("synthetic_cost_s", "synthetic_cost")}
-                studies.append(Study.resume(path, checked, label=label))
+                studies.append(resume_study(path, checked, label=label))
             else:
-                studies.append(Study.create(path, expected, label=label))
+                studies.append(create_study(path, expected, label=label))
     except BaseException:
         for study in studies:
             study.close()

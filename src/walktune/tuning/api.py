@@ -11,9 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from walktune.execution.base import Executor
-from walktune.execution.campaign import CampaignResult, CampaignSettings, run_campaign
-from walktune.execution.presets import study_preset
-from walktune.execution.tuning import StudyResult, StudySettings, run_study
+from walktune.tuning.campaign import CampaignResult, CampaignSettings, run_campaign
+from walktune.tuning.presets import study_preset
+from walktune.tuning.run import StudyResult, StudySettings, run_study
 
 
 def tune(study: str | Path, *, resume: bool = False, preset: str | None = None,

@@ -22,7 +22,7 @@ import numpy as np
 
 from walktune.errors import ConfigurationError, StudyError
 from walktune.execution.evaluation import EvaluationOutcome, episode_of, score_outcome
-from walktune.execution.settings import StudySettings, walktune_version
+from walktune.tuning.settings import StudySettings, walktune_version
 from walktune.gains import Gains
 from walktune.optimisers import Candidate, Optimiser, make_optimiser
 from walktune.storage import EvaluationRecord, LostAttempt, StudyStatus, StudyStore, TrialRecord
@@ -67,6 +67,21 @@ def replay(optimiser: Optimiser, store: StudyStore, records: list[EvaluationReco
     return sorted(optimiser.pending.values(), key=lambda c: c.id)
 
 
+def open_stored(path: str | Path, requested: dict[str, Any] | None = None) -> tuple[StudyStore, StudySettings]:
+    """A study file opened for writing and its stored settings; each ``requested`` setting must match
+    the stored one (StudyError, the file closed again)."""
+    store = StudyStore.open(Path(path))
+    try:
+        settings = stored_settings(store)
+        mismatches = settings.mismatches(requested or {})
+        if mismatches:
+            raise StudyError(f"cannot resume {str(path)!r} with different settings: {'; '.join(mismatches)}")
+    except BaseException:
+        store.close()
+        raise
+    return store, settings
+
+
 class Study:
     """One study open for writing (it holds the file's lease until ``close``)."""
 
@@ -91,29 +106,18 @@ class Study:
     def create(cls, path: str | Path, settings: StudySettings, label: str = "") -> Study:
         resolved = settings.resolved()
         store = StudyStore.create(Path(path), resolved.to_dict(), walktune_version())
-        return cls._opened(store, resolved, label)
+        return cls.from_store(store, resolved, label)
 
     @classmethod
     def resume(cls, path: str | Path, requested: dict[str, Any] | None = None, label: str = "") -> Study:
         """Continue a study; each ``requested`` setting must match the stored one (StudyError)."""
-        store = StudyStore.open(Path(path))
-        try:
-            settings = stored_settings(store)
-            mismatches = settings.mismatches(requested or {})
-            if mismatches:
-                raise StudyError(f"cannot resume {str(path)!r} with different settings: {'; '.join(mismatches)}")
-        except BaseException:
-            store.close()
-            raise
-        return cls._opened(store, settings, label)
+        store, settings = open_stored(path, requested)
+        return cls.from_store(store, settings, label)
 
     @classmethod
-    def _opened(cls, store: StudyStore, settings: StudySettings, label: str) -> Study:
+    def from_store(cls, store: StudyStore, settings: StudySettings, label: str) -> Study:
+        """This kind of study over an open store (closed again if the replay fails)."""
         try:
-            if cls is Study and settings.fidelity != "full":  # multi-fidelity: rungs of the robust trials
-                from walktune.execution.fidelity_study import FidelityStudy
-
-                return FidelityStudy(store, settings, label)
             return cls(store, settings, label)
         except (RuntimeError, ValueError) as exc:  # an edited history the optimiser refuses
             store.close()

@@ -11,8 +11,8 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError
-from walktune.execution.presets import CAMPAIGN_PRESET, PRESETS, preset
-from walktune.execution.settings import StudySettings, task_mismatch
+from walktune.tuning.presets import CAMPAIGN_PRESET, PRESETS, preset
+from walktune.tuning.settings import StudySettings, task_mismatch
 from walktune.objectives import get_objective
 from walktune.optimisers import optimiser_class
 

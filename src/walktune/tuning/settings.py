@@ -1,6 +1,6 @@
 """``StudySettings``: everything that defines one study, each field declared once.
 
-A campaign is a grid of these (``execution.campaign``), ``tune`` runs one, and the study file
+A campaign is a grid of these (``tuning.campaign``), ``tune`` runs one, and the study file
 stores one (its JSON, checked field by field on read: a study file from someone else is data).
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 
 from walktune.errors import ConfigurationError
 from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationSpec
-from walktune.execution.fidelity import FidelitySpec
+from walktune.tuning.fidelity import FidelitySpec
 from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
 from walktune.objectives import get_objective
 from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
@@ -53,7 +53,7 @@ class StudySettings(EvaluationSpec):
     upper: tuple[float, ...] = tuple(UPPER_BOUNDS)
     options: dict[str, Any] = field(default_factory=dict)
     task: dict[str, Any] | None = None
-    fidelity: str = "full"  # full, or asha[:eta=E,min=M] over the robust_k trials (execution.fidelity)
+    fidelity: str = "full"  # full, or asha[:eta=E,min=M] over the robust_k trials (tuning.fidelity)
 
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize."""

@@ -42,9 +42,9 @@ import numpy as np
 
 from walktune.errors import StudyError
 from walktune.execution.evaluation import EvaluationOutcome, RobustTrial, episode_of
-from walktune.execution.fidelity import FidelitySpec
-from walktune.execution.settings import StudySettings
-from walktune.execution.study import Study, trial_records
+from walktune.tuning.fidelity import FidelitySpec
+from walktune.tuning.settings import StudySettings
+from walktune.tuning.study import Study, trial_records
 from walktune.objectives import get_objective
 from walktune.optimisers import Candidate
 from walktune.simulation.perturbations import combine_results
@@ -290,7 +290,7 @@ class FidelitySummary:
 
 def fidelity_summary(path: str | Path) -> FidelitySummary | None:
     """The study's rung counts and episodes (None for a full-fidelity study); opens it read-only."""
-    from walktune.execution.study import stored_settings
+    from walktune.tuning.study import stored_settings
 
     with StudyStore.open(path, readonly=True) as store:
         settings = stored_settings(store)
