@@ -35,7 +35,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
-from walktune.execution.evaluation import score_outcome  # noqa: E402
+from walktune.objectives import g2  # noqa: E402
 from walktune.gains import Gains  # noqa: E402
 
 
@@ -74,7 +74,7 @@ def measure(name: str, spec: EvaluationSpec, jobs: list[Job], workers: int) -> d
     finally:
         executor.close()
     assert sorted(o.eval_id for o in outcomes) == [j.eval_id for j in jobs]
-    busy_s = sum(o.eval_wall_time_s for o in outcomes)
+    busy_s = sum(o.wall_time_s for o in outcomes)
     return {
         "executor": name,
         "workers": executor.n_workers,
@@ -83,7 +83,7 @@ def measure(name: str, spec: EvaluationSpec, jobs: list[Job], workers: int) -> d
         "evals_per_s": len(jobs) / makespan_s,
         "mean_eval_s": busy_s / len(jobs),
         "overhead_per_eval_ms": 1e3 * (executor.n_workers * makespan_s - busy_s) / len(jobs),
-        "scores": [score_outcome(o, "g2") for o in sorted(outcomes, key=lambda o: o.eval_id)],
+        "scores": [g2(o.walk) for o in sorted(outcomes, key=lambda o: o.eval_id)],
     }
 
 

@@ -1,4 +1,5 @@
-"""Walks that must stay bit-identical: every shipped gain set on its rung, and two pushed walks.
+"""Walks that must stay bit-identical: every shipped gain set on its rung, two pushed walks, and the
+stored rows of a small robust study (``walktune.tune``: the route workers -> study -> file).
 
 ``python benchmarks/bit_identity.py --write`` records the figures (repr precision) in
 ``benchmarks/bit_identity.json``; without ``--write`` it walks again and exits 1 on any difference.
@@ -11,15 +12,19 @@ import json
 import os
 import re
 import sys
+import tempfile
 from pathlib import Path
 
 import walktune
 from walktune.gains import resolve_gains, tuned_gains_names
 from walktune.simulation.perturbations import Perturbation
+from walktune.storage import StudyStore
 
 REFERENCE = Path(__file__).with_name("bit_identity.json")
 FIELDS = ("walked_time_s", "mean_torque_norm_nm", "com_tracking_rms_m", "distance_m", "failure")
 PUSHED = (("icub-walk-0.2", "push=150", 3), ("icub-walk-0.3", "push=150,mass=0.1,latency=0.02", 7))
+STUDY = {"algorithm": "random", "budget": 3, "seed": 1, "trajectory": "walk-0.2", "duration_s": 2.5,
+         "objective": "success", "robust_k": 2, "robust_perturb": "push=150,mass=0.1"}
 
 
 def _robot(name: str) -> walktune.Robot:
@@ -52,7 +57,21 @@ def walks() -> dict[str, dict[str, str]]:
         perturbation = Perturbation.draw(spec, robot, trajectory, seed=seed)
         out[f"{label} {spec} seed {seed}"] = _figures(
             walktune.simulate(robot, gains, trajectory, perturbation=perturbation))
+    out["study"] = _study()
     return out
+
+
+def _study() -> dict[str, str]:
+    """Each stored evaluation's score and figures, and each trial's, of a small robust study."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "s.sqlite"
+        walktune.tune(path, executor="serial", **STUDY)
+        with StudyStore.open(path, readonly=True) as store:
+            rows = {f"evaluation {r.eval_id}": repr((r.score, r.walked_time_s, r.mean_torque_norm_nm, r.distance_m))
+                    for r in store.records()}
+            rows |= {f"trial {t.eval_id}.{t.trial}": repr((t.walked_time_s, t.mean_torque_norm_nm, t.com_tracking_rms_m))
+                     for trials in store.trials().values() for t in trials}
+    return rows
 
 
 def main() -> int:

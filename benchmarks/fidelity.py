@@ -101,7 +101,7 @@ def run_interleaved(studies: dict[str, tuple[Path, StudySettings]], workers: int
         return outcomes
 
     def on_record(study: Study, record) -> None:
-        spent[study.label] += handled.pop(0).eval_wall_time_s
+        spent[study.label] += handled.pop(0).wall_time_s
 
     executor.wait = waited
     try:

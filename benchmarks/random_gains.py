@@ -55,7 +55,7 @@ def walk_rung(spec: EvaluationSpec, gains: list[Gains], workers: int) -> RungCen
                 if outcome.error:
                     raise SystemExit(f"evaluation {outcome.eval_id} raised:\n{outcome.error}")
                 outcomes[outcome.eval_id] = outcome
-    ordered = [outcomes[i] for i in range(len(gains))]
+    ordered = [outcomes[i].walk for i in range(len(gains))]
     walked = np.array([o.walked_time_s for o in ordered])
     units = np.array([g.to_normalised() for g in gains])
     correlation = ({name: float(np.corrcoef(units[:, j], walked)[0, 1]) for j, name in enumerate(GAIN_NAMES)}
@@ -64,7 +64,7 @@ def walk_rung(spec: EvaluationSpec, gains: list[Gains], workers: int) -> RungCen
         trajectory=load_trajectory(spec.trajectory).name,
         walked_s=walked,
         complete=np.array([o.success for o in ordered]),
-        failures=collections.Counter(o.failure for o in ordered if not o.success),
+        failures=collections.Counter(o.failure.value for o in ordered if not o.success),
         correlation=correlation,
     )
 

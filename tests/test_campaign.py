@@ -28,7 +28,7 @@ from walktune.tuning.campaign import (
     run_campaign,
     run_seed,
 )
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, evaluate, score_outcome
+from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, evaluate
 from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.simulation.result import EpisodeResult, Failure
@@ -96,14 +96,15 @@ def test_a_study_scores_a_walk_as_a_worker_of_that_objective_would() -> None:
     vector = Gains.from_normalised(gains).to_vector()
     spec = EvaluationSpec(problem="synthetic")
     outcome = evaluate(spec, 0, vector)  # a worker returns the walk; each study scores it
-    episode = EpisodeResult(outcome.success, outcome.walked_time_s, outcome.duration_s, Failure(outcome.failure),
-                            outcome.distance_m, outcome.mean_torque_norm_nm, 0.0)
+    walk = outcome.walk
+    episode = EpisodeResult(walk.success, walk.walked_time_s, walk.duration_s, walk.failure, walk.distance_m,
+                            walk.mean_torque_norm_nm, 0.0)
     for objective in ("g1", "g2"):
-        assert score_outcome(outcome, objective) == get_objective(objective)(episode)
-    lost = EvaluationOutcome.lost(3, spec, "w", "worker_lost", "died")  # a worker died: no walk to score
+        assert get_objective(objective)(walk) == get_objective(objective)(episode)
+    lost = EvaluationOutcome.lost(3, "w", "worker_lost", "died")  # a worker died: no walk to score
     assert lost.is_lost and not outcome.is_lost
-    with pytest.raises(ValueError):
-        score_outcome(lost, "g2")
+    with pytest.raises(ValueError, match="evaluation 3 has no walk"):
+        lost.walk  # noqa: B018 - the property raises
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +139,7 @@ def test_every_study_reaches_its_budget_with_its_own_seed_and_objective(serial_c
         # and a fresh walk of the stored gains scores the same with that objective
         row = frame.iloc[0]
         walk = evaluate(EvaluationSpec(problem="synthetic"), 0, row[list(GAIN_COLUMNS)].to_numpy(float))
-        assert score_outcome(walk, objective) == row.score
+        assert get_objective(objective)(walk.walk) == row.score
 
 
 def test_studies_are_interleaved_over_the_executor(serial_campaign) -> None:

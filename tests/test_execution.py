@@ -10,11 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("walktune.execution")
-
+import walktune
 from walktune.errors import WalktuneError  # noqa: E402
 from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
-from walktune.execution.evaluation import EvaluationContext, score_outcome  # noqa: E402
+from walktune.execution.evaluation import EvaluationContext  # noqa: E402
 from walktune.execution.synthetic import SYNTHETIC_OPTIMUM, synthetic_walked_fraction  # noqa: E402
 from walktune.tuning.run import StudySettings, run_study  # noqa: E402
 from walktune.gains import Gains  # noqa: E402
@@ -22,8 +21,6 @@ from walktune.storage import load_evaluations  # noqa: E402
 from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
 
 SPEC = EvaluationSpec(problem="synthetic")
-# Fields that depend on where and when a job ran, not on what it computed.
-VOLATILE = {"worker", "sim_wall_time_s", "eval_wall_time_s", "started_at", "finished_at"}
 
 
 def jobs(n: int, seed: int = 0) -> list[Job]:
@@ -38,7 +35,8 @@ def run_all(executor, batch: list[Job]) -> dict[int, dict]:
         while executor.n_pending:
             outcomes.extend(executor.wait(timeout=5.0))
     assert sorted(o.eval_id for o in outcomes) == [j.eval_id for j in batch]  # each exactly once
-    return {o.eval_id: {k: v for k, v in dataclasses.asdict(o).items() if k not in VOLATILE} for o in outcomes}
+    # what a job computed, without where and when it ran (worker, times, the walk's wall time)
+    return {o.eval_id: (o.lost_reason, o.error, dataclasses.replace(o.walk, wall_time_s=0.0)) for o in outcomes}
 
 
 @pytest.fixture(scope="module")
@@ -112,11 +110,11 @@ def test_a_dead_worker_returns_its_job_as_lost_and_is_replaced() -> None:
         time.sleep(0.5)
         os.kill(executor._workers[0].process.pid, 9)
         (lost,) = executor.wait(timeout=10.0)
-        assert (lost.eval_id, lost.failure, lost.success, lost.walked_time_s) == (0, "worker_lost", False, 0.0)
-        assert "exit code -9" in lost.failure_detail
+        assert (lost.eval_id, lost.lost_reason, lost.episode, lost.is_lost) == (0, "worker_lost", None, True)
+        assert "exit code -9" in lost.detail
         executor.submit([Job(1, tuple(Gains.from_normalised(np.full(14, 0.02)).to_vector()))])
         (next_outcome,) = executor.wait(timeout=10.0)
-        assert next_outcome.eval_id == 1 and next_outcome.failure == "base_too_low"
+        assert next_outcome.eval_id == 1 and next_outcome.walk.failure.value == "base_too_low"
 
 
 def test_ga_study_is_identical_on_serial_and_process_executors(tmp_path: Path) -> None:
@@ -170,15 +168,44 @@ def test_real_evaluation_context_builds_once_and_scores() -> None:
 
     spec = EvaluationSpec(duration_s=0.5)
     outcome = evaluate(spec, 0, tuple(Gains.default().to_vector()))
-    assert outcome.error is None and outcome.success and outcome.walked_time_s == pytest.approx(0.5)
+    assert outcome.error is None and outcome.walk.success and outcome.walk.walked_time_s == pytest.approx(0.5)
     robot = worker_context(spec).robot
     again = evaluate(spec, 1, tuple(Gains.default().to_vector()))
     assert worker_context(spec).robot is robot  # built once per worker
-    assert score_outcome(again, "g2") == score_outcome(outcome, "g2") > 0
-    assert score_outcome(outcome, "g2") == pytest.approx(g2(walktune.EpisodeResult(
+    assert g2(again.walk) == g2(outcome.walk) > 0
+    assert g2(outcome.walk) == pytest.approx(g2(walktune.EpisodeResult(
         success=True, walked_time_s=0.5, duration_s=0.5, failure=walktune.Failure.NONE, distance_m=0.0,
-        mean_torque_norm_nm=outcome.mean_torque_norm_nm, wall_time_s=0.0,
+        mean_torque_norm_nm=outcome.walk.mean_torque_norm_nm, wall_time_s=0.0,
     )))
+
+
+def test_a_walk_is_built_once_in_the_worker_and_stored_as_it_is(tmp_path: Path) -> None:
+    """The outcome carries the worker's EpisodeResult itself; the study stores its figures unchanged."""
+    from walktune.objectives import success
+    from walktune.storage import StudyStore
+    from walktune.tuning.study import Study
+
+    settings = StudySettings(algorithm="random", budget=1, seed=0, duration_s=0.8, objective="success").resolved()
+    assert settings.resolved() is settings  # resolved once: later calls return the same record
+    context = EvaluationContext(settings.evaluation_spec())
+    study = Study.create(tmp_path / "s.sqlite", settings)
+    try:
+        candidate, gains, _ = study.next_job()
+        outcome = context.run(Job(0, gains))
+        assert isinstance(outcome.episode, walktune.EpisodeResult) and outcome.episode.com_tracking_rms_m > 0
+        record = study.record(candidate, outcome)
+    finally:
+        study.close()
+    walk = outcome.walk
+    assert record.score == success(walk)
+    assert (record.walked_time_s, record.mean_torque_norm_nm, record.com_tracking_rms_m, record.distance_m,
+            record.sim_wall_time_s) == (walk.walked_time_s, walk.mean_torque_norm_nm, walk.com_tracking_rms_m,
+                                        walk.distance_m, walk.wall_time_s)
+    with StudyStore.open(tmp_path / "s.sqlite", readonly=True) as store:
+        (stored,) = store.records()
+        (trial,) = store.trials()[0]
+    assert stored == record and trial.com_tracking_rms_m == walk.com_tracking_rms_m
+    assert success(trial.walk()) == record.score  # a trial row keeps every figure the objectives read
 
 
 def test_worker_setup_errors_reach_the_caller() -> None:

@@ -93,13 +93,12 @@ def _terminal_asha(path: Path, eta: int) -> None:
         walked = {i: {t.trial: t for t in trials} for i, trials in store.trials().items()}
         settings = store.settings()
     rungs = FidelitySpec.parse(settings["fidelity"]).rungs(settings["robust_k"])
-    from walktune.tuning.fidelity_study import episode_of_trial
     from walktune.objectives import g2
 
     for i, vector in walked.items():
         assert sorted(vector) == list(range(len(vector))) and len(vector) in rungs  # whole rungs, first trials
     for r, k in enumerate(rungs[:-1]):
-        at = {i: g2(combine_results([episode_of_trial(v[j]) for j in range(k)])) for i, v in walked.items() if len(v) >= k}
+        at = {i: g2(combine_results([v[j].walk() for j in range(k)])) for i, v in walked.items() if len(v) >= k}
         top = sorted(at, key=lambda i: (-at[i], i))[: len(at) // eta]
         assert all(len(walked[i]) >= rungs[r + 1] for i in top)
 

@@ -39,6 +39,7 @@ def record(eval_id: int, tell_index: int, score: float, u: np.ndarray) -> Evalua
         "mean_torque_norm_nm": 24.5, "distance_m": 0.3, "failure": "none" if score > 1 else "ik_failed",
         "failure_detail": "" if score > 1 else "whole-body QP failed, exitflag -1", "worker": "vm:123",
         "wall_time_s": 1.25, "sim_wall_time_s": 1.2, "started_at": 1.7e9 + eval_id, "finished_at": 1.7e9 + eval_id + 1.25,
+        "com_tracking_rms_m": 0.004,
     }
     row.update(zip(UNIT_COLUMNS, u.tolist()))
     row.update(gains.to_dict())

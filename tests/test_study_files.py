@@ -25,6 +25,7 @@ from walktune.errors import StudyError
 from walktune.tuning.campaign import CampaignSettings, run_campaign
 from walktune.tuning.run import StudySettings, run_study
 from walktune.storage import Lease, StudyStore, load_evaluations
+from walktune.storage.study_store import SCHEMA_VERSION
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "laptop" / "studies"
@@ -185,9 +186,41 @@ def test_old_schema_1_studies_stay_readable_and_resume_after_migration(tmp_path:
     assert result.exit_code == 0, result.stderr
     db = sqlite3.connect(copy)
     tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-    assert db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == ("3",)
+    assert db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == (str(SCHEMA_VERSION),)
     db.close()
     assert "snapshots" not in tables and {"lost_attempts", "trials"} <= tables
+
+
+def test_a_shipped_schema_3_study_opens_with_its_tracking_unknown(tmp_path: Path) -> None:
+    shipped = Path(__file__).resolve().parents[1] / "docs" / "results" / "robust" / "studies" / "cmaes-success-run00.sqlite"
+    with StudyStore.open(shipped, readonly=True) as store:
+        records = store.records()
+        assert len(records) == 20 and {r.com_tracking_rms_m for r in records} == {None}  # not stored before schema 4
+        assert all(t.com_tracking_rms_m > 0 for trials in store.trials().values() for t in trials)  # per walk it was
+    assert (shipped.parent / "cmaes-success-run00.sqlite-wal").exists() is False  # read-only leaves nothing
+
+
+def test_a_schema_3_study_resumes_into_schema_4_keeping_its_rows(tmp_path: Path) -> None:
+    path = tmp_path / "s.sqlite"
+    on_progress, stop = _stop_after(4)
+    settings = StudySettings(algorithm="random", budget=8, seed=2, problem="synthetic")
+    run_study(path, settings, executor="serial", on_progress=on_progress, should_stop=stop)
+    with sqlite3.connect(path) as db:  # what a schema-3 file is: no tracking column
+        db.execute("ALTER TABLE evaluations DROP COLUMN com_tracking_rms_m")
+        db.execute("UPDATE meta SET value = '3' WHERE key = 'schema_version'")
+    db.close()
+    with StudyStore.open(path, readonly=True) as store:
+        old = store.records()
+    assert len(old) == 4 and {r.com_tracking_rms_m for r in old} == {None}
+    result = run_study(path, resume=True, executor="serial")
+    assert result.status == "finished" and result.done == 8
+    with StudyStore.open(path, readonly=True) as store:
+        records = store.records()
+    assert [r.com_tracking_rms_m for r in records] == [None] * 4 + [0.0] * 4  # a synthetic walk tracks exactly
+    assert [r.row()[:-1] for r in records[:4]] == [r.row()[:-1] for r in old]
+    with sqlite3.connect(path) as db:
+        assert db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == (str(SCHEMA_VERSION),)
+    db.close()
 
 
 # --- one writer per study ------------------------------------------------------------------------

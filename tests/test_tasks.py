@@ -157,8 +157,8 @@ def test_evaluate_trials_walks_a_range_of_the_task_and_numbers_its_trials() -> N
     spec = EvaluationSpec(duration_s=2.5, robust_k=3, robust_perturb="push=300", robust_seed=4)
     full = EvaluationContext(spec).episode(Gains.default())
     part = evaluate_trials(spec, 7, Gains.default().to_vector(), 1, 3)
-    assert part.first_trial == 1 and len(part.trials) == 2
-    assert [t.walked_time_s for t in part.trials] == [t.walked_time_s for t in full.trials[1:]]
+    assert part.first_trial == 1 and len(part.walk.trials) == 2
+    assert [t.walked_time_s for t in part.walk.trials] == [t.walked_time_s for t in full.trials[1:]]
     assert [(r.eval_id, r.trial) for r in trial_records(7, part)] == [(7, 1), (7, 2)]
 
 

@@ -14,10 +14,10 @@ def test_robust_evaluation_scores_the_mean_of_k_perturbed_walks():
     outcome = worker_context(spec).evaluate(0, gains.to_vector())
     expected = robust_episode(load_robot("icub"), gains, "forward", 3.0, "mass=0.2", 2, seed=0)
     assert outcome.error is None
-    assert outcome.mean_torque_norm_nm == pytest.approx(expected.mean_torque_norm_nm)
-    assert outcome.walked_time_s == pytest.approx(expected.walked_time_s)
+    assert outcome.walk.mean_torque_norm_nm == pytest.approx(expected.mean_torque_norm_nm)
+    assert outcome.walk.walked_time_s == pytest.approx(expected.walked_time_s)
     nominal = worker_context(EvaluationSpec(duration_s=3.0)).evaluate(1, gains.to_vector())
-    assert nominal.mean_torque_norm_nm != pytest.approx(outcome.mean_torque_norm_nm, rel=1e-6)
+    assert nominal.walk.mean_torque_norm_nm != pytest.approx(outcome.walk.mean_torque_norm_nm, rel=1e-6)
 
 
 def test_bad_robust_settings_are_refused():

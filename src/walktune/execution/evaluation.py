@@ -1,7 +1,7 @@
 """What a worker does with one gain set: simulate the walk (or the synthetic test problem).
 
-Workers return the walk, not a score: each study scores it with its own objective
-(``score_outcome``), so one executor serves studies of every objective.
+Workers return the walk, not a score: each study scores it with its own objective, so one
+executor serves studies of every objective.
 
 ``EvaluationSpec`` is the small, picklable description every worker receives once; the heavy
 context (robot model, trajectory) is built lazily in the worker and cached for its lifetime.
@@ -21,9 +21,8 @@ from typing import Any
 from walktune.errors import ConfigurationError
 from walktune.execution.synthetic import SyntheticProblem
 from walktune.gains import Gains
-from walktune.objectives import get_objective
 from walktune.planning.trajectory import MAX_DURATION_S
-from walktune.simulation.result import EpisodeResult, Failure
+from walktune.simulation.result import EpisodeResult
 
 PROBLEMS = ("walk", "synthetic")
 # The robust objective's default perturbations: the errors a real robot brings, mild enough that the
@@ -111,85 +110,42 @@ class EvaluationSpec:
 
 @dataclass(frozen=True)
 class EvaluationOutcome:
-    """One finished evaluation, as a worker returns it (plain fields: cheap to pickle; no score)."""
+    """One finished job, as a worker returns it: the walk itself (``episode``, the frozen
+    ``EpisodeResult`` that ``simulate`` or ``combine_results`` built, passed on whole) plus where and
+    when it ran; no score (each study scores the walk with its own objective)."""
 
     eval_id: int
-    success: bool
-    walked_time_s: float
-    duration_s: float
-    failure: str
-    failure_detail: str
-    distance_m: float
-    mean_torque_norm_nm: float
-    sim_wall_time_s: float
-    eval_wall_time_s: float
+    episode: EpisodeResult | None  # None: there is no walk (``lost_reason`` says why)
     worker: str
     started_at: float
     finished_at: float
-    error: str | None = None  # traceback of an unexpected exception; the other fields are then void
-    signals: dict[str, Any] | None = None  # the walk's logged signals (``EvaluationSpec.log_signals``)
-    com_tracking_rms_m: float = 0.0
-    trials: tuple[EpisodeResult, ...] = ()  # one walk per trial of a task of several (none: a single walk)
-    first_trial: int = 0  # the task's index of trials[0] (``evaluate_trials`` of a later range)
+    lost_reason: str = ""  # WORKER_LOST (the worker died) or "error" (the job raised); "" for a walk
+    detail: str = ""  # what happened to a job with no walk, in words
+    error: str | None = None  # traceback of an unexpected exception
+    first_trial: int = 0  # the task's index of the walk's first trial (``evaluate_trials`` of a later range)
 
-    @classmethod
-    def from_episode(
-        cls, eval_id: int, episode: EpisodeResult, worker: str, started_at: float, finished_at: float
-    ) -> EvaluationOutcome:
-        return cls(
-            eval_id=eval_id,
-            success=bool(episode.success),
-            walked_time_s=float(episode.walked_time_s),
-            duration_s=float(episode.duration_s),
-            failure=Failure(episode.failure).value,
-            failure_detail=episode.failure_detail,
-            distance_m=float(episode.distance_m),
-            mean_torque_norm_nm=float(episode.mean_torque_norm_nm),
-            sim_wall_time_s=float(episode.wall_time_s),
-            eval_wall_time_s=finished_at - started_at,
-            worker=worker,
-            started_at=started_at,
-            finished_at=finished_at,
-            signals=episode.signals,
-            com_tracking_rms_m=float(episode.com_tracking_rms_m),
-            trials=episode.trials,
-        )
+    @property
+    def wall_time_s(self) -> float:
+        """The whole evaluation's wall time, in [s] (the walk's own is ``episode.wall_time_s``)."""
+        return self.finished_at - self.started_at
 
     @property
     def is_lost(self) -> bool:
         """The worker died with this evaluation (an infrastructure failure, not a walk)."""
-        return self.failure == WORKER_LOST
+        return self.lost_reason == WORKER_LOST
+
+    @property
+    def walk(self) -> EpisodeResult:
+        """The walk (ValueError for a job with none: it is never scored)."""
+        if self.episode is None:
+            raise ValueError(f"evaluation {self.eval_id} has no walk ({self.lost_reason}: {self.detail})")
+        return self.episode
 
     @classmethod
-    def lost(cls, eval_id: int, spec: EvaluationSpec, worker: str, reason: str, detail: str) -> EvaluationOutcome:
-        """A job with no walk (its worker died, or it raised): a zero-length walk's fields, never scored."""
-        episode = EpisodeResult(
-            success=False, walked_time_s=0.0, duration_s=spec.duration_s, failure=Failure.NAN,
-            distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0, failure_detail=detail,
-        )
+    def lost(cls, eval_id: int, worker: str, reason: str, detail: str) -> EvaluationOutcome:
+        """A job with no walk: its worker died (``WORKER_LOST``), or it raised (``"error"``)."""
         now = time.time()
-        outcome = cls.from_episode(eval_id, episode, worker, now, now)
-        return _replace(outcome, failure=reason)
-
-
-def _replace(outcome: EvaluationOutcome, **changes: Any) -> EvaluationOutcome:
-    return dataclasses.replace(outcome, **changes)  # not asdict: that would turn ``trials`` into dicts
-
-
-def episode_of(outcome: EvaluationOutcome) -> EpisodeResult:
-    """The walk an outcome reports (ValueError for a lost one: it has no walk)."""
-    return EpisodeResult(
-        success=outcome.success, walked_time_s=outcome.walked_time_s, duration_s=outcome.duration_s,
-        failure=Failure(outcome.failure), distance_m=outcome.distance_m,
-        mean_torque_norm_nm=outcome.mean_torque_norm_nm, wall_time_s=outcome.sim_wall_time_s,
-        failure_detail=outcome.failure_detail, signals=outcome.signals,
-        com_tracking_rms_m=outcome.com_tracking_rms_m, trials=outcome.trials,
-    )
-
-
-def score_outcome(outcome: EvaluationOutcome, objective: str) -> float:
-    """``objective``'s score of an evaluated walk, from the outcome's fields (objective-independent)."""
-    return float(get_objective(objective)(episode_of(outcome)))
+        return cls(eval_id, None, worker, now, now, lost_reason=reason, detail=detail)
 
 
 @dataclass(frozen=True)
@@ -259,12 +215,10 @@ class EvaluationContext:
         started = time.time()
         try:
             episode = self.episode(Gains.from_vector(gains_vector), perturbation)
-            return EvaluationOutcome.from_episode(eval_id, episode, self.worker, started, time.time())
+            return EvaluationOutcome(eval_id, episode, self.worker, started, time.time())
         except Exception:  # noqa: BLE001 - reported to the driver, which stops the study cleanly
-            return _replace(
-                EvaluationOutcome.lost(eval_id, self.spec, self.worker, "error", ""),
-                error=traceback.format_exc(),
-            )
+            return dataclasses.replace(EvaluationOutcome.lost(eval_id, self.worker, "error", ""),
+                                       error=traceback.format_exc())
 
 
 _CONTEXTS: dict[EvaluationSpec, EvaluationContext] = {}
@@ -292,8 +246,7 @@ def evaluate_trials(spec: EvaluationSpec, eval_id: int, gains_vector: Any, start
     context = worker_context(spec)
     started = time.time()
     episode = combine_results(context.walk_trials(Gains.from_vector(gains_vector), start, stop))
-    outcome = EvaluationOutcome.from_episode(eval_id, episode, context.worker, started, time.time())
-    return _replace(outcome, first_trial=int(start))
+    return EvaluationOutcome(eval_id, episode, context.worker, started, time.time(), first_trial=int(start))
 
 
 __all__ = [
@@ -302,9 +255,7 @@ __all__ = [
     "EvaluationSpec",
     "Job",
     "RobustTrial",
-    "episode_of",
     "evaluate",
     "evaluate_trials",
-    "score_outcome",
     "worker_context",
 ]

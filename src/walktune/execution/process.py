@@ -153,5 +153,5 @@ class ProcessExecutor(Executor):
         self._workers[index] = replacement
         replacement.await_ready()
         return EvaluationOutcome.lost(
-            job.eval_id, self.spec, worker.name, "worker_lost", f"worker process died (exit code {code})"
+            job.eval_id, worker.name, "worker_lost", f"worker process died (exit code {code})"
         )

@@ -220,7 +220,7 @@ class RayExecutor(Executor):
                 outcomes.append(ray.get(ref))
                 self._idle.append(actor)
             except ray.exceptions.RayActorError as exc:
-                outcomes.append(EvaluationOutcome.lost(job.eval_id, self.spec, "ray-actor", "worker_lost", str(exc)[:500]))
+                outcomes.append(EvaluationOutcome.lost(job.eval_id, "ray-actor", "worker_lost", str(exc)[:500]))
                 index = self._actors.index(actor)
                 self._actors[index] = self._actor_cls.remote(self.spec)
                 self._idle.append(self._actors[index])

@@ -19,6 +19,7 @@ class Failure(str, Enum):
     MPC_FAILED = "mpc_failed"
     IK_FAILED = "ik_failed"
     NAN = "nan"
+    NOT_WALKED = "not_walked"  # a trial a multi-fidelity vector never reached (``k_trial_lower_bound``)
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ outside [0, 1], a gain outside Table I) is refused with the column and the evalu
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from collections.abc import Sequence
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from walktune.gains import GAIN_NAMES, GAIN_SPECS, N_GAINS
-from walktune.simulation.result import Failure
+from walktune.simulation.result import EpisodeResult, Failure
 
 UNIT_COLUMNS: tuple[str, ...] = tuple(f"u_{i:02d}" for i in range(N_GAINS))
 GAIN_COLUMNS: tuple[str, ...] = GAIN_NAMES
@@ -109,6 +110,8 @@ class EvaluationRecord:
     finished_at: float
     unit_vector: tuple[float, ...]
     gains: tuple[float, ...]
+    # every figure the objectives read is stored (None: a file written before schema 4 lacks it)
+    com_tracking_rms_m: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("eval_id", "tell_index", "generation"):
@@ -127,10 +130,28 @@ class EvaluationRecord:
         check_text("worker", self.worker)
         object.__setattr__(self, "unit_vector", check_unit_vector(tuple(self.unit_vector)))
         object.__setattr__(self, "gains", check_gain_values(tuple(self.gains)))
+        if self.com_tracking_rms_m is not None:
+            object.__setattr__(self, "com_tracking_rms_m", check_float("com_tracking_rms_m", self.com_tracking_rms_m, 0.0))
+
+    @classmethod
+    def of_walk(cls, walk: EpisodeResult, *, eval_id: int, tell_index: int, generation: int, score: float,
+                worker: str, wall_time_s: float, started_at: float, finished_at: float,
+                unit_vector: Sequence[float], gains: Sequence[float]) -> EvaluationRecord:
+        """The stored row of a scored walk: its figures taken as they are (``walk_fields``)."""
+        return cls(eval_id=eval_id, tell_index=tell_index, generation=generation, score=score, worker=worker,
+                   wall_time_s=wall_time_s, started_at=started_at, finished_at=finished_at,
+                   unit_vector=tuple(map(float, unit_vector)), gains=tuple(map(float, gains)), **walk_fields(walk))
+
+    def with_walk(self, walk: EpisodeResult, score: float) -> EvaluationRecord:
+        """This evaluation scored on another walk of its trials (a multi-fidelity vector at a higher rung):
+        the figures its trial rows keep are that walk's; distance, worker and times stay this one's."""
+        fields = walk_fields(walk)
+        kept = {name: fields[name] for name in (*TrialRecord.COLUMNS[2:], "failure_detail")}
+        return dataclasses.replace(self, score=score, **kept)
 
     SCALARS = ("eval_id", "tell_index", "generation", "score", "success", "walked_time_s", "duration_s",
-               "mean_torque_norm_nm", "distance_m", "failure", "failure_detail", "worker", "wall_time_s",
-               "sim_wall_time_s", "started_at", "finished_at")
+               "mean_torque_norm_nm", "distance_m", "com_tracking_rms_m", "failure", "failure_detail", "worker",
+               "wall_time_s", "sim_wall_time_s", "started_at", "finished_at")
 
     def row(self) -> tuple[Any, ...]:
         """Values in ``EVALUATION_COLUMNS`` order (success as 0/1)."""
@@ -181,8 +202,37 @@ class TrialRecord:
     COLUMNS = ("eval_id", "trial", "success", "walked_time_s", "duration_s", "mean_torque_norm_nm",
                "com_tracking_rms_m", "failure")
 
+    @classmethod
+    def of_walk(cls, eval_id: int, trial: int, walk: EpisodeResult) -> TrialRecord:
+        """The stored row of trial ``trial``'s walk (the figures the objectives read)."""
+        fields = walk_fields(walk)
+        return cls(eval_id, trial, **{name: fields[name] for name in cls.COLUMNS[2:]})
+
+    def walk(self) -> EpisodeResult:
+        """The trial as the walk the objectives score; what a trial row does not keep (distance, wall
+        time) is 0."""
+        return EpisodeResult(
+            success=self.success, walked_time_s=self.walked_time_s, duration_s=self.duration_s,
+            failure=Failure(self.failure), distance_m=0.0, mean_torque_norm_nm=self.mean_torque_norm_nm,
+            wall_time_s=0.0, com_tracking_rms_m=self.com_tracking_rms_m,
+        )
+
     def row(self) -> tuple[Any, ...]:
         return tuple(int(self.success) if name == "success" else getattr(self, name) for name in self.COLUMNS)
+
+    @classmethod
+    def from_row(cls, row: Sequence[Any]) -> TrialRecord:
+        return cls(*row)
+
+
+def walk_fields(walk: EpisodeResult) -> dict[str, Any]:
+    """A walk's figures under their stored names: the one place a walk becomes a row's values."""
+    return {
+        "success": bool(walk.success), "walked_time_s": float(walk.walked_time_s), "duration_s": float(walk.duration_s),
+        "mean_torque_norm_nm": float(walk.mean_torque_norm_nm), "distance_m": float(walk.distance_m),
+        "failure": Failure(walk.failure).value, "failure_detail": walk.failure_detail,
+        "sim_wall_time_s": float(walk.wall_time_s), "com_tracking_rms_m": float(walk.com_tracking_rms_m),
+    }
 
 
 @dataclass(frozen=True)

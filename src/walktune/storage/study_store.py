@@ -11,6 +11,8 @@ Tables (schema version ``SCHEMA_VERSION``, checked on open):
   * ``evaluations``: one row per finished evaluation, committed as soon as it finishes: eval id,
     tell index, unit vector and gains, score, walked time, torque, distance, success, failure,
     generation, worker, wall time, timestamps.
+  * ``evaluations.com_tracking_rms_m`` (schema 4): the CoM tracking the ``success`` objective reads
+    (NULL in rows written before; a schema-3 file opened for writing gains the column).
   * ``trials`` (schema 3): one row per walk of an evaluation (its task's trials: success, walked
     time, torque, CoM tracking), so objectives and reports see each trial, not only their mean.
   * ``lost_attempts``: every evaluation whose worker died (an infrastructure failure: the point is
@@ -24,8 +26,9 @@ while a study runs. One writer at a time: opening for writing takes the study's 
 A study file is data only. Nothing in it is executed or unpickled: every value read back is
 checked (``walktune.storage.records``), and a file holding triggers or views is refused, so a study
 received from someone else can at worst be refused with a one-line error. Schema 1 files (before
-version 2 added ``lost_attempts``) and schema 2 files (before 3 added ``trials``) are read as they
-are; opening one for writing migrates it in place (and drops a schema-1 ``snapshots`` table, a
+version 2 added ``lost_attempts``), schema 2 files (before 3 added ``trials``) and schema 3 files
+(before 4 added ``evaluations.com_tracking_rms_m``) are read as they are; opening one for writing
+migrates it in place (and drops a schema-1 ``snapshots`` table, a
 pickled optimiser state that is never read).
 """
 
@@ -57,8 +60,8 @@ from walktune.storage.records import (
 )
 from walktune.storage.study_row import JSON_COLUMNS, RECORD_COLUMNS, STUDY_COLUMNS, StudyRecord
 
-SCHEMA_VERSION = 3
-READABLE_VERSIONS = ("1", "2", "3")
+SCHEMA_VERSION = 4
+READABLE_VERSIONS = ("1", "2", "3", "4")
 _JSON_STUDY_COLUMNS = ("lower", "upper", "options")
 T = TypeVar("T")
 
@@ -71,6 +74,7 @@ _TRIALS_TABLE = """CREATE TABLE IF NOT EXISTS trials (
     walked_time_s REAL NOT NULL, duration_s REAL NOT NULL, mean_torque_norm_nm REAL NOT NULL,
     com_tracking_rms_m REAL NOT NULL, failure TEXT NOT NULL, PRIMARY KEY (eval_id, trial)
 );"""
+_TRACKING = "com_tracking_rms_m"  # the column schema 4 added to ``evaluations`` (NULL in older rows)
 _SCHEMA = f"""
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE studies (
@@ -91,7 +95,7 @@ CREATE TABLE evaluations (
     walked_time_s REAL NOT NULL, duration_s REAL NOT NULL, mean_torque_norm_nm REAL NOT NULL,
     distance_m REAL NOT NULL, failure TEXT NOT NULL, failure_detail TEXT NOT NULL, worker TEXT NOT NULL,
     wall_time_s REAL NOT NULL, sim_wall_time_s REAL NOT NULL, started_at REAL NOT NULL, finished_at REAL NOT NULL,
-    {", ".join(f"{c} REAL NOT NULL" for c in (*UNIT_COLUMNS, *GAIN_COLUMNS))}
+    {", ".join(f"{c} REAL NOT NULL" for c in (*UNIT_COLUMNS, *GAIN_COLUMNS))}, {_TRACKING} REAL
 );
 CREATE INDEX evaluations_score ON evaluations(score DESC);
 {_LOST_TABLE}
@@ -204,12 +208,14 @@ class StudyStore:
         return str(version), {str(name) for kind, name in objects if kind == "table"}
 
     def _migrate(self) -> None:
-        """Schema 1 -> 2 -> 3: add ``lost_attempts`` and ``trials``, drop the never-read pickled
-        ``snapshots`` (also from a later file someone added it to)."""
+        """Schema 1 -> 2 -> 3 -> 4: add ``lost_attempts``, ``trials`` and ``evaluations.com_tracking_rms_m``,
+        drop the never-read pickled ``snapshots`` (also from a later file someone added it to)."""
         with self._db:
             self._db.execute("DROP TABLE IF EXISTS snapshots")
             self._db.execute(_LOST_TABLE)
             self._db.execute(_TRIALS_TABLE)
+            if not self._has_tracking():
+                self._db.execute(f"ALTER TABLE evaluations ADD COLUMN {_TRACKING} REAL")
             self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
     @staticmethod
@@ -306,7 +312,13 @@ class StudyStore:
                     raise RecordError(f"tell indexes must be 0, 1, 2, ...; {expected} is missing or repeated")
             return records
 
-        return self._read(f"SELECT {', '.join(EVALUATION_COLUMNS)} FROM evaluations ORDER BY tell_index", convert)
+        old = not self._has_tracking()
+        columns = [f"NULL AS {c}" if old and c == _TRACKING else c for c in EVALUATION_COLUMNS]
+        return self._read(f"SELECT {', '.join(columns)} FROM evaluations ORDER BY tell_index", convert)
+
+    def _has_tracking(self) -> bool:
+        """Whether ``evaluations`` has the column schema 4 added (a read-only older file has not)."""
+        return self._read("PRAGMA table_info(evaluations)", lambda rows: any(r[1] == _TRACKING for r in rows))
 
     def check(self, records: list[EvaluationRecord] | None = None) -> None:
         """Read and check everything (rows, asks, lost attempts), and that each finished evaluation
@@ -352,7 +364,7 @@ class StudyStore:
         def convert(rows: list[tuple]) -> dict[int, tuple[TrialRecord, ...]]:
             out: dict[int, list[TrialRecord]] = {}
             for row in rows:
-                record = TrialRecord(*row)
+                record = TrialRecord.from_row(row)
                 out.setdefault(record.eval_id, []).append(record)
             return {eval_id: tuple(trials) for eval_id, trials in out.items()}
 

@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import StudyError
-from walktune.execution.evaluation import EvaluationOutcome, RobustTrial, episode_of
+from walktune.execution.evaluation import EvaluationOutcome, RobustTrial
 from walktune.tuning.fidelity import FidelitySpec
 from walktune.tuning.settings import StudySettings
 from walktune.tuning.study import Study, trial_records
@@ -109,7 +109,7 @@ class FidelityStudy(Study):
 
     def _combined(self, i: int, r: int) -> EpisodeResult:
         """Vector ``i``'s mean walk over its first ``rungs[r]`` trials (as stored)."""
-        return combine_results([episode_of_trial(self._episodes[i][j]) for j in range(self.rungs[r])])
+        return combine_results([self._episodes[i][j].walk() for j in range(self.rungs[r])])
 
     def _score(self, i: int, r: int) -> float:
         return float(self._objective(self._combined(i, r)))
@@ -141,10 +141,7 @@ class FidelityStudy(Study):
         if r == 0:
             return told
         episode = self._combined(i, r)
-        return dataclasses.replace(
-            told, score=float(self._objective(episode)), success=episode.success,
-            walked_time_s=episode.walked_time_s, mean_torque_norm_nm=episode.mean_torque_norm_nm,
-            failure=episode.failure.value, failure_detail=episode.failure_detail)
+        return told.with_walk(episode, float(self._objective(episode)))
 
     # --- scheduling ----------------------------------------------------------------------------
     @property
@@ -212,19 +209,14 @@ class FidelityStudy(Study):
         """The vector's first rung is walked: commit its evaluation and trials at once, tell the optimiser."""
         i = candidate.id
         outcomes = self._first_rung.pop(i)
-        episode = combine_results([episode_of(outcomes[j]) for j in range(self.rungs[0])])
-        first = outcomes[0]
-        record = EvaluationRecord(
-            eval_id=i, tell_index=self.optimiser.n_told, generation=candidate.generation,
-            score=float(self._objective(episode)), success=episode.success, walked_time_s=episode.walked_time_s,
-            duration_s=episode.duration_s, mean_torque_norm_nm=episode.mean_torque_norm_nm,
-            distance_m=episode.distance_m, failure=episode.failure.value, failure_detail=episode.failure_detail,
-            worker=first.worker, wall_time_s=sum(o.eval_wall_time_s for o in outcomes.values()),
-            sim_wall_time_s=sum(o.sim_wall_time_s for o in outcomes.values()),
+        episode = combine_results([outcomes[j].walk for j in range(self.rungs[0])])
+        record = EvaluationRecord.of_walk(
+            episode, eval_id=i, tell_index=self.optimiser.n_told, generation=candidate.generation,
+            score=float(self._objective(episode)), worker=outcomes[0].worker,
+            wall_time_s=sum(o.wall_time_s for o in outcomes.values()),
             started_at=min(o.started_at for o in outcomes.values()),
             finished_at=max(o.finished_at for o in outcomes.values()),
-            unit_vector=tuple(map(float, candidate.unit_vector)),
-            gains=tuple(map(float, self._space.to_gains(candidate.unit_vector).to_vector())),
+            unit_vector=candidate.unit_vector, gains=self._space.to_gains(candidate.unit_vector).to_vector(),
         )
         self.store.add_evaluation(record, [self._episodes[i][j] for j in range(self.rungs[0])])
         self._evaluations[i] = record
@@ -233,7 +225,7 @@ class FidelityStudy(Study):
         self.walked = self.walked or record.success
 
     def record_lost(self, ticket: EpisodeTicket, outcome: EvaluationOutcome, attempt: int, final: bool) -> None:
-        self.store.add_lost_attempt(LostAttempt(ticket.id, attempt, outcome.worker, outcome.failure_detail,
+        self.store.add_lost_attempt(LostAttempt(ticket.id, attempt, outcome.worker, outcome.detail,
                                                 outcome.finished_at, final))
         if final:
             self.failed = True
@@ -253,21 +245,12 @@ def _told(eval_id: int, generation: int, unit_vector: Any) -> Candidate:
     return Candidate(eval_id, u, generation)
 
 
-def episode_of_trial(trial: TrialRecord) -> EpisodeResult:
-    """A stored trial as the walk the objectives score (what the file keeps of it)."""
-    return EpisodeResult(
-        success=trial.success, walked_time_s=trial.walked_time_s, duration_s=trial.duration_s,
-        failure=Failure(trial.failure), distance_m=0.0, mean_torque_norm_nm=trial.mean_torque_norm_nm,
-        wall_time_s=0.0, com_tracking_rms_m=trial.com_tracking_rms_m,
-    )
-
-
 def k_trial_lower_bound(trials: Sequence[TrialRecord], k: int) -> EpisodeResult:
     """A vector's mean walk over all ``k`` trials from what it walked, the trials it did not walk (it
     stopped at a lower rung) counted as falls at 0 s: a lower bound of its K-trial walk under every
     objective, exact for a vector that walked all ``k``; comparable across rungs and with full fidelity."""
-    walked = [episode_of_trial(t) for t in sorted(trials, key=lambda t: t.trial)]
-    missing = EpisodeResult(success=False, walked_time_s=0.0, duration_s=walked[0].duration_s, failure=Failure.NAN,
+    walked = [t.walk() for t in sorted(trials, key=lambda t: t.trial)]
+    missing = EpisodeResult(success=False, walked_time_s=0.0, duration_s=walked[0].duration_s, failure=Failure.NOT_WALKED,
                             distance_m=0.0, mean_torque_norm_nm=0.0, wall_time_s=0.0,
                             failure_detail="not walked (stopped at a lower rung)")
     return combine_results(walked + [missing] * max(k - len(walked), 0))

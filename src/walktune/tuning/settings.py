@@ -56,7 +56,13 @@ class StudySettings(EvaluationSpec):
     fidelity: str = "full"  # full, or asha[:eta=E,min=M] over the robust_k trials (tuning.fidelity)
 
     def resolved(self) -> StudySettings:
-        """Validate every setting and fill in the algorithm's default popsize."""
+        """Validate every setting and fill in the algorithm's default popsize.
+
+        Done once, where settings enter (the CLI, ``walktune.tune``, a stored file): a resolved record
+        returns itself, so ``run_study`` and ``create_study`` check nothing again (``dataclasses.replace``
+        gives a record to resolve anew)."""
+        if self.__dict__.get("_resolved", False):
+            return self
         cls = optimiser_class(self.algorithm)  # unknown algorithm -> ConfigurationError
         get_objective(self.objective)  # unknown objective -> ConfigurationError
         space = SearchSpace(self.lower, self.upper)
@@ -79,6 +85,7 @@ class StudySettings(EvaluationSpec):
             fidelity=str(fidelity),
         )
         make_optimiser(resolved.optimiser_settings())  # checks budget, popsize, seed and options
+        object.__setattr__(resolved, "_resolved", True)  # not a field: not stored, not compared
         return resolved
 
     def optimiser_settings(self) -> OptimiserSettings:

@@ -9,8 +9,9 @@ exactly ``budget`` evaluations, none repeated, and - for a deterministic interle
 optimisers, or the serial executor) - the same points as an uninterrupted run. The optimiser's state
 is never read from the file: a study file may come from someone else, and replay needs only data.
 
-A study scores every outcome with its own objective (from the walk's fields), so one executor
-serves studies of any objective.
+A study scores every outcome's walk (``EvaluationOutcome.episode``, as the worker built it) with
+its own objective and stores that walk's figures as they are (``EvaluationRecord.of_walk``), so one
+executor serves studies of any objective.
 """
 
 from __future__ import annotations
@@ -21,9 +22,10 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError, StudyError
-from walktune.execution.evaluation import EvaluationOutcome, episode_of, score_outcome
+from walktune.execution.evaluation import EvaluationOutcome
 from walktune.tuning.settings import StudySettings, walktune_version
 from walktune.gains import Gains
+from walktune.objectives import get_objective
 from walktune.optimisers import Candidate, Optimiser, make_optimiser
 from walktune.storage import EvaluationRecord, LostAttempt, StudyStatus, StudyStore, TrialRecord
 from walktune.storage.records import best_of
@@ -90,6 +92,7 @@ class Study:
         self.settings = settings
         self.label = label or store.path.name
         self.optimiser = make_optimiser(settings.optimiser_settings())
+        self.objective = get_objective(settings.objective)
         records = store.records()  # read (and checked) once
         store.check(records)  # every stored value, and each evaluation is its ask's point
         self._rerun = list(reversed(replay(self.optimiser, store, records)))  # pop() takes the lowest id first
@@ -174,16 +177,13 @@ class Study:
     # --- recording ---------------------------------------------------------------------------
     def record(self, candidate: Candidate, outcome: EvaluationOutcome) -> EvaluationRecord:
         """Score the walk with the study's objective, commit it, then tell the optimiser."""
-        score = score_outcome(outcome, self.settings.objective)
+        walk = outcome.walk
+        score = float(self.objective(walk))
         gains = self._gains.pop(candidate.id)
-        record = EvaluationRecord(
-            eval_id=candidate.id, tell_index=self.optimiser.n_told, generation=candidate.generation, score=score,
-            success=outcome.success, walked_time_s=outcome.walked_time_s, duration_s=outcome.duration_s,
-            mean_torque_norm_nm=outcome.mean_torque_norm_nm, distance_m=outcome.distance_m,
-            failure=outcome.failure, failure_detail=outcome.failure_detail, worker=outcome.worker,
-            wall_time_s=outcome.eval_wall_time_s, sim_wall_time_s=outcome.sim_wall_time_s,
-            started_at=outcome.started_at, finished_at=outcome.finished_at,
-            unit_vector=tuple(map(float, candidate.unit_vector)), gains=tuple(map(float, gains.to_vector())),
+        record = EvaluationRecord.of_walk(
+            walk, eval_id=candidate.id, tell_index=self.optimiser.n_told, generation=candidate.generation,
+            score=score, worker=outcome.worker, wall_time_s=outcome.wall_time_s, started_at=outcome.started_at,
+            finished_at=outcome.finished_at, unit_vector=candidate.unit_vector, gains=gains.to_vector(),
         )
         self.store.add_evaluation(record, trial_records(candidate.id, outcome))
         self.optimiser.tell(candidate, score)
@@ -198,7 +198,7 @@ class Study:
 
         After the ``final`` one the study stops asking: its point is evaluated again on resume.
         """
-        self.store.add_lost_attempt(LostAttempt(candidate.id, attempt, outcome.worker, outcome.failure_detail,
+        self.store.add_lost_attempt(LostAttempt(candidate.id, attempt, outcome.worker, outcome.detail,
                                                 outcome.finished_at, final))
         if final:
             self.failed = True
@@ -222,11 +222,7 @@ class Study:
 
 def trial_records(eval_id: int, outcome: EvaluationOutcome) -> list[TrialRecord]:
     """The rows of an outcome's trials (one row for a single walk), numbered as the task's trials."""
-    return [
-        TrialRecord(eval_id, i, t.success, t.walked_time_s, t.duration_s, t.mean_torque_norm_nm,
-                    t.com_tracking_rms_m, t.failure.value)
-        for i, t in enumerate(episode_of(outcome).trial_results, start=outcome.first_trial)
-    ]
+    return [TrialRecord.of_walk(eval_id, i, t) for i, t in enumerate(outcome.walk.trial_results, start=outcome.first_trial)]
 
 
 def stored_settings(store: StudyStore) -> StudySettings:

@@ -17,7 +17,7 @@ import numpy as np
 from walktune.errors import StudyError
 from walktune.execution import make_executor
 from walktune.execution.base import Executor
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, episode_of, worker_context
+from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, worker_context
 from walktune.execution.scheduler import Scheduler
 from walktune.gains import Gains
 from walktune.simulation.perturbations import DEFAULT_SPEC_TEXT, Perturbation, PerturbationSpec, trial_seed
@@ -62,7 +62,7 @@ class FixedWalks:
         return (index, *self._walks[index])
 
     def record(self, index: int, outcome: EvaluationOutcome) -> EpisodeResult:
-        self.results[index] = episode_of(outcome)
+        self.results[index] = outcome.walk
         if self._on_result is not None:
             self._on_result(index, self.results[index])
         return self.results[index]
