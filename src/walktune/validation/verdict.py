@@ -154,7 +154,7 @@ def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: An
                 workers: int | None = None, progress: Callable[[int, int], None] | None = None,
                 defaults_cache: dict | None = None) -> Verdict | None:
     """The verdict of a study's best gains, stored in the study (None when it has no best or walks nothing)."""
-    from walktune.execution.study import stored_settings
+    from walktune.tuning.study import stored_settings
     from walktune.storage import StudyStore
 
     with StudyStore.open(path, readonly=True) as store:
