@@ -41,6 +41,9 @@ class ControllerSettings:
     # Push recovery by stepping (``control.step_adapter``): armed only by a push, so undisturbed walks are
     # bit-identical to None, which leaves every touch-down where the plan and the MPC put it.
     step_adapter: StepAdapterSettings | None = StepAdapterSettings()
+    # Toe-off (``planning.plan.WalkingPlan``): the heel-up pitch of the trailing foot before and after its
+    # lift, rad; 0 keeps both feet flat. Behind a long stride the ankle otherwise bends past its joint limit.
+    toe_off_rad: float = 0.0
 
     @classmethod
     def for_robot(cls, robot: Robot) -> ControllerSettings:
@@ -129,9 +132,14 @@ class WalkingController:
             ang_mom = np.zeros(3)
         zmp = measurement.zmp_m if measurement.zmp_m is not None else zmp_ref
         command = zmp_com_velocity(self.zmp_com_gains, com_ref, com_vel_ref, zmp_ref, measurement.com_m, zmp)
-        positions, yaws, velocities, angular = self.plan.feet(t + dt)
-        left_yaw, right_yaw = yaws.tolist()
-        feet = FeetTargets(positions, feet_rotations(left_yaw, right_yaw), velocities, angular)
+        if self.plan.toe_off_rad:
+            positions, yaws, rotations, velocities, angular = self.plan.feet_tilted(t + dt)
+            left_yaw, right_yaw = yaws.tolist()
+        else:
+            positions, yaws, velocities, angular = self.plan.feet(t + dt)
+            left_yaw, right_yaw = yaws.tolist()
+            rotations = feet_rotations(left_yaw, right_yaw)
+        feet = FeetTargets(positions, rotations, velocities, angular)
         heading = 0.5 * (left_yaw + right_yaw)  # the torso faces the mean of the feet yaws
         posture = self._posture
         if self._arm_pitch:

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import bisect
 import dataclasses
+import math
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from walktune.planning.com_reference import lipm_com_reference
 from walktune.planning.footsteps import LEFT, Footstep, plan_footsteps
 from walktune.planning.plan_kernels import com_references_at, contacts_at
 from walktune.planning.reference_shift import ReferenceShift
-from walktune.planning.swing import swing_state
+from walktune.planning.swing import swing_state, toe_off_pitch
 from walktune.planning.trajectory import TrajectorySpec
 
 PLAN_DT_S = 0.01
@@ -33,7 +34,11 @@ class FootReference:
 
 class WalkingPlan:
     """Built once per episode. Foothold offsets (from the MPC) may move footsteps not yet landed; a step
-    adapter (``shift_steps``) moves a touch-down and every later foothold, and re-plans the references."""
+    adapter (``shift_steps``) moves a touch-down and every later foothold, and re-plans the references.
+
+    ``toe_off_rad`` > 0: the trailing foot lifts its heel (pitches about its toe edge, ``toe_pivot_m`` ahead of
+    the contact centre) over the double support before its swing and flattens again in the swing
+    (``planning.swing.toe_off_pitch``), so the ankle need not bend past its limit behind a long stride."""
 
     def __init__(
         self,
@@ -41,8 +46,12 @@ class WalkingPlan:
         initial_feet_xy_m: np.ndarray,
         com_height_m: float,
         gravity_mps2: float,
+        toe_off_rad: float = 0.0,
+        toe_pivot_m: float = 0.0,
     ) -> None:
         self.spec = spec
+        self.toe_off_rad = float(toe_off_rad)
+        self.toe_pivot_m = float(toe_pivot_m)
         self.com_height_m = float(com_height_m)
         self.gravity_mps2 = float(gravity_mps2)
         width = float(np.linalg.norm(initial_feet_xy_m[0] - initial_feet_xy_m[1]))
@@ -191,7 +200,55 @@ class WalkingPlan:
 
     def foot(self, foot: int, t: float) -> FootReference:
         x, y, z, yaw, vx, vy, vz, yaw_rate, contact = self._foot_state(foot, t)
+        if self.toe_off_rad:
+            x, y, z, vx, vy, vz = self._tilted(foot, t, x, y, z, yaw, vx, vy, vz)[:6]
         return FootReference(np.array([x, y, z]), yaw, np.array([vx, vy, vz]), yaw_rate, contact)
+
+    def _foot_pitch(self, foot: int, t: float) -> tuple[float, float]:
+        """Toe-off pitch (heel up) of ``foot`` at t and its rate: none for the first step (it starts beside
+        the other foot, not behind it)."""
+        steps = self._steps_of_foot[foot]
+        i = bisect.bisect_right(self._lifts_of_foot[foot], t)
+        if i > 0 and t < steps[i - 1].land_s:  # in the air
+            swing = steps[i - 1]
+            if swing.index == 0:
+                return 0.0, 0.0
+            return toe_off_pitch(self.toe_off_rad, self._swing_phase(swing, t), swing.land_s - swing.lift_s, False)
+        if i == len(steps) or steps[i].index == 0:
+            return 0.0, 0.0
+        lift = steps[i].lift_s
+        start = self.footsteps[steps[i].index - 1].land_s  # the other foot's touch-down: the double support
+        if t <= start:
+            return 0.0, 0.0
+        if lift - start <= 1e-9:
+            return self.toe_off_rad, 0.0
+        return toe_off_pitch(self.toe_off_rad, (t - start) / (lift - start), lift - start, True)
+
+    def _tilted(self, foot: int, t: float, x: float, y: float, z: float, yaw: float, vx: float, vy: float,
+                vz: float) -> tuple[float, float, float, float, float, float, float, float]:
+        """The contact centre's position and velocity with the toe-off pitch about the toe edge, the pitch and
+        its rate."""
+        pitch, rate = self._foot_pitch(foot, t)
+        if pitch == 0.0 and rate == 0.0:
+            return x, y, z, vx, vy, vz, 0.0, 0.0
+        a, c, s = self.toe_pivot_m, math.cos(yaw), math.sin(yaw)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        forward, forward_rate = a * (1.0 - cp), a * sp * rate
+        return (x + c * forward, y + s * forward, z + a * sp, vx + c * forward_rate, vy + s * forward_rate,
+                vz + a * cp * rate, pitch, rate)
+
+    def feet_tilted(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``feet`` with the toe-off pitch: positions (2, 3), yaws (2,), rotations (2, 3, 3) (yaw, then the
+        pitch about the foot's own y axis), linear and angular velocities (2, 3)."""
+        rows, rotations = [], np.empty((2, 3, 3))
+        for foot in (0, 1):
+            x, y, z, yaw, vx, vy, vz, yaw_rate, _ = self._foot_state(foot, t)
+            x, y, z, vx, vy, vz, pitch, rate = self._tilted(foot, t, x, y, z, yaw, vx, vy, vz)
+            c, s, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+            rotations[foot] = ((c * cp, -s, c * sp), (s * cp, c, s * sp), (-sp, 0.0, cp))
+            rows.append((x, y, z, yaw, vx, vy, vz, -s * rate, c * rate, yaw_rate))
+        both = np.array(rows)
+        return both[:, 0:3], both[:, 3], rotations, both[:, 4:7], both[:, 7:10]
 
     def feet(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Both feet (left, right) stacked: positions (2, 3), yaws (2,), linear velocities (2, 3) and angular

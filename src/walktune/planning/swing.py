@@ -43,3 +43,19 @@ def swing_state(
         dh = 0.0
     return (x0 + s * dx, y0 + s * dy, height_m * h, start_yaw + s * (target_yaw - start_yaw),
             ds * dx, ds * dy, height_m * dh, ds * (target_yaw - start_yaw))
+
+
+# Toe-off: the foot about to swing pitches heel-up about its toe edge over the double support before its lift, and
+# back to flat by this share of its swing (the landing stays flat).
+TOE_OFF_RELEASE = 0.6
+
+
+def toe_off_pitch(pitch_rad: float, u: float, duration_s: float, lifting: bool) -> tuple[float, float]:
+    """Heel-up pitch and its rate: rising with minimum jerk over the double support (``lifting``, u in [0, 1]
+    over ``duration_s``), then falling to flat over the swing's first ``TOE_OFF_RELEASE`` (u: swing phase)."""
+    if lifting:
+        s, ds = min_jerk(u)
+        return pitch_rad * s, pitch_rad * ds / duration_s if 0.0 < u < 1.0 else 0.0
+    s, ds = min_jerk(u / TOE_OFF_RELEASE)
+    rate = -pitch_rad * ds / (TOE_OFF_RELEASE * duration_s) if 0.0 < u < TOE_OFF_RELEASE else 0.0
+    return pitch_rad * (1.0 - s), rate

@@ -113,7 +113,8 @@ def simulate(
     mujoco.mj_forward(model, data)
 
     feet_xy = data.site_xpos[robot.foot_site_ids][:, :2].copy()
-    plan = WalkingPlan(spec, feet_xy, float(data.subtree_com[0][2]), GRAVITY_MPS2)
+    plan = WalkingPlan(spec, feet_xy, float(data.subtree_com[0][2]), GRAVITY_MPS2, settings.toe_off_rad,
+                       robot.foot_half_extent_m[0])
     controller = WalkingController(robot, gains, plan, robot.stance_qpos, settings)
     dt_ctrl = settings.control_period_s
     n_sub = max(1, int(round(dt_ctrl / model.opt.timestep)))
