@@ -47,8 +47,10 @@ class ControllerSettings:
 
     @classmethod
     def for_robot(cls, robot: Robot) -> ControllerSettings:
-        """The defaults for a robot: its profile may switch push stepping off (``controller.push_stepping``)."""
-        return cls() if robot.profile.push_stepping else cls(step_adapter=None)
+        """The defaults for a robot: its profile may switch push stepping off (``controller.push_stepping``) and
+        set the toe-off pitch (``controller.toe_off_rad``)."""
+        toe_off = robot.profile.toe_off_rad
+        return cls(toe_off_rad=toe_off) if robot.profile.push_stepping else cls(step_adapter=None, toe_off_rad=toe_off)
 
 
 @dataclass

@@ -48,6 +48,7 @@ def swing_state(
 # Toe-off: the foot about to swing pitches heel-up about its toe edge over the double support before its lift, and
 # back to flat by this share of its swing (the landing stays flat).
 TOE_OFF_RELEASE = 0.6
+TOE_OFF_RAMP_S = 0.2  # the heel rises over at most the last this many seconds before the lift
 
 
 def toe_off_pitch(pitch_rad: float, u: float, duration_s: float, lifting: bool) -> tuple[float, float]:

@@ -69,6 +69,9 @@ class RobotProfile:
     # Whether the walking controller's default settings step to recover from pushes (``controller.push_stepping``;
     # explicit ``ControllerSettings`` always win): off where it was measured to arm on undisturbed gaits.
     push_stepping: bool = True
+    # The trailing foot's heel-up pitch before its swing (``controller.toe_off_rad``, ``ControllerSettings.toe_off_rad``;
+    # 0: flat feet): behind a long stride the ankle otherwise bends past its joint limit.
+    toe_off_rad: float = 0.0
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -122,6 +125,7 @@ class RobotProfile:
                 contact_time_constant_s=_number(sim.get("contact_time_constant_s", 0.007)),
                 friction_cone=str(sim.get("friction_cone", "elliptic")),
                 push_stepping=push_stepping,
+                toe_off_rad=_number(controller.get("toe_off_rad", 0.0)),
                 extra=dict(data.get("extra", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
@@ -167,6 +171,9 @@ def _check_ranges(profile: RobotProfile, origin: str) -> None:
     for name, value in positive.items():
         if not value > 0:
             raise RobotModelError(f"robot profile {origin}: {name} must be > 0, got {value}")
+    if not 0 <= profile.toe_off_rad <= 0.5:
+        raise RobotModelError(f"robot profile {origin}: controller.toe_off_rad must be in [0, 0.5] rad, "
+                              f"got {profile.toe_off_rad}")
     if not 0 < profile.timestep_s <= 0.01:
         raise RobotModelError(f"robot profile {origin}: simulation.timestep_s must be in (0, 0.01] s, got {profile.timestep_s}")
 

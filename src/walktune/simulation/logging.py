@@ -2,8 +2,8 @@
 
 ``com_m`` is the true CoM and ``com_measured_m`` the leg-odometry CoM the controller reads (see
 ``simulation.measurements``); ``zmp_m``, ``angular_momentum`` and ``foot_forces_n`` are ideal-sensor values
-at the start of the tick; under a perturbation, ``com_sensed_m`` and ``zmp_sensed_m`` add what the
-controller read (delayed, noisy). ``qpos`` (and ``base_m``, the feet, the torques) are the state
+at the start of the tick; ``joint_references_rad`` is what the servos were sent; under a perturbation,
+``com_sensed_m`` and ``zmp_sensed_m`` add what the controller read (delayed, noisy). ``qpos`` (and ``base_m``, the feet, the torques) are the state
 after the tick's physics steps, i.e. at ``time_s + 10 ms``: renderers replay ``qpos``.
 """
 
@@ -45,6 +45,7 @@ class SignalLog:
             "foot_forces_n": measurement.foot_forces_n.ravel(),
             "base_m": data.qpos[0:3],
             "joint_torques_nm": data.actuator_force,
+            "joint_references_rad": controller.qp.joint_positions_rad,  # what the servos were sent this tick
             "qpos": data.qpos,
         }
         if sensed is not None:

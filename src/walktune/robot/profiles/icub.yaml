@@ -92,3 +92,11 @@ stance:
 simulation:
   timestep_s: 0.002
   floor_friction: 1.0
+controller:
+  # Toe-off: the trailing foot lifts its heel by this pitch (rad) over the last 0.2 s of the double support
+  # before its swing, about its toe edge, and is flat again by 60 % of the swing. With flat feet the trailing
+  # ankle is sent past its -0.61 rad joint limit on every gait faster than 0.25 m/s (to -0.75 rad behind 0.36 m
+  # strides); the real ankle stops there, the heel rises uncontrolled, the landing foot hovers unloaded and the
+  # robot falls in the first steps (docs/envelope/stride-ceiling.md). 0.2: every rung still walks with the default
+  # and the shipped gains; 0.3 lost icub-walk-0.25 on walk-0.25 (13.0 s). 0 restores the flat feet.
+  toe_off_rad: 0.2

@@ -1,0 +1,81 @@
+"""Toe-off: the trailing foot lifts its heel about its toe edge before its swing (``WalkingPlan(toe_off_rad=...)``,
+``ControllerSettings.toe_off_rad``), so a long stride does not bend the trailing ankle past its joint limit."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from walktune.planning import WalkingPlan, load_trajectory
+from walktune.planning.swing import TOE_OFF_RAMP_S, TOE_OFF_RELEASE
+
+FEET = np.array([[0.0, 0.068], [0.0, -0.068]])
+Z0, G = 0.53, 9.81
+PIVOT = 0.08  # iCub's sole half length
+PITCH = 0.3
+
+
+def _spec():
+    return dataclasses.replace(load_trajectory("walk-0.3"), stride_m=0.36, swing_s=0.3)
+
+
+def _plans():
+    spec = _spec()
+    return WalkingPlan(spec, FEET, Z0, G), WalkingPlan(spec, FEET, Z0, G, PITCH, PIVOT)
+
+
+def _pitch(rotation):
+    """Heel-up pitch of a foot rotation: the angle its x axis points below the floor."""
+    return float(np.arcsin(-rotation[2, 0]))
+
+
+def test_toe_off_keeps_the_toe_on_the_floor_and_lands_flat():
+    flat, tilted = _plans()
+    steps = tilted.footsteps
+    for step in steps[1:6]:
+        before = step.lift_s - TOE_OFF_RAMP_S
+        for t in np.linspace(before, step.lift_s, 9):
+            positions, _, rotations, _, _ = tilted.feet_tilted(t)
+            flat_position = flat.feet(t)[0][step.foot]
+            pitch = _pitch(rotations[step.foot])
+            assert 0.0 <= pitch <= PITCH + 1e-12
+            # the toe edge stays where the flat foot's toe edge is: on the floor, not moving
+            toe = positions[step.foot] + rotations[step.foot] @ np.array([PIVOT, 0.0, 0.0])
+            assert toe == pytest.approx(flat_position + np.array([PIVOT, 0.0, 0.0]), abs=1e-12)
+        assert _pitch(tilted.feet_tilted(step.lift_s)[2][step.foot]) == pytest.approx(PITCH, abs=1e-9)
+        release = step.lift_s + TOE_OFF_RELEASE * (step.land_s - step.lift_s)
+        for t in (release + 1e-6, 0.5 * (release + step.land_s), step.land_s):
+            positions, _, rotations, _, _ = tilted.feet_tilted(t)
+            assert rotations[step.foot] == pytest.approx(np.eye(3), abs=1e-9)  # flat before it lands
+            assert positions[step.foot] == pytest.approx(flat.feet(t)[0][step.foot], abs=1e-12)
+        # the other foot (the stance foot) stays flat meanwhile
+        mid = 0.5 * (step.lift_s + step.land_s)
+        assert tilted.feet_tilted(mid)[2][1 - step.foot] == pytest.approx(np.eye(3), abs=1e-12)
+    # the first step starts beside the other foot: no toe-off
+    first = steps[0]
+    assert tilted.feet_tilted(first.lift_s)[2][first.foot] == pytest.approx(np.eye(3), abs=1e-12)
+
+
+def test_toe_off_velocities_are_the_derivatives_of_the_poses():
+    _, tilted = _plans()
+    step = tilted.footsteps[3]
+    dt = 1e-6
+    for t in np.linspace(step.lift_s - 0.15, step.lift_s + 0.15, 13):
+        p0, _, r0, v, w = tilted.feet_tilted(t)
+        p1, _, r1, _, _ = tilted.feet_tilted(t + dt)
+        assert (p1 - p0) / dt == pytest.approx(v, abs=2e-4)
+        for foot in (0, 1):
+            skew = (r1[foot] - r0[foot]) / dt @ r0[foot].T  # [w]x in the world frame
+            assert np.array([skew[2, 1], skew[0, 2], skew[1, 0]]) == pytest.approx(w[foot], abs=2e-4)
+
+
+def test_zero_toe_off_is_the_flat_plan():
+    flat, _ = _plans()
+    spec = _spec()
+    zero = WalkingPlan(spec, FEET, Z0, G, 0.0, PIVOT)
+    for t in np.arange(0.0, spec.duration_s, 0.037):
+        positions, yaws, rotations, velocities, angular = zero.feet_tilted(t)
+        expected = flat.feet(t)
+        assert np.array_equal(positions, expected[0]) and np.array_equal(velocities, expected[2])
+        assert np.array_equal(angular, expected[3]) and np.array_equal(yaws, expected[1])
+        assert np.allclose(rotations[:, 2], [[0, 0, 1], [0, 0, 1]])
