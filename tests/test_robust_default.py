@@ -95,3 +95,11 @@ def test_a_tampered_verdict_is_refused_in_one_line(tmp_path):
     db.close()
     result = _cli("report", str(tmp_path), "--out", str(tmp_path / "report"))
     assert result.exit_code == 2 and "verdict" in result.output and "Traceback" not in result.output
+
+
+@pytest.mark.parametrize("command", ["tune", "campaign"])
+def test_bad_verdict_trials_are_one_line_before_any_walk(tmp_path, command):
+    target = ["--study", str(tmp_path / "s.sqlite")] if command == "tune" else ["--out", str(tmp_path / "c")]
+    result = _cli(command, "--verdict-trials", "-1", *target)
+    assert result.exit_code == 2 and "--verdict-trials must be in [0, 1000]" in result.output
+    assert not any(tmp_path.iterdir())
