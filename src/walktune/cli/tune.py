@@ -44,6 +44,26 @@ def _parse_options(items: list[str]) -> dict[str, Any]:
     return options
 
 
+DEFAULT_START = "default"  # a tune improves on the default gains: at the envelope's edge the box centre falls at once
+START_SIGMA0 = 0.15  # box widths around a given start (0.3, cma-ipop's own, from the box centre)
+
+
+def _start_point(text: str, explicit: dict[str, Any], bounds: Any) -> list[float]:
+    """``--start GAINS`` as cma-ipop's first mean: the gains in the study's box, as a point of the unit cube."""
+    import numpy as np
+
+    from walktune.gains import LOWER_BOUNDS, UPPER_BOUNDS, resolve_gains
+
+    if explicit.get("algorithm", "cma-ipop") != "cma-ipop":
+        raise ConfigurationError(f"--start is for --algo cma-ipop, not {explicit['algorithm']!r}")
+    _, gains = resolve_gains(text)
+    lower, upper = (np.asarray(b, dtype=float) for b in (bounds or (LOWER_BOUNDS, UPPER_BOUNDS)))
+    unit = (gains.to_vector() - lower) / (upper - lower)
+    if not np.all((unit >= 0) & (unit <= 1)):
+        raise ConfigurationError(f"--start {text}: the gains lie outside the study's box")
+    return [float(u) for u in unit]
+
+
 def _robust_by_default(task: Any, explicit: dict[str, Any], nominal: bool,
                        preset: str | None) -> tuple[Any, dict[str, Any]]:
     """A new study scores the real robot's error model (``tasks.robust_default``) unless ``--nominal`` (or the
@@ -84,6 +104,7 @@ def tune(
     robot_model: Optional[str] = typer.Option(None, "--robot-model", help="Robot model file overriding the profile's."),
     trajectory: Optional[str] = typer.Option(None, help="Trajectory name \\[default: forward]."),
     bound: list[str] = typer.Option([], "--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable)."),
+    start: Optional[str] = typer.Option(None, "--start", help="cma-ipop's first mean: default (the default gains), centre (the box centre), a shipped set or a gains file \\[default: default]."),
     option: list[str] = typer.Option([], "--option", help="Algorithm option KEY=VALUE, e.g. sigma0=0.3 (repeatable)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the study to its full budget."),
     preset: Optional[str] = typer.Option(None, help="paper (pop 100, 30k evaluations, 20 s, GA), laptop (pop 10, 40 evaluations) or default."),
@@ -122,6 +143,11 @@ def tune(
     if bounds is not None:
         explicit["lower"], explicit["upper"] = bounds
     options = _parse_options(option)
+    if start is None and not resume and explicit.get("algorithm", "cma-ipop") == "cma-ipop" and "start" not in options:
+        start = DEFAULT_START
+    if start is not None and start != "centre":
+        options["start"] = _start_point(start, explicit, bounds)
+        options.setdefault("sigma0", START_SIGMA0)
     if options:
         explicit["options"] = options
     if robust_perturb is not None:
@@ -171,7 +197,7 @@ def tune(
         b = result.best
         typer.echo(
             f"best: evaluation {b.eval_id}, score {b.score:.6g}, walked {b.walked_time_s:.2f}/"
-            f"{b.duration_s:.0f} s ({'complete walk' if b.success else b.failure})"
+            f"{b.duration_s:g} s ({'complete walk' if b.success else b.failure})"
         )
     from walktune.tuning.fidelity_study import fidelity_summary
 

@@ -14,7 +14,7 @@ from walktune.optimisers.base import Candidate, Optimiser, OptimiserSettings
 class IpopCMA(Optimiser):
     """IPOP-CMA-ES (Auger & Hansen 2005) in the unit cube.
 
-    The first run starts at the box centre with sigma0 box widths; when ``cmaes`` reports
+    The first run starts at the box centre (or the ``start`` option's point) with sigma0 box widths; when ``cmaes`` reports
     convergence (``should_stop``: flat fitness, tiny steps or ill-conditioning) the search restarts
     from a uniform random mean with the population multiplied by ``popsize_factor``. Bounds are
     handled by ``cmaes`` itself: an out-of-box sample is redrawn (up to 100 times), then repaired
@@ -25,7 +25,8 @@ class IpopCMA(Optimiser):
 
     name = "cma-ipop"
     default_popsize = 4 + int(3 * np.log(N_GAINS))
-    default_options = {"sigma0": 0.3, "popsize_factor": 2.0, "lr_adapt": False}
+    # start: the first run's mean in the unit cube (14 numbers; [] = the box centre), e.g. the default gains
+    default_options = {"sigma0": 0.3, "popsize_factor": 2.0, "lr_adapt": False, "start": []}
 
     def __init__(self, settings: OptimiserSettings) -> None:
         super().__init__(settings)
@@ -37,7 +38,17 @@ class IpopCMA(Optimiser):
         self.restarts = 0
         self._generations_started = 0
         self._run_popsize = self.popsize
-        self._start(np.full(N_GAINS, 0.5))
+        self._start(self._first_mean())
+
+    def _first_mean(self) -> np.ndarray:
+        start = self.options["start"]
+        if not start:
+            return np.full(N_GAINS, 0.5)
+        mean = np.asarray(start, dtype=float) if all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in start) else np.array([])
+        if mean.shape != (N_GAINS,) or not np.all((mean >= 0) & (mean <= 1)):
+            raise ConfigurationError(f"cma-ipop: option start must be {N_GAINS} numbers in [0, 1] (the unit cube)")
+        return mean
 
     def _start(self, mean: np.ndarray) -> None:
         from cmaes import CMA
@@ -54,6 +65,8 @@ class IpopCMA(Optimiser):
 
     def _new_generation(self) -> None:
         self._generation_points = [self._cma.ask() for _ in range(self._cma.population_size)]
+        if self._generations_started == 0 and self.options["start"]:
+            self._generation_points[0] = self._first_mean()  # the start itself is walked: the best is never worse
         self._scores: list[float | None] = [None] * len(self._generation_points)
         self._next_index = 0
         self._generation = self._generations_started  # counted across restarts
