@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import InvalidGainsError
-from walktune.files import parse_json, parse_yaml, read_text_file
+from walktune.files import parse_json, parse_yaml, preview, read_text_file, write_file
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ UPPER_BOUNDS = np.array([s.upper for s in GAIN_SPECS])
 def _check_value(spec: GainSpec, value: float) -> float:
     # A bool or a quoted number is a mistake in the file, not a gain: float() would accept both.
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidGainsError(f"gain {spec.name!r} must be a number, got {value!r}")
+        raise InvalidGainsError(f"gain {spec.name!r} must be a number, got {preview(value)}")
     try:
         value = float(value)
     except OverflowError:  # an integer beyond any float
@@ -101,7 +101,7 @@ class Gains:
         try:
             values = [float(v) for v in np.asarray(vector, dtype=float).ravel()]
         except (TypeError, ValueError):
-            raise InvalidGainsError(f"a gain vector must be {N_GAINS} numbers, got {vector!r}") from None
+            raise InvalidGainsError(f"a gain vector must be {N_GAINS} numbers, got {preview(vector)}") from None
         if len(values) != N_GAINS:
             raise InvalidGainsError(
                 f"a gain vector must have {N_GAINS} entries ({', '.join(GAIN_NAMES)}), got {len(values)}"
@@ -122,7 +122,7 @@ class Gains:
         unknown = sorted(set(map(str, data)) - set(GAIN_NAMES))
         missing = [n for n in GAIN_NAMES if n not in data]
         if unknown:
-            raise InvalidGainsError(f"unknown gain name(s) {unknown}; valid names: {', '.join(GAIN_NAMES)}")
+            raise InvalidGainsError(f"unknown gain name(s) {preview(unknown)}; valid names: {', '.join(GAIN_NAMES)}")
         if missing:
             raise InvalidGainsError(f"missing gain(s) {missing}")
         return cls(**{n: data[n] for n in GAIN_NAMES})
@@ -140,15 +140,15 @@ class Gains:
 
     # --- files -------------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write a YAML (``.yaml``/``.yml``) or JSON file, chosen by the suffix."""
+        """Write a YAML (``.yaml``/``.yml``) or JSON file, chosen by the suffix (atomically, through no link)."""
         path = Path(path)
         if path.suffix.lower() in (".yaml", ".yml"):
             import yaml
 
-            path.write_text(yaml.safe_dump({"gains": self.to_dict()}, sort_keys=False))
+            text = yaml.safe_dump({"gains": self.to_dict()}, sort_keys=False)
         else:
-            path.write_text(json.dumps({"gains": self.to_dict()}, indent=2) + "\n")
-        return path
+            text = json.dumps({"gains": self.to_dict()}, indent=2) + "\n"
+        return write_file(path, text, InvalidGainsError)  # atomic, through no link
 
     @classmethod
     def load(cls, path: str | Path) -> Gains:

@@ -130,6 +130,9 @@ def check_output(path: Path | None, what: str) -> None:
     os.unlink(probe)
     if path.exists() and not os.access(path, os.W_OK):
         raise ConfigurationError(f"cannot write {what} {str(path)!r}: permission denied")
+    from walktune.files import check_writable_target
+
+    check_writable_target(path, ConfigurationError)  # no link planted where the result will go
 
 
 def check_output_folder(path: Path | None, what: str) -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from walktune.errors import TrajectoryError
-from walktune.files import parse_yaml, read_text_file
+from walktune.files import parse_yaml, preview, read_text_file
 
 _PATH_KINDS = ("straight", "parabola")
 _PATH_KEYS = {"kind", "lateral_m"}
@@ -30,7 +30,7 @@ def walk_duration_s(spec: TrajectorySpec, duration_s: float | None, scored: bool
     """
     value = spec.duration_s if duration_s is None else duration_s
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise TrajectoryError(f"duration must be a positive number of seconds, got {value!r}")
+        raise TrajectoryError(f"duration must be a positive number of seconds, got {preview(value)}")
     if value > MAX_DURATION_S:
         raise TrajectoryError(f"duration must be at most {MAX_DURATION_S:g} s, got {value:g}")
     first_step_end_s = spec.initial_double_support_s + (spec.swing_s if spec.steps else 0.0)
@@ -100,7 +100,7 @@ class TrajectorySpec:
 def _check_types(data: dict[str, Any], origin: str) -> None:
     """Each field of the YAML has its type (a bool or a quoted number is not a number)."""
     def bad(name: str, wanted: str) -> TrajectoryError:
-        return TrajectoryError(f"trajectory {origin}: {name} must be {wanted}, got {data[name]!r}")
+        return TrajectoryError(f"trajectory {origin}: {name} must be {wanted}, got {preview(data[name])}")
 
     for name in _NUMBER_FIELDS:
         if name in data and (isinstance(data[name], bool) or not isinstance(data[name], (int, float))):
@@ -116,7 +116,7 @@ def _check_types(data: dict[str, Any], origin: str) -> None:
         raise bad("path", f"a mapping of {sorted(_PATH_KEYS)}")
     lateral = path.get("lateral_m", 0.0)
     if isinstance(lateral, bool) or not isinstance(lateral, (int, float)) or not abs(lateral) <= 0.5:
-        raise TrajectoryError(f"trajectory {origin}: path.lateral_m must be a number within +-0.5 m, got {lateral!r}")
+        raise TrajectoryError(f"trajectory {origin}: path.lateral_m must be a number within +-0.5 m, got {preview(lateral)}")
 
 
 def builtin_trajectory_names() -> list[str]:

@@ -128,12 +128,23 @@ def _pyplot() -> Any:
     return plt
 
 
+def save_figure_file(fig: Any, path: Path, **options: Any) -> Path:
+    """``fig.savefig(path)``, atomically and through no link (rendered in memory first)."""
+    import io
+
+    from walktune.files import write_file
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=path.suffix.lstrip(".").lower(), **options)
+    return write_file(path, buffer.getvalue())
+
+
 def save_figure(fig: Any, stem: Path) -> list[Path]:
     """Write ``stem``.png and ``stem``.svg (no timestamps in the metadata: reruns give the same SVG)."""
     stem.parent.mkdir(parents=True, exist_ok=True)
     png, svg = stem.with_suffix(".png"), stem.with_suffix(".svg")
-    fig.savefig(png, dpi=120, metadata={"Software": None})
-    fig.savefig(svg, metadata={"Date": None, "Creator": None})
+    save_figure_file(fig, png, dpi=120, metadata={"Software": None})
+    save_figure_file(fig, svg, metadata={"Date": None, "Creator": None})
     _pyplot().close(fig)
     return [png, svg]
 

@@ -117,7 +117,10 @@ class CampaignData:
 
 
 def _study_files(directory: Path) -> list[Path]:
-    return sorted(p for p in directory.rglob("*.sqlite") if p.is_file())
+    """The study files below ``directory``; no link is followed, so none leads out of a received folder."""
+    from walktune.files import regular_files_below
+
+    return regular_files_below(directory, "*.sqlite")
 
 
 def load_study(path: Path, run: int | None = None) -> StudyData:
@@ -186,7 +189,7 @@ def load_campaign(directory: str | Path, task: str | None = None) -> CampaignDat
     manifest = None
     manifest_file = directory / CAMPAIGN_FILE
     studies: list[StudyData] = []
-    if manifest_file.is_file():
+    if manifest_file.is_file() or manifest_file.is_symlink():  # a linked manifest is refused by read_manifest
         from walktune.storage.manifest import confined, read_manifest
 
         manifest = read_manifest(directory)

@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from walktune.errors import StudyError
+from walktune.files import write_file
 from walktune.reports.convergence import (
     algorithm_label,
     objective_label,
@@ -83,6 +85,9 @@ def build_report(directory: str | Path, out: str | Path | None = None, task: str
     directory = Path(directory)
     out = Path(out) if out is not None else directory / "report"
     rd = compute_report(directory, task)  # before anything is written: a bad DIR leaves no trace
+    if out.is_symlink() and not out.resolve().is_relative_to(directory.resolve()):
+        raise StudyError(f"report folder {str(out)!r} is a link leading out of {str(directory)!r}; refused "
+                         "(walktune writes no file through a link): remove it or give --out")
     out.mkdir(parents=True, exist_ok=True)
     data = rd.data
     files: list[Path] = []
@@ -108,11 +113,11 @@ def build_report(directory: str | Path, out: str | Path | None = None, task: str
         f"**{objective_label(o).strip('$').replace('_', '')}**\n\n{best_objective_markdown(rd.best, o)}"
         for o in data.objectives
     )
-    (out / "best_objective.md").write_text(best_md + "\n")
-    (out / "first_walk.md").write_text(first_walk_markdown(rd.first_walk) + "\n")
+    write_file(out / "best_objective.md", best_md + "\n")
+    write_file(out / "first_walk.md", first_walk_markdown(rd.first_walk) + "\n")
     files += [out / "best_objective.md", out / "first_walk.md"]
     report = out / REPORT_FILE
-    report.write_text(_report_markdown(rd, out, figures))
+    write_file(report, _report_markdown(rd, out, figures))
     files.append(report)
     return ReportResult(directory, report, files, rd)
 

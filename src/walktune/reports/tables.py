@@ -265,9 +265,10 @@ def gain_focus_markdown(focus: pd.DataFrame, algorithms: list[str], objectives: 
 
 
 def write_csv(frame: pd.DataFrame, path: Path) -> Path:
+    from walktune.files import write_file
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    frame.to_csv(path, index=False, float_format="%.17g")
-    return path
+    return write_file(path, frame.to_csv(index=False, float_format="%.17g"))  # atomic, through no link
 
 
 __all__ = [

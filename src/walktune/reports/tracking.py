@@ -219,11 +219,13 @@ def plot_tracking(data: TrackingData, path: str | Path, formats: Sequence[str] =
     title = data.title or "Tracking"
     fig.suptitle(f"{title}: mean $\\pm$ std over {data.n_runs} run{'s' if data.n_runs != 1 else ''}", fontsize=10)
     fig.subplots_adjust(left=0.08, right=0.985, bottom=0.06, top=0.94, wspace=0.14, hspace=0.12)
+    from walktune.reports.convergence import save_figure_file
+
     written = []
     for fmt in formats:
         out = path.with_suffix(f".{fmt}")
         out.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out, dpi=dpi)
+        save_figure_file(fig, out, dpi=dpi)
         written.append(out)
     plt.close(fig)
     return written

@@ -11,10 +11,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import yaml
 
 from walktune.errors import RobotModelError
-from walktune.files import parse_yaml, read_text_file
+from walktune.files import parse_yaml, preview, read_text_file
 
 
 @dataclass(frozen=True)
@@ -88,7 +87,7 @@ class RobotProfile:
             controller = data.get("controller", {})
             push_stepping = controller.get("push_stepping", True)
             if not isinstance(push_stepping, bool):
-                raise ValueError(f"controller.push_stepping must be true or false, got {push_stepping!r}")
+                raise ValueError(f"controller.push_stepping must be true or false, got {preview(push_stepping)}")
             groups = tuple(
                 ActuatorGroup(
                     joints=tuple(g["joints"]),
@@ -129,7 +128,7 @@ class RobotProfile:
                 extra=dict(data.get("extra", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
-            raise RobotModelError(f"robot profile {origin} is incomplete or malformed: {exc!r}") from None
+            raise RobotModelError(f"robot profile {origin} is incomplete or malformed: {preview(exc)}") from None
         _check_ranges(profile, origin)
         grouped = [j for g in groups for j in g.joints]
         missing = sorted(set(profile.controlled_joints) - set(grouped))
@@ -147,13 +146,13 @@ class RobotProfile:
 def _number(value: Any) -> float:
     """A finite number from the YAML (a bool or a quoted number is a mistake, not a value)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"expected a finite number, got {value!r}")
+        raise ValueError(f"expected a finite number, got {preview(value)}")
     return float(value)
 
 
 def _vector3(value: Any) -> tuple[float, float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ValueError(f"expected 3 numbers [x, y, z], got {value!r}")
+        raise ValueError(f"expected 3 numbers [x, y, z], got {preview(value)}")
     x, y, z = (_number(v) for v in value)
     return (x, y, z)
 
@@ -191,13 +190,13 @@ def _check_shape(data: Any, origin: str) -> None:
         raise bad("expected a mapping of profile keys")
     for key in _TEXT_KEYS:
         if key in data and not (isinstance(data[key], str) and data[key].strip()):
-            raise bad(f"{key} must be a non-empty name, got {data[key]!r}")
+            raise bad(f"{key} must be a non-empty name, got {preview(data[key])}")
     for key in _MAPPING_KEYS:
         if key in data and not isinstance(data[key], dict):
-            raise bad(f"{key} must be a mapping, got {data[key]!r}")
+            raise bad(f"{key} must be a mapping, got {preview(data[key])}")
     joints = data.get("controlled_joints")
     if joints is not None and not (isinstance(joints, list) and joints and all(isinstance(j, str) for j in joints)):
-        raise bad(f"controlled_joints must be a non-empty list of joint names, got {joints!r}")
+        raise bad(f"controlled_joints must be a non-empty list of joint names, got {preview(joints)}")
     groups = data.get("actuator_groups")
     if groups is not None and not (isinstance(groups, list) and groups and all(
             isinstance(g, dict) and isinstance(g.get("joints"), list) and all(isinstance(j, str) for j in g["joints"])
@@ -218,4 +217,4 @@ def load_builtin_profile(name: str) -> RobotProfile:
     if name not in names:
         raise RobotModelError(f"unknown robot {name!r}; available: {', '.join(names)} (or a profile YAML path)")
     text = (resources.files("walktune.robot") / "profiles" / f"{name}.yaml").read_text()
-    return RobotProfile.from_dict(yaml.safe_load(text), origin=f"builtin:{name}")
+    return RobotProfile.from_dict(parse_yaml(text, f"robot profile {name!r}", RobotModelError), origin=f"builtin:{name}")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from walktune.errors import StudyError
+from walktune.files import write_file
 from walktune.storage.study_store import StudyStore
 
 
@@ -21,9 +23,9 @@ def export_study(
         frame = store.evaluations()
     written = []
     if csv_path is not None:
-        frame.to_csv(csv_path, index=False, float_format="%.17g")
+        write_file(Path(csv_path), frame.to_csv(index=False, float_format="%.17g"), StudyError)  # through no link
         written.append(Path(csv_path))
     if parquet_path is not None:
-        frame.to_parquet(parquet_path, index=False)
+        write_file(Path(parquet_path), frame.to_parquet(index=False), StudyError)
         written.append(Path(parquet_path))
     return written

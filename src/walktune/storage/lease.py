@@ -15,6 +15,7 @@ from __future__ import annotations
 import fcntl
 import os
 import socket
+import stat
 import time
 from pathlib import Path
 
@@ -38,10 +39,17 @@ class Lease:
         StudyError naming the holder."""
         path = lock_path(study)
         while True:
-            try:
-                fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:  # O_NOFOLLOW: a link planted at the lock path is refused, never written through
+                fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC, 0o644)
             except OSError as exc:
+                if os.path.islink(path):
+                    raise StudyError(f"{path} is a symbolic link; refused (walktune writes no file through a "
+                                     "link): remove it") from None
                 raise StudyError(f"cannot open {what} {str(study)!r} for writing: {exc.strerror} ({path})") from None
+            own = os.fstat(fd)
+            if not stat.S_ISREG(own.st_mode) or own.st_nlink > 1:  # a FIFO, a device, a hard link to another file
+                os.close(fd)
+                raise StudyError(f"{path} is not a plain lock file (a special file or a hard link); refused: remove it")
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:

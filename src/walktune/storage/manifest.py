@@ -9,15 +9,16 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
 from walktune.errors import StudyError
+from walktune.files import parse_json, preview, read_text_file, write_file
 
 CAMPAIGN_FILE = "campaign.json"
 MANIFEST_KIND = "walktune-campaign"
 MANIFEST_VERSION = 1
+MAX_MANIFEST_BYTES = 8 << 20  # 50,000 studies; a larger manifest is no campaign of ours
 _ENTRY_TYPES = {"algorithm": str, "objective": str, "run": int, "seed": int, "path": str}
 _SESSION_NUMBERS = ("started_at", "updated_at", "wall_s", "evaluations_at_start", "evaluations")
 
@@ -40,12 +41,10 @@ def read_manifest(directory: str | Path) -> dict[str, Any]:
     """The checked manifest of ``directory`` (StudyError if missing, unreadable or malformed)."""
     directory = Path(directory)
     path = manifest_path(directory)
-    if not path.is_file():
+    if not path.is_file() and not path.is_symlink():
         raise StudyError(f"{str(directory)!r} is not a campaign folder: {CAMPAIGN_FILE} is missing")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError, RecursionError) as exc:
-        raise StudyError(f"cannot read {str(path)!r}: {exc}") from None
+    data = parse_json(read_text_file(path, "campaign manifest", StudyError, limit=MAX_MANIFEST_BYTES, follow=False),
+                      f"campaign manifest {str(path)!r}", StudyError)
     if not isinstance(data, dict) or data.get("kind") != MANIFEST_KIND:
         raise StudyError(f"{str(path)!r} is not a walktune campaign manifest")
     if data.get("version") != MANIFEST_VERSION:
@@ -68,7 +67,7 @@ def _check(directory: Path, data: dict[str, Any]) -> None:
             raise TypeError(f"a study entry must have exactly the keys {', '.join(_ENTRY_TYPES)}")
         for key, kind in _ENTRY_TYPES.items():
             if not isinstance(entry[key], kind) or isinstance(entry[key], bool):
-                raise TypeError(f"study entry {key} must be {kind.__name__}, got {entry[key]!r}"[:200])
+                raise TypeError(f"study entry {key} must be {kind.__name__}, got {preview(entry[key])}")
         confined(directory, entry["path"])
     for session in sessions:
         if not isinstance(session, dict):
@@ -86,15 +85,13 @@ def _is_number(value: Any) -> bool:
 
 def _number(session: dict[str, Any], key: str) -> None:
     if key in session and not _is_number(session[key]):
-        raise TypeError(f"session {key} must be a number, got {session[key]!r}"[:200])
+        raise TypeError(f"session {key} must be a number, got {preview(session[key])}")
 
 
 def write_manifest(directory: Path, data: dict[str, Any]) -> None:
-    """Replace the manifest atomically (a kill leaves the old or the new one, never half)."""
+    """Replace the manifest atomically (a kill leaves the old or the new one, never half), through no link."""
     path = manifest_path(directory)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
-    os.replace(tmp, path)
+    write_file(path, json.dumps(data, indent=2, sort_keys=False) + "\n", StudyError, inside=directory)
 
 
 def campaign_wall_time_s(manifest: dict[str, Any]) -> float:

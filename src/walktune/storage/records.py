@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from walktune.files import preview
 from walktune.gains import GAIN_NAMES, GAIN_SPECS, N_GAINS
 from walktune.simulation.result import EpisodeResult, Failure
 
@@ -44,13 +45,13 @@ class RecordError(ValueError):
 
 def check_int(name: str, value: Any, low: int = 0) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise RecordError(f"{name} must be an integer >= {low}, got {value!r}")
+        raise RecordError(f"{name} must be an integer >= {low}, got {preview(value)}")
     return value
 
 
 def check_float(name: str, value: Any, low: float = -math.inf, high: float = math.inf) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and low <= value <= high):
-        raise RecordError(f"{name} must be a finite number in [{low:g}, {high:g}], got {value!r}")
+        raise RecordError(f"{name} must be a finite number in [{low:g}, {high:g}], got {preview(value)}")
     return float(value)
 
 
@@ -117,7 +118,7 @@ class EvaluationRecord:
         for name in ("eval_id", "tell_index", "generation"):
             check_int(name, getattr(self, name))
         if not isinstance(self.success, bool) and self.success not in (0, 1):
-            raise RecordError(f"success must be 0 or 1, got {self.success!r}")
+            raise RecordError(f"success must be 0 or 1, got {preview(self.success)}")
         object.__setattr__(self, "success", bool(self.success))
         check_float("score", self.score)
         for name in ("walked_time_s", "duration_s", "mean_torque_norm_nm", "wall_time_s", "sim_wall_time_s",
@@ -125,7 +126,7 @@ class EvaluationRecord:
             check_float(name, getattr(self, name), 0.0)
         check_float("distance_m", self.distance_m)
         if self.failure not in FAILURES:
-            raise RecordError(f"failure must be one of {', '.join(sorted(FAILURES))}, got {self.failure!r}")
+            raise RecordError(f"failure must be one of {', '.join(sorted(FAILURES))}, got {preview(self.failure)}")
         check_text("failure_detail", self.failure_detail)
         check_text("worker", self.worker)
         object.__setattr__(self, "unit_vector", check_unit_vector(tuple(self.unit_vector)))
@@ -192,12 +193,12 @@ class TrialRecord:
         check_int("eval_id", self.eval_id)
         check_int("trial", self.trial)
         if not isinstance(self.success, bool) and self.success not in (0, 1):
-            raise RecordError(f"trial success must be 0 or 1, got {self.success!r}")
+            raise RecordError(f"trial success must be 0 or 1, got {preview(self.success)}")
         object.__setattr__(self, "success", bool(self.success))
         for name in ("walked_time_s", "duration_s", "mean_torque_norm_nm", "com_tracking_rms_m"):
             object.__setattr__(self, name, check_float(f"trial {name}", getattr(self, name), 0.0))
         if self.failure not in FAILURES:
-            raise RecordError(f"trial failure must be one of {', '.join(sorted(FAILURES))}, got {self.failure!r}")
+            raise RecordError(f"trial failure must be one of {', '.join(sorted(FAILURES))}, got {preview(self.failure)}")
 
     COLUMNS = ("eval_id", "trial", "success", "walked_time_s", "duration_s", "mean_torque_norm_nm",
                "com_tracking_rms_m", "failure")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from typing import Any
 
+from walktune.files import preview
 from walktune.gains import N_GAINS
 from walktune.storage.records import RecordError, StudyStatus, check_float, check_int, check_text
 
@@ -51,7 +52,7 @@ class StudyRecord:
         for name in ("lower", "upper"):
             values = getattr(self, name)
             if not isinstance(values, (list, tuple)) or len(values) != N_GAINS:
-                raise RecordError(f"{name} must be a list of {N_GAINS} numbers, got {values!r}"[:200])
+                raise RecordError(f"{name} must be a list of {N_GAINS} numbers, got {preview(values)}")
             object.__setattr__(self, name, tuple(check_float(name, v) for v in values))
         for name in ("options", "settings"):
             if not isinstance(getattr(self, name), dict):
@@ -60,7 +61,7 @@ class StudyRecord:
             object.__setattr__(self, "status", StudyStatus(self.status))
         except ValueError:
             raise RecordError(f"status must be one of {', '.join(s.value for s in StudyStatus)}, "
-                              f"got {self.status!r}"[:200]) from None
+                              f"got {preview(self.status)}") from None
         check_float("created_at", self.created_at, 0.0)
         check_float("updated_at", self.updated_at, 0.0)
 

@@ -35,7 +35,9 @@ pickled optimiser state that is never read).
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
+import stat
 import time
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
@@ -44,6 +46,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from walktune.errors import StudyError
+from walktune.files import escape
 from walktune.gains import N_GAINS
 from walktune.storage.lease import Lease, lock_path
 from walktune.storage.records import (
@@ -102,10 +105,72 @@ CREATE INDEX evaluations_score ON evaluations(score DESC);
 {_TRIALS_TABLE}
 """
 _INSERT_TRIAL = f"INSERT INTO trials VALUES ({', '.join('?' * len(TrialRecord.COLUMNS))})"
-# What a study file may hold: these tables and indexes (``snapshots``: schema 1), nothing else.
-_TABLES = {"meta", "studies", "asks", "evaluations", "lost_attempts", "trials", "snapshots"}
-_INDEXES = {"evaluations_score"}
 MAX_VERDICT_CHARS = 65_536
+# Schema 1 kept a pickled optimiser state here; it is never read, and dropped on migration.
+_SNAPSHOTS_TABLE = ("CREATE TABLE snapshots (tell_count INTEGER PRIMARY KEY, n_asked INTEGER NOT NULL, "
+                    "state BLOB NOT NULL, created_at REAL NOT NULL)")
+# Limits checked on open, before any work (a study from someone else may be huge or hold huge texts):
+MAX_ROWS = 2_000_000  # asks, evaluations, lost attempts: twice the largest budget (1,000,000)
+MAX_TRIAL_ROWS = 20_000_000  # trials: up to 100 per evaluation, but not for a million of them
+MAX_STORED_TEXT = 1 << 20  # characters in one stored text (settings JSON, a meta value, a failure detail)
+_TEXT_COLUMNS = {"meta": ("key", "value"), "studies": ("settings", "lower", "upper", "options", "algorithm", "objective",
+                                                       "robot", "robot_model", "trajectory", "problem", "status",
+                                                       "walktune_version"),
+                 "evaluations": ("failure", "failure_detail", "worker"), "trials": ("failure",),
+                 "lost_attempts": ("worker", "detail")}
+
+
+def _expected_objects() -> frozenset[tuple[Any, ...]]:
+    """(type, name, table, sql) of every object a walktune study may hold, as SQLite stores them:
+    what ``_SCHEMA`` creates; schemas 1-3 (``evaluations`` without the tracking column, schema 1's
+    ``snapshots``); and such a file migrated in place (the column added by ``ALTER TABLE``)."""
+    older = _SCHEMA.replace(f", {_TRACKING} REAL\n);", "\n);", 1)
+    assert older != _SCHEMA
+    found: set[tuple[Any, ...]] = set()
+    for script, migrate in ((_SCHEMA, False), (older, False), (older, True)):
+        db = sqlite3.connect(":memory:")
+        try:
+            db.executescript(script)
+            db.execute(_SNAPSHOTS_TABLE)
+            if migrate:
+                db.execute(f"ALTER TABLE evaluations ADD COLUMN {_TRACKING} REAL")
+            found |= set(db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master"))
+        finally:
+            db.close()
+    return frozenset(found)
+
+
+_EXPECTED = _expected_objects()
+
+
+def _header(path: Path) -> bytes:
+    """The first 16 bytes of the regular file ``path`` (opened without blocking: a FIFO is refused)."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except OSError as exc:
+        raise StudyError(f"cannot read study {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise StudyError(f"study {str(path)!r} is not a regular file (a folder, FIFO or device); refused")
+        return os.pread(fd, 16, 0)
+    finally:
+        os.close(fd)
+
+
+def _check_sidecars(path: Path) -> None:
+    """SQLite opens ``-wal``, ``-shm`` and ``-journal`` next to the study and writes them (even a
+    reader writes ``-shm``): a link planted there would make it write outside the folder."""
+    for suffix in ("-wal", "-shm", "-journal", ".lock"):
+        side = path.with_name(path.name + suffix)
+        try:
+            info = os.lstat(side)
+        except FileNotFoundError:
+            continue
+        except OSError as exc:
+            raise StudyError(f"cannot use study {str(path)!r}: {side}: {exc.strerror or exc}") from None
+        if not stat.S_ISREG(info.st_mode) or info.st_nlink > 1:
+            raise StudyError(f"{side} is a link or a special file; refused (walktune writes no file through a link): "
+                             "remove it")
 
 
 class StudyStore:
@@ -160,11 +225,13 @@ class StudyStore:
         """Open an existing study (StudyError if missing, unreadable, of another schema or held by
         another writer); opening a schema-1 file for writing migrates it."""
         path = Path(path)
-        if not path.is_file():
+        if not path.exists():
             raise StudyError(f"study {str(path)!r} does not exist")
-        with path.open("rb") as stream:  # SQLite would turn an empty or foreign file into a database
-            if stream.read(16) != b"SQLite format 3\x00":
-                raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file (no SQLite header)")
+        # SQLite would turn an empty or foreign file into a database; a FIFO would block the read
+        header = _header(path)
+        if header != b"SQLite format 3\x00":
+            raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file (no SQLite header)")
+        _check_sidecars(path)
         lease = None if readonly else Lease.acquire(path)
         db = None
         try:
@@ -188,25 +255,52 @@ class StudyStore:
 
     @staticmethod
     def _check_schema(path: Path, db: sqlite3.Connection) -> tuple[str, set[str]]:
+        """Every table, index and constraint is exactly one walktune creates (its SQL compared, not
+        only its name: an index with a planted expression or a partial UNIQUE is refused), and no
+        table or stored text exceeds the limits, before anything else is read."""
         try:
-            objects = db.execute("SELECT type, name FROM sqlite_master").fetchall()
+            objects = db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master").fetchall()
+        except sqlite3.DatabaseError as exc:
+            raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file ({exc})") from None
+        if not any(kind == "table" and name == "meta" for kind, name, _, _ in objects):
+            raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file (no meta table)")
+        unexpected = sorted(f"{kind} {escape(str(name))[:100]}" for kind, name, table, sql in objects
+                            if (kind, name, table, sql) not in _EXPECTED)
+        if unexpected:
+            raise StudyError(f"study {str(path)!r} holds what no walktune study has ({', '.join(unexpected)[:300]}); "
+                             "refused")
+        tables = {str(name) for kind, name, _, _ in objects if kind == "table"}
+        try:
+            StudyStore._check_sizes(path, db, tables)
             rows = dict(db.execute("SELECT key, value FROM meta").fetchall())
         except sqlite3.DatabaseError as exc:
             raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file ({exc})") from None
-        unexpected = sorted(
-            f"{kind} {name}" for kind, name in objects
-            if not ((kind == "table" and name in _TABLES)
-                    or (kind == "index" and (name in _INDEXES or str(name).startswith("sqlite_autoindex_"))))
-        )
-        if unexpected:
-            raise StudyError(f"study {str(path)!r} holds what no walktune study has ({', '.join(unexpected)}); refused")
         version = rows.get("schema_version")
         if version not in READABLE_VERSIONS:
             raise StudyError(
                 f"study {str(path)!r} has schema version {version}, this walktune reads versions "
                 f"{', '.join(READABLE_VERSIONS)}"
             )
-        return str(version), {str(name) for kind, name in objects if kind == "table"}
+        return str(version), tables
+
+    @staticmethod
+    def _check_sizes(path: Path, db: sqlite3.Connection, tables: set[str]) -> None:
+        for table in ("asks", "evaluations", "lost_attempts", "trials"):
+            if table not in tables:
+                continue
+            limit = MAX_TRIAL_ROWS if table == "trials" else MAX_ROWS
+            (count,) = db.execute(f"SELECT COUNT(*) FROM (SELECT 1 FROM {table} LIMIT {limit + 1})").fetchone()
+            if count > limit:
+                raise StudyError(f"study {str(path)!r} has more than {limit:,} rows in {table}; refused (a walktune "
+                                 f"study has at most {limit:,})")
+        for table, columns in _TEXT_COLUMNS.items():
+            if table not in tables:
+                continue
+            longest = db.execute(f"SELECT {', '.join(f'MAX(LENGTH({c}))' for c in columns)} FROM {table}").fetchone()
+            for column, length in zip(columns, longest):
+                if length is not None and length > MAX_STORED_TEXT:
+                    raise StudyError(f"study {str(path)!r} stores a {table}.{column} of {length:,} characters; refused "
+                                     f"(at most {MAX_STORED_TEXT:,})")
 
     def _migrate(self) -> None:
         """Schema 1 -> 2 -> 3 -> 4: add ``lost_attempts``, ``trials`` and ``evaluations.com_tracking_rms_m``,

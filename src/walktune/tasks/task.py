@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from walktune.errors import ConfigurationError, TrajectoryError
-from walktune.files import parse_yaml, read_text_file
+from walktune.files import parse_yaml, preview, read_text_file, write_file
 from walktune.objectives import get_objective
 
 MAX_TRIALS = 100  # K per trajectory: 100 walks per gain vector is already a cluster's job
@@ -60,24 +60,24 @@ class Task:
 
         for key in ("name", "description", "perturb", "objective"):
             if not isinstance(getattr(self, key), str):
-                raise TaskError(f"task {key!r} must be a text, got {getattr(self, key)!r}")
-        if not self.name.strip() or len(self.name) > 100:
-            raise TaskError(f"task name must be a non-empty text of at most 100 characters, got {self.name!r}")
+                raise TaskError(f"task {key!r} must be a text, got {preview(getattr(self, key))}")
+        if not self.name.strip() or len(self.name) > 100 or not self.name.isprintable():
+            raise TaskError(f"task name must be a non-empty printable text of at most 100 characters, got {preview(self.name)}")
         trajectories = self.trajectories
         if isinstance(trajectories, str):
             trajectories = (trajectories,)
         if (not isinstance(trajectories, (list, tuple)) or not trajectories or len(trajectories) > MAX_TRAJECTORIES
                 or not all(isinstance(t, str) and t for t in trajectories)):
             raise TaskError(f"task {self.name!r}: trajectories must be a list of 1 to {MAX_TRAJECTORIES} "
-                            f"trajectory names or files, got {self.trajectories!r}")
+                            f"trajectory names or files, got {preview(self.trajectories)}")
         object.__setattr__(self, "trajectories", tuple(trajectories))
         for key, high in (("trials", MAX_TRIALS), ("seed", MAX_SEED)):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= high:
-                raise TaskError(f"task {self.name!r}: {key} must be an integer in [0, {high}], got {value!r}")
+                raise TaskError(f"task {self.name!r}: {key} must be an integer in [0, {high}], got {preview(value)}")
         duration = self.duration_s
         if isinstance(duration, bool) or not isinstance(duration, (int, float)) or not math.isfinite(duration):
-            raise TaskError(f"task {self.name!r}: duration_s must be a number of seconds, got {duration!r}")
+            raise TaskError(f"task {self.name!r}: duration_s must be a number of seconds, got {preview(duration)}")
         object.__setattr__(self, "duration_s", float(duration))
         try:
             spec = PerturbationSpec.parse(self.perturb)
@@ -130,7 +130,7 @@ class Task:
     def dump(self, path: str | Path) -> None:
         import yaml
 
-        Path(path).write_text(yaml.safe_dump(self.to_dict(), sort_keys=False))
+        write_file(Path(path), yaml.safe_dump(self.to_dict(), sort_keys=False), TaskError)
 
 
 def builtin_task_names() -> list[str]:
