@@ -8,16 +8,28 @@ Data flows one way: trajectory -> controller -> simulator -> episode result -> o
 
 from __future__ import annotations
 
-from walktune import objectives
+from typing import TYPE_CHECKING
+
 from walktune.errors import WalktuneError
-from walktune.gains import GAIN_NAMES, GAIN_SPECS, Gains
-from walktune.planning import load_trajectory
-from walktune.robot import Robot, load_robot
-from walktune.simulation import EpisodeResult, Failure, simulate
+
+if TYPE_CHECKING:
+    from walktune import objectives
+    from walktune.gains import GAIN_NAMES, GAIN_SPECS, Gains
+    from walktune.planning import load_trajectory
+    from walktune.robot import Robot, load_robot
+    from walktune.simulation import EpisodeResult, Failure, simulate
 
 __version__ = "0.1.0"
 
+# Everything is imported on first use: `import walktune` stays instant, so the command's own
+# signal handling starts before MuJoCo and numpy load (a Ctrl-C then is one line, not a traceback).
 _LAZY = {
+    "objectives": ("walktune.objectives", None),
+    "GAIN_NAMES": ("walktune.gains", "GAIN_NAMES"), "GAIN_SPECS": ("walktune.gains", "GAIN_SPECS"),
+    "Gains": ("walktune.gains", "Gains"), "load_trajectory": ("walktune.planning", "load_trajectory"),
+    "Robot": ("walktune.robot", "Robot"), "load_robot": ("walktune.robot", "load_robot"),
+    "EpisodeResult": ("walktune.simulation", "EpisodeResult"), "Failure": ("walktune.simulation", "Failure"),
+    "simulate": ("walktune.simulation", "simulate"),
     "tune": ("walktune.tuning.api", "tune"),
     "campaign": ("walktune.tuning.api", "campaign"),
     "validate": ("walktune.validation", "validate"),
@@ -32,7 +44,8 @@ def __getattr__(name: str):  # PEP 562: the engine is imported only when used
     import importlib
 
     module, attribute = _LAZY[name]
-    return getattr(importlib.import_module(module), attribute)
+    loaded = importlib.import_module(module)
+    return loaded if attribute is None else getattr(loaded, attribute)
 
 
 __all__ = [

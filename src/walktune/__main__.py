@@ -1,5 +1,5 @@
 """`python -m walktune` is the `walktune` command."""
 
-from walktune.cli.main import app
+from walktune.cli import main
 
-app(prog_name="walktune")
+main()

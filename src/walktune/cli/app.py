@@ -13,6 +13,7 @@ import signal
 import sqlite3
 import sys
 import threading
+import warnings
 from collections.abc import Callable, Sequence
 from functools import wraps
 from typing import Any, NoReturn, TypeVar
@@ -21,6 +22,7 @@ import typer
 from typer.core import TyperGroup
 
 from walktune.errors import WalktuneError
+from walktune.files import escape
 
 DEBUG_ENV = "WALKTUNE_DEBUG"
 USAGE_EXIT = 2
@@ -37,8 +39,8 @@ def one_line(message: str) -> str:
 
 
 def fail(message: str) -> NoReturn:
-    """Print one line and exit 2 (bad input)."""
-    typer.echo(f"walktune: error: {one_line(message)}", err=True)
+    """Print one line and exit 2 (bad input); control characters from a file are escaped."""
+    typer.echo(f"walktune: error: {escape(one_line(message))}", err=True)
     raise typer.Exit(code=USAGE_EXIT)
 
 
@@ -56,7 +58,10 @@ class _WalktuneGroup(TyperGroup):
         if debug:
             os.environ[DEBUG_ENV] = "1"
         try:
-            code = self._run(argv, prog_name or "walktune", complete_var, **extra)
+            with warnings.catch_warnings():  # a library's warning (cmaes, numpy) is no line of ours; --debug shows them
+                if not debugging():
+                    warnings.simplefilter("ignore")
+                code = self._run(argv, prog_name or "walktune", complete_var, **extra)
         finally:
             if debug:
                 os.environ.pop(DEBUG_ENV) if saved is None else os.environ.__setitem__(DEBUG_ENV, saved)
@@ -71,7 +76,7 @@ class _WalktuneGroup(TyperGroup):
         except typer.TyperException as exc:  # a usage error: unknown option, a value of the wrong type
             if debugging():
                 raise
-            typer.echo(f"walktune: error: {one_line(exc.format_message())}", err=True)
+            typer.echo(f"walktune: error: {escape(one_line(exc.format_message()))}", err=True)
             return USAGE_EXIT
         except typer.Abort:
             typer.echo("walktune: interrupted", err=True)
@@ -79,7 +84,7 @@ class _WalktuneGroup(TyperGroup):
         except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback under --debug
             if debugging():
                 raise
-            typer.echo(f"walktune: internal error: {type(exc).__name__}: {one_line(str(exc))[:300]} "
+            typer.echo(f"walktune: internal error: {type(exc).__name__}: {escape(one_line(str(exc))[:300])} "
                        "(a bug: rerun with --debug for the traceback)", err=True)
             return BUG_EXIT
 
@@ -134,7 +139,9 @@ def handles_errors(func: F) -> F:
         except sqlite3.DatabaseError as exc:
             if debugging():
                 raise
-            fail(f"the study file cannot be used: {exc}")
+            hint = ("; every finished evaluation is saved: free some space and resume it"
+                    if "disk" in str(exc) or "full" in str(exc) else "")
+            fail(f"the study file cannot be used: {exc}{hint}")
 
     return wrapper  # type: ignore[return-value]
 

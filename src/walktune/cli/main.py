@@ -11,7 +11,9 @@ from walktune.cli.app import app
 
 
 def main() -> None:  # pragma: no cover - console entry
-    app()
+    from walktune.cli import main as entry
+
+    entry()
 
 
 __all__ = ["app", "main"]

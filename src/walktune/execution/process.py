@@ -12,6 +12,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import warnings
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
@@ -21,9 +22,25 @@ from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job
 _SETUP_TIMEOUT_S = 300.0
 
 
-def _worker_main(conn: Connection, spec: EvaluationSpec) -> None:
+def _die_with_driver(driver_pid: int) -> None:
+    """Linux: the kernel kills this worker the moment its driver dies, by any means (SIGKILL too),
+    not at its next message (a walk takes seconds); elsewhere the closed pipe ends it then."""
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    if os.getppid() != driver_pid:  # the driver died before the line above
+        os._exit(0)
+
+
+def _worker_main(conn: Connection, spec: EvaluationSpec, driver_pid: int = 0) -> None:
     # The driver decides what an interrupt means; workers must not die mid-episode on Ctrl-C.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if driver_pid:
+        _die_with_driver(driver_pid)
+    warnings.simplefilter("ignore")  # a library's warning is no line for the user's terminal
     context, error = build_worker_context(spec)
     if context is None:
         conn.send(("setup_error", error))
@@ -43,7 +60,7 @@ class _Worker:
     def __init__(self, ctx: Any, spec: EvaluationSpec, index: int) -> None:
         self.conn, child_conn = ctx.Pipe(duplex=True)
         self.process = ctx.Process(
-            target=_worker_main, args=(child_conn, spec), name=f"walktune-worker-{index}", daemon=True
+            target=_worker_main, args=(child_conn, spec, os.getpid()), name=f"walktune-worker-{index}", daemon=True
         )
         self.process.start()
         child_conn.close()

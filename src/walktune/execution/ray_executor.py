@@ -106,11 +106,15 @@ def start_local_ray(ray: Any, n_cpus: int) -> None:
 
 
 def check_address(address: str) -> str | None:
-    """The host of a ``HOST:PORT`` address (None for ``auto`` and ``ray://``), checked reachable:
-    Ray itself retries an unreachable address for minutes."""
-    if address == "auto" or address.startswith("ray://"):
+    """The host of a ``HOST:PORT`` address (None for ``auto`` and ``ray://``), checked reachable
+    (``ray://`` too, on its client port): Ray itself retries an unreachable address for minutes."""
+    if address == "auto":
         return None
-    host, sep, port = address.rpartition(":")
+    client = address.startswith("ray://")  # Ray Client: its server's port, 10001 unless given
+    target = address[len("ray://"):] if client else address
+    if client and target and not target.rpartition(":")[2].isdigit():
+        target += ":10001"
+    host, sep, port = target.rpartition(":")
     if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
         raise ConfigurationError(f"--address must be auto, HOST:PORT or ray://HOST:PORT, got {address!r}")
     host = host.strip("[]")
@@ -118,7 +122,7 @@ def check_address(address: str) -> str | None:
         socket.create_connection((host, int(port)), timeout=_CONNECT_TIMEOUT_S).close()
     except OSError as exc:
         raise ConfigurationError(f"cannot reach a Ray cluster at --address {address!r}: {exc.strerror or exc}") from None
-    return host
+    return None if client else host
 
 
 def join_ray(ray: Any, address: str) -> None:

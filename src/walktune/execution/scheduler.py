@@ -15,15 +15,17 @@ with exactly its budget and no repeated point.
 from __future__ import annotations
 
 import os
+import sqlite3
 import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from walktune.errors import StudyError
+from walktune.errors import StudyError, WalktuneError
 from walktune.execution.base import Executor
 from walktune.execution.evaluation import EvaluationOutcome, Job
+from walktune.files import write_file
 from walktune.storage import StudyStatus
 
 DEFAULT_MAX_ATTEMPTS = 3
@@ -108,20 +110,24 @@ class Scheduler:
                 for outcome in self.executor.wait(timeout=self.poll_s):
                     self._handle(outcome)
         except KeyboardInterrupt:
-            self._close_all(stopped=True)
+            self._close_all(stopped=True, best_effort=True)
             raise
-        except BaseException:
-            self._close_all(stopped=False)
+        except BaseException as exc:  # a full disk ends the run as interrupted (resumable), not failed
+            self._close_all(stopped=isinstance(exc, (OSError, sqlite3.OperationalError)), best_effort=True)
             raise
         self._close_all(stopped=stopped)
         return stopped
 
-    def _close_all(self, stopped: bool) -> None:
+    def _close_all(self, stopped: bool, best_effort: bool = False) -> None:
         for running in self._running.values():
             running.study.drop(running.ticket)
         self._running.clear()
         for study in self.studies:
-            study.set_status(study.final_status(stopped))
+            try:
+                study.set_status(study.final_status(stopped))
+            except (OSError, sqlite3.Error):  # the disk is full: readers see the writer gone, so interrupted
+                if not best_effort:
+                    raise
 
     def _fill(self) -> None:
         capacity = max(1, self.executor.n_workers)
@@ -161,7 +167,10 @@ def _raised(study: Schedulable, ticket: Any, outcome: EvaluationOutcome) -> Eval
     last = (outcome.error or "").strip().splitlines()[-1:] or ["unknown error"]
     what = f"evaluation {getattr(ticket, 'id', ticket)} of {study.label}"  # a Candidate's id, or a walk's index
     log = study.error_log or Path(tempfile.gettempdir()) / f"walktune-{os.getpid()}.error.log"
-    log.write_text(f"{what}, worker {outcome.worker}:\n{outcome.error}")
+    try:  # next to the study, through no link (files.write_file); /tmp is shared with every user
+        write_file(log, f"{what}, worker {outcome.worker}:\n{outcome.error}")
+    except WalktuneError:
+        log = Path("(not written)")
     saved = "; the finished evaluations are saved: fix the cause and resume" if study.error_log else ""
     return EvaluationRaised(f"{what} raised {last[0]} (traceback in {log}){saved}")
 

@@ -9,10 +9,13 @@ from pathlib import Path
 import numpy as np
 
 from walktune.errors import RobotModelError
+from walktune.files import read_bytes, regular_file
 from walktune.robot.profile import RobotProfile
 
 # Frames that must survive even though they carry no mass.
 _KEEP_FRAMES_EXTRA = ("root_link",)
+MAX_URDF_BYTES = 16 << 20  # ergoCub's is 0.15 MB
+MAX_MESH_BYTES = 256 << 20  # one mesh file; ergoCub's largest is 0.65 MB
 
 
 def resolve_urdf_path(profile: RobotProfile, model_path: str | Path | None) -> tuple[Path, dict[str, Path]]:
@@ -41,16 +44,10 @@ def resolve_urdf_path(profile: RobotProfile, model_path: str | Path | None) -> t
         raise RobotModelError(f"robot {profile.name!r}: the model path is empty")
     path = Path(model_path).expanduser()
     if path.is_dir():
-        urdf_name = profile.source.get("urdf_name", "model.urdf")
-        candidates = sorted(path.rglob(urdf_name))
-        wanted = profile.source.get("urdf_glob")
-        if wanted:
-            candidates = [c for c in candidates if c.match(wanted)] or candidates
-        if not candidates:
-            raise RobotModelError(f"no {urdf_name} found under {str(path)!r}; give the URDF file of robot {profile.name!r}")
-        path = candidates[0]
-    if not path.is_file():
+        path = _urdf_in_folder(profile, path)
+    if not path.exists():
         raise RobotModelError(f"robot model path {str(path)!r} does not exist")
+    regular_file(path, "robot model", RobotModelError, MAX_URDF_BYTES)
     if path.suffix.lower() != ".urdf":
         hint = " (MJCF models are not supported: give the robot's URDF)" if path.suffix.lower() == ".xml" else ""
         raise RobotModelError(f"robot model {str(path)!r} is not a .urdf file{hint}")
@@ -59,6 +56,35 @@ def resolve_urdf_path(profile: RobotProfile, model_path: str | Path | None) -> t
     if package:
         roots[package] = _package_root(package, path)
     return path, roots
+
+
+def _urdf_in_folder(profile: RobotProfile, folder: Path) -> Path:
+    """The URDF in one of the documented layouts, looked up by name, never by a recursive scan (a
+    folder such as ``/`` would take minutes and yield any ``model.urdf``): ``folder/<urdf_name>``
+    (the robot's folder), ``folder/robots/*/<urdf_name>`` (the ``ergoCub`` folder) or
+    ``folder/<package>/robots/*/<urdf_name>`` (the folder that holds ``ergoCub/``); among several
+    robots, the one ``urdf_glob`` names, else the first by name."""
+    urdf_name = profile.source.get("urdf_name", "model.urdf")
+    package = profile.source.get("package", "")
+    layouts = [folder, *_robot_folders(folder / "robots")]
+    if package:
+        layouts += _robot_folders(folder / package / "robots")
+    candidates = [d / urdf_name for d in layouts if (d / urdf_name).is_file()]
+    wanted = profile.source.get("urdf_glob")
+    if wanted:
+        candidates = [c for c in candidates if c.match(wanted)] or candidates
+    if not candidates:
+        holder = f", {package}/robots/NAME/{urdf_name}" if package else ""
+        raise RobotModelError(f"no {urdf_name} found under {str(folder)!r} (looked for {urdf_name}, robots/NAME/{urdf_name}"
+                              f"{holder}); give the URDF file of robot {profile.name!r}")
+    return candidates[0]
+
+
+def _robot_folders(robots: Path) -> list[Path]:
+    try:
+        return sorted(p for p in robots.iterdir() if p.is_dir())[:1000] if robots.is_dir() else []
+    except OSError:
+        return []
 
 
 def _package_root(package: str, urdf: Path) -> Path:
@@ -95,8 +121,9 @@ def _fix_inertia(inertia: ET.Element) -> None:
 
 def preprocess_urdf(profile: RobotProfile, urdf: Path, package_roots: dict[str, Path], visual: bool) -> str:
     """URDF text for MjSpec: absolute mesh paths, uncontrolled joints fixed, massless leaves dropped."""
+    text = read_bytes(urdf, "URDF", RobotModelError, MAX_URDF_BYTES)
     try:
-        root = ET.parse(urdf).getroot()
+        root = ET.fromstring(text)
     except (ET.ParseError, OSError) as exc:
         raise RobotModelError(f"cannot parse URDF {str(urdf)!r}: {exc}") from None
     if root.tag != "robot":
@@ -164,6 +191,7 @@ def preprocess_urdf(profile: RobotProfile, urdf: Path, package_roots: dict[str, 
                 hint = (f"; keep the URDF inside its package folder {package!r} or set RRU_ADDITIONAL_PATHS "
                         f"to the folder that holds {package + '/'!r}")
             raise RobotModelError(f"URDF mesh file {filename!r} not found{hint}")
+        regular_file(filename, "URDF mesh file", RobotModelError, MAX_MESH_BYTES)  # a FIFO would block MuJoCo
         mesh.set("filename", filename)
 
     extension = ET.SubElement(root, "mujoco")

@@ -34,6 +34,7 @@ pickled optimiser state that is never read).
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import sqlite3
@@ -375,9 +376,27 @@ class StudyStore:
             row = dict(zip(RECORD_COLUMNS, rows[0]))
             for name in JSON_COLUMNS:
                 row[name] = json.loads(row[name])
+            if row.get("status") == StudyStatus.RUNNING.value and not self._writer_alive():
+                row["status"] = StudyStatus.INTERRUPTED.value  # its writer died before it could say so (a full disk, SIGKILL)
             return StudyRecord(**row)
 
         return self._read(f"SELECT {', '.join(RECORD_COLUMNS)} FROM studies WHERE id = 1", convert)
+
+    def _writer_alive(self) -> bool:
+        """Whether a writer holds this study's lease (this store's own, or another process's)."""
+        if self._lease is not None:
+            return True
+        try:
+            fd = os.open(lock_path(self.path), os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC)
+        except OSError:
+            return False
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+            return False
+        except OSError:
+            return True
+        finally:
+            os.close(fd)
 
     def status(self) -> StudyStatus:
         return self.study_row().status
