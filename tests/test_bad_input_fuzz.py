@@ -6,6 +6,11 @@ Each case is a command line that must be refused: exit code 2, exactly one line 
 field of a gains file, a trajectory or a robot profile given the wrong type or an impossible
 value; non-UTF-8, truncated, empty, nested, oversized files; study files truncated, overwritten
 or emptied; campaign manifests broken), options by giving each a value it must refuse.
+Round two adds hostile files: FIFOs in place of every input file, YAML alias bombs ("billion
+laughs"), YAML 1.1 forms (base 60, hex, octal, yes/no, duplicate keys), SQL planted in a study's
+schema, oversized stored texts and studies beyond the report's row limit, control characters, and
+links planted in received folders (their target outside must stay unchanged). No case may print a
+control character either.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import contextlib
 import io
 import json
 import os
+import re
 import shutil
 import signal
 import sqlite3
@@ -34,7 +40,42 @@ WRONG_VALUES = [True, "0.9", None, [], {}, float("nan"), float("inf"), -1e9, 1e9
 NUMBER_WORDS = ["", "abc", "nan", "inf", "-inf", "1e999", "0x10"]
 UNWRITABLE = "/proc/walktune-nope/out"  # a folder that cannot be made, even by root
 # Breakages in what a report does not read (the resume settings, the asks): reports of them are fine.
-NOT_READ_BY_REPORT = ("settings-types", "settings-algo", "no-asks-table", "unit-text")
+NOT_READ_BY_REPORT = ("settings-types", "settings-algo", "no-asks-table", "unit-text", "trajectory-fifo",
+                      "trajectory-bomb")
+
+
+FIFO = b"<a FIFO: opening it for reading blocks until a writer comes>"
+CONTROL = re.compile(r"[\x00-\x09\x0b-\x1f\x7f-\x9f]")  # what may never reach a terminal from a file
+
+
+def bomb_layers() -> str:
+    """A 9^9 "billion laughs": 700 bytes that yaml.safe_load parses at once (the lists are shared)."""
+    lines = ['l0: &l0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    lines += [f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]" for i in range(1, 9)]
+    return "\n".join(lines) + "\n"
+
+
+def yaml_1_1_forms(text: str, key: str) -> Iterator[tuple[str, bytes]]:
+    """``text`` (YAML with a line ``key: value``) with that value in forms YAML 1.1 converts behind the
+    user's back, and with the key given twice."""
+    pattern = re.compile(rf"^({re.escape(key)}): .*$", re.M)
+    assert pattern.search(text), key
+    for index, form in enumerate(["1:40", "0:50", "0x1", "0o1", "0b1", "1_0", "yes", "on", "2001-12-14"]):
+        yield f"yaml11-{key}-{index}.yaml", pattern.sub(rf"\1: {form}", text, count=1).encode()
+    line = pattern.search(text).group(0)
+    yield f"duplicate-{key}.yaml", text.replace(line, f"{line}\n{line}", 1).encode()
+
+
+def hostile_yaml(base: dict, field: str, escaped: str | None = None) -> Iterator[tuple[str, bytes]]:
+    """A FIFO, an alias bomb in ``field``, and a terminal control sequence in a key (or in the value
+    of ``escaped``)."""
+    yield "fifo.yaml", FIFO
+    rest = yaml.safe_dump({k: v for k, v in base.items() if k != field}, sort_keys=False)
+    yield f"bomb-{field}.yaml", (bomb_layers() + rest + f"{field}: *l8\n").encode()
+    if escaped is None:
+        yield "escape-key.yaml", dump(base | {"\x1b]0;pwned\x07\x1b[2J": 1}, ".yaml")
+    else:
+        yield f"escape-{escaped}.yaml", dump(base | {escaped: "x\x1b]0;pwned\x07\x1b[2J"}, ".yaml")
 
 
 class CaseTimeout(BaseException):
@@ -94,8 +135,14 @@ def gains_files() -> Iterator[tuple[str, bytes]]:
                     continue
                 yield f"{name}-{index}{suffix}", dump({"gains": DEFAULT_GAINS | {name: value}}, ".yaml" if index == 9 else suffix)
         yield f"missing{suffix}", dump({k: v for k, v in DEFAULT_GAINS.items() if k != "k_zmp"}, suffix)
+        yield f"fifo{suffix}", FIFO
+        yield f"escape-key{suffix}", dump({"gains": DEFAULT_GAINS | {"\x1b]0;pwned\x07": 0.9}}, suffix)
         yield f"unknown{suffix}", dump(DEFAULT_GAINS | {"k_zmpp": 0.9}, suffix)
         yield f"nested{suffix}", dump({"gains": list(DEFAULT_GAINS.values())}, suffix)
+    yield "duplicate.json", b'{"gains": ' + json.dumps(DEFAULT_GAINS).encode()[:-1] + b', "k_zmp": 0.9}}'
+    text = yaml.safe_dump({"gains": DEFAULT_GAINS}, sort_keys=False)
+    yield "bomb.yaml", (bomb_layers() + re.sub(r"^  k_zmp: .*$", "  k_zmp: *l8", text, flags=re.M)).encode()
+    yield from yaml_1_1_forms(text, "  k_zmp")
 
 
 def trajectory_files() -> Iterator[tuple[str, bytes]]:
@@ -113,6 +160,8 @@ def trajectory_files() -> Iterator[tuple[str, bytes]]:
     yield "path-kind.yaml", dump(base | {"path": {"kind": "zigzag"}}, ".yaml")
     yield "path-lateral.yaml", dump(base | {"path": {"kind": "parabola", "lateral_m": "far"}}, ".yaml")
     yield "path-extra.yaml", dump(base | {"path": {"kind": "straight", "radius": 2}}, ".yaml")
+    yield from hostile_yaml(base, "steps")
+    yield from yaml_1_1_forms(yaml.safe_dump(base, sort_keys=False), "steps")
 
 
 def task_files() -> Iterator[tuple[str, bytes]]:
@@ -143,6 +192,9 @@ def task_files() -> Iterator[tuple[str, bytes]]:
     yield "duration-short.yaml", dump(base | {"duration_s": 0.5}, ".yaml")
     yield "duration-long.yaml", dump(base | {"duration_s": 601}, ".yaml")
     yield "a-list.yaml", dump([base], ".yaml")
+    yield "name-escape.yaml", dump(base | {"name": "robust\x1b]0;pwned\x07"}, ".yaml")
+    yield from hostile_yaml(base, "trials")
+    yield from yaml_1_1_forms(yaml.safe_dump(base, sort_keys=False), "trials")
 
 
 def profile_files() -> Iterator[tuple[str, bytes]]:
@@ -163,6 +215,9 @@ def profile_files() -> Iterator[tuple[str, bytes]]:
     left = base["feet"]["left"]
     for index, value in enumerate([[0.1, 0.05], "0.1,0.05,0.01", [0.1, "0.05", 0.01], [0.1, 0.05, -0.01]]):
         yield f"box-{index}.yaml", dump(base | {"feet": base["feet"] | {"left": left | {"box_size_m": value}}}, ".yaml")
+    yield from hostile_yaml(base, "stance", escaped="name")
+    yield "push-stepping-yes.yaml", yaml.safe_dump(base | {"controller": {"push_stepping": True}}, sort_keys=False).replace(
+        "push_stepping: true", "push_stepping: yes").encode()
     for field in ("feet", "stance", "actuator_groups", "controlled_joints", "source", "base_link", "name"):
         yield f"no-{field}.yaml", dump({k: v for k, v in base.items() if k != field}, ".yaml")
         for index, value in enumerate([5, None, [], "x"]):
@@ -176,7 +231,10 @@ def write_all(folder: Path, files: Iterator[tuple[str, bytes]]) -> list[Path]:
     paths = []
     for name, content in files:
         path = folder / name
-        path.write_bytes(content)
+        if content is FIFO:
+            os.mkfifo(path)
+        else:
+            path.write_bytes(content)
         paths.append(path)
     return paths
 
@@ -246,8 +304,46 @@ def broken_studies(folder: Path, valid: Path) -> list[Path]:
         "trial-text": "UPDATE trials SET walked_time_s = 'long'",
         "trial-failure": "UPDATE trials SET failure = 'exploded'",
         "trial-tracking-nan": "UPDATE trials SET com_tracking_rms_m = -1",
+        # SQL planted in the schema: each compared with what walktune creates, not only by name
+        "index-printf": "DROP INDEX evaluations_score; CREATE INDEX evaluations_score ON "
+                        "evaluations(printf('%.*c', 900000000, 'x')) WHERE eval_id >= 1000",
+        "index-same-name": "DROP INDEX evaluations_score; CREATE INDEX evaluations_score ON evaluations(score)",
+        "index-partial-unique": "CREATE UNIQUE INDEX evaluations_unique ON evaluations(score) WHERE eval_id > 100",
+        "check-constraint": "ALTER TABLE meta RENAME TO meta_old; CREATE TABLE meta (key TEXT PRIMARY KEY, "
+                            "value TEXT NOT NULL CHECK (length(value) < 99)); INSERT INTO meta SELECT * FROM meta_old; "
+                            "DROP TABLE meta_old",
+        "analyze": "ANALYZE",
+        "view": "CREATE VIEW v AS SELECT 1",
+        # legal SQL, oversized texts (checked before any work)
+        "settings-2mb": "UPDATE studies SET settings = json_set(settings, '$.pad', printf('%.*c', 2000000, 'x'))",
+        "meta-2mb": "INSERT INTO meta VALUES ('pad', printf('%.*c', 2000000, 'x'))",
+        "detail-2mb": "UPDATE evaluations SET failure_detail = printf('%.*c', 2000000, 'x') WHERE eval_id = 0",
+        # stored text with terminal control sequences; a trajectory that is a FIFO or a YAML bomb
+        "task-name-escape": "UPDATE studies SET settings = json_set(settings, '$.task', json_object('name', "
+                            "'x' || char(27) || ']0;pwned' || char(7), 'trials', 0))",
+        "trajectory-fifo": f"UPDATE studies SET settings = json_set(settings, '$.trajectory', "
+                           f"'{folder.parent / 'trajectories' / 'fifo.yaml'}', '$.problem', 'walk')",
+        "trajectory-bomb": f"UPDATE studies SET settings = json_set(settings, '$.trajectory', "
+                           f"'{folder.parent / 'trajectories' / 'bomb-steps.yaml'}', '$.problem', 'walk')",
     }
     return paths + edited_copies(folder, valid, edits)
+
+
+def huge_study(folder: Path, valid: Path, rows: int) -> Path:
+    """A legal study with ``rows`` evaluations (every one a copy of evaluation 0, under its own id)."""
+    path = folder / f"huge-{rows}.sqlite"
+    shutil.copyfile(valid, path)
+    db = sqlite3.connect(path)
+    for table, order in (("asks", "eval_id"), ("evaluations", "tell_index")):
+        columns = [row[1] for row in db.execute(f"PRAGMA table_info({table})")]
+        picked = ", ".join("n.i" if c in ("eval_id", order) else c for c in columns)
+        db.execute(f"DELETE FROM {table} WHERE eval_id > 0")
+        db.execute(f"WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n WHERE i < {rows - 1}) "
+                   f"INSERT INTO {table} SELECT {picked} FROM n, {table} WHERE {table}.eval_id = 0")
+    db.execute("DELETE FROM trials")
+    db.commit()
+    db.close()
+    return path
 
 
 def broken_campaigns(folder: Path, valid: Path) -> list[Path]:
@@ -257,13 +353,74 @@ def broken_campaigns(folder: Path, valid: Path) -> list[Path]:
         for index, value in enumerate([None, "x", [], 10**9]):
             variants[f"{key}-{index}"] = json.dumps(manifest | {key: value}).encode()
         variants[f"no-{key}"] = json.dumps({k: v for k, v in manifest.items() if k != key}).encode()
+    variants["fifo"] = FIFO
     paths = []
     for name, content in variants.items():
         copy = folder / name
         shutil.copytree(valid, copy)
-        (copy / "campaign.json").write_bytes(content)
+        if content is FIFO:
+            (copy / "campaign.json").unlink()
+            os.mkfifo(copy / "campaign.json")
+        else:
+            (copy / "campaign.json").write_bytes(content)
         paths.append(copy)
     return paths
+
+
+def planted_links(root: Path, valid_study: Path, valid_campaign: Path) -> list[list[str]]:
+    """Received folders with a link planted where walktune writes (or reads) by a fixed name, each
+    pointing outside; the commands that must refuse them. ``outside/`` must stay unchanged."""
+    outside = root / "outside"
+    outside.mkdir()
+    victim = outside / "victim.txt"
+    victim.write_text("a file outside the received folder\n")
+    (outside / "folder").mkdir()
+    cases = []
+    for name, planted, link in [("lock", ".lock", "symlink"), ("lock-hard", ".lock", "hardlink"),
+                                ("best", ".best.yaml", "symlink"), ("wal", "-wal", "symlink"), ("shm", "-shm", "symlink"),
+                                ("csv", ".csv", "symlink"), ("lock-fifo", ".lock", "fifo")]:
+        folder = root / "received" / name
+        folder.mkdir(parents=True)
+        study = folder / "s.sqlite"
+        shutil.copyfile(valid_study, study)
+        target = study.with_suffix(".csv") if planted == ".csv" else study.with_name(study.name + planted)
+        {"symlink": lambda: target.symlink_to(victim), "hardlink": lambda: os.link(victim, target),
+         "fifo": lambda: os.mkfifo(target)}[link]()
+        cases.append(["tune", "--resume", str(study), "--executor", "serial", *(["--export"] if name == "csv" else [])])
+        if name in ("wal", "shm"):
+            cases.append(["report", str(folder)])
+    for name in ("lock", "manifest", "report", "report-md", "study-lock"):
+        copy = root / "received" / f"campaign-{name}"
+        shutil.copytree(valid_campaign, copy)
+        first = sorted((copy / "studies").glob("*.sqlite"))[0]
+        if name == "lock":
+            (copy / "campaign.json.lock").symlink_to(victim)
+        elif name == "manifest":
+            shutil.move(copy / "campaign.json", outside / "campaign.json")
+            (copy / "campaign.json").symlink_to(outside / "campaign.json")
+        elif name == "report":
+            shutil.rmtree(copy / "report", ignore_errors=True)
+            (copy / "report").symlink_to(outside / "folder")
+        elif name == "report-md":
+            (copy / "report").mkdir(exist_ok=True)
+            (copy / "report" / "report.md").unlink(missing_ok=True)
+            (copy / "report" / "report.md").symlink_to(victim)
+        else:
+            first.with_name(first.name + ".lock").symlink_to(victim)
+        if name != "report" and name != "report-md":
+            cases.append(["campaign", "--resume", "--executor", "serial", "--out", str(copy)])
+        if name != "lock" and name != "study-lock":
+            cases.append(["report", str(copy)])
+    linked = root / "received" / "linked-studies"  # a folder whose only study links to one outside
+    linked.mkdir()
+    shutil.copyfile(valid_study, outside / "study.sqlite")
+    (linked / "s.sqlite").symlink_to(outside / "study.sqlite")
+    cases.append(["report", str(linked)])
+    fifo = root / "received" / "fifo-study"
+    fifo.mkdir()
+    os.mkfifo(fifo / "s.sqlite")
+    cases += [["tune", "--resume", str(fifo / "s.sqlite"), "--executor", "serial"], ["report", str(fifo)]]
+    return cases
 
 
 # --- cases -------------------------------------------------------------------------------------
@@ -280,6 +437,8 @@ class Fixtures:
     campaigns: list[Path]
     valid_study: Path
     valid_campaign: Path
+    links: list[list[str]]
+    huge: Path
 
 
 def option_cases(f: Fixtures) -> Iterator[list[str]]:
@@ -403,6 +562,8 @@ def stored_file_cases(f: Fixtures) -> Iterator[list[str]]:
             yield ["report", str(path.with_suffix(""))]
     for path in f.campaigns:
         yield ["campaign", "--resume", "--executor", "serial", "--out", str(path)]
+    yield from f.links
+    yield ["report", str(f.huge)]  # beyond the report's documented row limit: refused before reading a row
 
 
 def model_files() -> Iterator[tuple[str, bytes]]:
@@ -412,6 +573,7 @@ def model_files() -> Iterator[tuple[str, bytes]]:
     yield "tiny.urdf", b'<robot name="x"><link name="a"/></robot>'
     yield "empty.urdf", b""
     yield "model.xml", b"<mujoco/>"
+    yield "fifo.urdf", FIFO
 
 
 def file_cases(f: Fixtures) -> Iterator[list[str]]:
@@ -461,6 +623,11 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
         shutil.copyfile(path, folder / "study.sqlite")
     outputs = root / "outputs"
     outputs.mkdir()
+    from walktune.reports.data import MAX_REPORT_EVALUATIONS
+
+    huge = root / "huge"
+    huge.mkdir()
+    huge_study(huge, valid_study, MAX_REPORT_EVALUATIONS + 1)
     return Fixtures(
         root=root, outputs=outputs,
         gains=write_all(root / "gains", gains_files()),
@@ -471,6 +638,8 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
         studies=studies,
         campaigns=broken_campaigns(root / "campaigns", valid_campaign),
         valid_study=valid_study, valid_campaign=valid_campaign,
+        links=planted_links(root, valid_study, valid_campaign),
+        huge=huge,
     )
 
 
@@ -491,7 +660,7 @@ def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
         outcome = run_cli(argv)
         lines = outcome.stderr.strip().splitlines()
         ok = (outcome.code == 2 and len(lines) == 1 and lines[0].startswith("walktune: error: ")
-              and "Traceback" not in outcome.stderr)
+              and "Traceback" not in outcome.stderr and not CONTROL.search(outcome.stderr + outcome.stdout))
         written = _tree(fixtures.outputs)
         for name in written:
             target = fixtures.outputs / name

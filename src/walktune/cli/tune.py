@@ -22,6 +22,7 @@ from walktune.cli._options import (
 from walktune.cli.app import StopFlag as _StopFlag
 from walktune.cli.app import app, handles_errors
 from walktune.errors import ConfigurationError
+from walktune.files import escape
 
 
 
@@ -147,6 +148,9 @@ def tune(
             path = _default_study_path(settings.algorithm, settings.objective, settings.seed)
         check_output(path, "--study")
     check_output(out or Path(str(path) + ".best.yaml"), "--out")
+    if export:  # the exports next to the study, checked now too: no link planted there
+        for exported in (path.with_suffix(".csv"), path.with_suffix(".parquet")):
+            check_output(exported, "--export")
 
     flag = _StopFlag().install()
     display = _ProgressDisplay()
@@ -227,7 +231,7 @@ class _ProgressDisplay:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
         console = Console(stderr=True)
-        task = f"task {settings.task['name']}, " if settings.task else ""
+        task = f"task {escape(settings.task['name'])}, " if settings.task else ""  # from a file: escaped
         typer.echo(
             f"{settings.algorithm} on {task}{settings.objective}, {settings.budget} evaluations "
             f"(popsize {settings.popsize}, seed {settings.seed}), {settings.duration_s:g} s walks"

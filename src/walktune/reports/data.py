@@ -116,11 +116,31 @@ class CampaignData:
                       key=lambda s: (s.run, s.seed, str(s.path)))
 
 
+MAX_REPORT_EVALUATIONS = 100_000  # per study: a report of it takes about 1 min and 1 GB
+MAX_REPORT_TOTAL = 400_000  # per report
+
+
 def _study_files(directory: Path) -> list[Path]:
     """The study files below ``directory``; no link is followed, so none leads out of a received folder."""
     from walktune.files import regular_files_below
 
     return regular_files_below(directory, "*.sqlite")
+
+
+def _check_report_size(paths: list[Path]) -> None:
+    """Refuse, before reading any row, a folder larger than a report reads (its tables are built
+    in memory: about 1 kB per evaluation)."""
+    total = 0
+    for path in paths:
+        with StudyStore.open(path, readonly=True) as store:
+            count = store.count()
+        if count > MAX_REPORT_EVALUATIONS:
+            raise StudyError(f"study {str(path)!r} has {count:,} evaluations; a report reads at most "
+                             f"{MAX_REPORT_EVALUATIONS:,} per study (export it with walktune.storage.export_study)")
+        total += count
+        if total > MAX_REPORT_TOTAL:
+            raise StudyError(f"the studies of this folder hold more than {MAX_REPORT_TOTAL:,} evaluations; a report "
+                             "reads at most that many (report a smaller folder)")
 
 
 def load_study(path: Path, run: int | None = None) -> StudyData:
@@ -196,9 +216,13 @@ def load_campaign(directory: str | Path, task: str | None = None) -> CampaignDat
         for entry in manifest["studies"]:
             path = confined(directory, entry["path"])
             if path.is_file():  # a campaign killed while creating its studies has fewer files
-                studies.append(load_study(path, entry["run"]))
+                studies.append((path, entry["run"]))
+        _check_report_size([path for path, _ in studies])
+        studies = [load_study(path, run) for path, run in studies]
     else:
-        loaded = [load_study(p) for p in _study_files(directory)]
+        files = _study_files(directory)
+        _check_report_size(files)
+        loaded = [load_study(p) for p in files]
         for key in sorted({(s.algorithm, s.objective) for s in loaded}):
             group = sorted((s for s in loaded if (s.algorithm, s.objective) == key), key=lambda s: (s.seed, str(s.path)))
             for run, study in enumerate(group):

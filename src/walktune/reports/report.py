@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from walktune.errors import StudyError
-from walktune.files import write_file
+from walktune.files import check_writable_target, write_file
 from walktune.reports.convergence import (
     algorithm_label,
     objective_label,
@@ -85,9 +85,7 @@ def build_report(directory: str | Path, out: str | Path | None = None, task: str
     directory = Path(directory)
     out = Path(out) if out is not None else directory / "report"
     rd = compute_report(directory, task)  # before anything is written: a bad DIR leaves no trace
-    if out.is_symlink() and not out.resolve().is_relative_to(directory.resolve()):
-        raise StudyError(f"report folder {str(out)!r} is a link leading out of {str(directory)!r}; refused "
-                         "(walktune writes no file through a link): remove it or give --out")
+    _check_report_folder(directory, out)
     out.mkdir(parents=True, exist_ok=True)
     data = rd.data
     files: list[Path] = []
@@ -120,6 +118,18 @@ def build_report(directory: str | Path, out: str | Path | None = None, task: str
     write_file(report, _report_markdown(rd, out, figures))
     files.append(report)
     return ReportResult(directory, report, files, rd)
+
+
+def _check_report_folder(directory: Path, out: Path) -> None:
+    """Before anything is written: the report folder is no link out of DIR, and holds no link or
+    special file where a report file would go (a received folder may have planted one)."""
+    if out.is_symlink() and not out.resolve().is_relative_to(directory.resolve()):
+        raise StudyError(f"report folder {str(out)!r} is a link leading out of {str(directory)!r}; refused "
+                         "(walktune writes no file through a link): remove it or give --out")
+    if out.is_dir():
+        for entry in sorted(out.iterdir()):
+            if entry.is_symlink() or not entry.is_dir():
+                check_writable_target(entry, StudyError)
 
 
 # --- report.md ---------------------------------------------------------------------------------

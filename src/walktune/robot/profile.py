@@ -189,8 +189,8 @@ def _check_shape(data: Any, origin: str) -> None:
     if not isinstance(data, dict):
         raise bad("expected a mapping of profile keys")
     for key in _TEXT_KEYS:
-        if key in data and not (isinstance(data[key], str) and data[key].strip()):
-            raise bad(f"{key} must be a non-empty name, got {preview(data[key])}")
+        if key in data and not (isinstance(data[key], str) and data[key].strip() and data[key].isprintable()):
+            raise bad(f"{key} must be a non-empty printable name, got {preview(data[key])}")
     for key in _MAPPING_KEYS:
         if key in data and not isinstance(data[key], dict):
             raise bad(f"{key} must be a mapping, got {preview(data[key])}")

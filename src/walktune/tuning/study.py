@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from walktune.errors import ConfigurationError, StudyError
+from walktune.errors import ConfigurationError, StudyError, WalktuneError
 from walktune.execution.evaluation import EvaluationOutcome
 from walktune.tuning.settings import StudySettings, walktune_version
 from walktune.gains import Gains
@@ -78,6 +78,14 @@ def open_stored(path: str | Path, requested: dict[str, Any] | None = None) -> tu
         mismatches = settings.mismatches(requested or {})
         if mismatches:
             raise StudyError(f"cannot resume {str(path)!r} with different settings: {'; '.join(mismatches)}")
+        if settings.problem == "walk":  # a trajectory the file names is read now, not first in a worker
+            from walktune.planning import load_trajectory
+
+            for name in settings.trajectories:
+                try:
+                    load_trajectory(name)
+                except WalktuneError as exc:
+                    raise StudyError(f"study {str(path)!r} names an unusable trajectory: {exc}") from None
     except BaseException:
         store.close()
         raise

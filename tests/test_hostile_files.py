@@ -1,0 +1,227 @@
+"""Files from strangers, round two: the safe-file layer, YAML 1.2 core, and processes that end together.
+
+The refused cases (FIFOs, alias bombs, planted SQL and links, oversized studies, control
+characters, YAML 1.1 forms) are generated in test_bad_input_fuzz.py; here: what the layer itself
+promises, runs that succeed next to planted links, the 10^6-row study, a full disk and workers
+that must not outlive their driver.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from walktune.errors import WalktuneError
+from walktune.files import parse_json, parse_yaml, preview, read_text_file, write_file
+
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (SRC, os.environ.get("PYTHONPATH")) if p)}
+WALKTUNE = [sys.executable, "-m", "walktune"]
+
+
+def bomb() -> str:
+    lines = ['l0: &l0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    lines += [f"l{i}: &l{i} [{', '.join([f'*l{i - 1}'] * 9)}]" for i in range(1, 9)]
+    return "\n".join(lines) + "\n"
+
+
+# --- YAML 1.2 core, bounded --------------------------------------------------------------------
+@pytest.mark.parametrize("text, value", [
+    ("a: 1e308", 1e308), ("a: 1.5E-3", 1.5e-3), ("a: 010", 10), ("a: -7", -7), ("a: .inf", float("inf")),
+    ("a: 1:40", "1:40"), ("a: 0x1", "0x1"), ("a: 0o7", "0o7"), ("a: 1_000", "1_000"), ("a: yes", "yes"),
+    ("a: off", "off"), ("a: 2001-12-14", "2001-12-14"), ("a: true", True), ("a: ~", None), ("a: null", None),
+])
+def test_yaml_is_read_with_the_yaml_1_2_core_types(text: str, value: object) -> None:
+    assert parse_yaml(text, "t", WalktuneError) == {"a": value}
+
+
+@pytest.mark.parametrize("text, message", [
+    ("a: 1\na: 2\n", "duplicate key 'a'"), ("a: &x [1]\nb: *x\n", "anchors and aliases"),
+    ("a: !!int 0x10", "is not a decimal integer"), ("a: !!timestamp 2001-12-14", "could not determine a constructor"),
+    ("a: !!python/object/apply:os.system [true]", "could not determine a constructor"),
+])
+def test_yaml_refuses_duplicates_aliases_and_1_1_tags(text: str, message: str) -> None:
+    with pytest.raises(WalktuneError, match=message):
+        parse_yaml(text, "t", WalktuneError)
+
+
+def test_an_alias_bomb_is_refused_at_once_and_a_shared_value_is_previewed_bounded() -> None:
+    started = time.perf_counter()
+    with pytest.raises(WalktuneError, match="anchors and aliases"):
+        parse_yaml(bomb() + "gains: *l8\n", "t", WalktuneError)
+    shared: list = ["lol"] * 9
+    for _ in range(8):
+        shared = [shared] * 9  # 9^9 leaves, as yaml.safe_load builds them
+    text = preview(shared)
+    assert time.perf_counter() - started < 1.0 and len(text) <= 83
+    assert preview("\x1b]0;title\x07") == "'\\x1b]0;title\\x07'" and preview(10**5000).startswith("<an integer")
+
+
+def test_json_duplicate_keys_are_refused() -> None:
+    with pytest.raises(WalktuneError, match="duplicate key 'k_zmp'"):
+        parse_json('{"k_zmp": 0.6, "k_zmp": 0.9}', "t", WalktuneError)
+
+
+# --- the safe-file layer -----------------------------------------------------------------------
+def test_reads_refuse_fifos_devices_and_large_files_without_blocking(tmp_path: Path) -> None:
+    os.mkfifo(tmp_path / "fifo.yaml")
+    (tmp_path / "big.yaml").write_bytes(b"x" * (2 << 20))
+    started = time.perf_counter()
+    for path, message in [(tmp_path / "fifo.yaml", "not a regular file"), ("/dev/zero", "not a regular file"),
+                          (tmp_path / "big.yaml", "larger than 1 MB"), (tmp_path, "is a folder")]:
+        with pytest.raises(WalktuneError, match=message):
+            read_text_file(path, "gains file", WalktuneError)
+    assert time.perf_counter() - started < 1.0
+
+
+def test_writes_are_atomic_and_never_go_through_a_link(tmp_path: Path) -> None:
+    victim = tmp_path / "victim.txt"
+    victim.write_text("theirs\n")
+    folder = tmp_path / "received"
+    folder.mkdir()
+    (folder / "soft.yaml").symlink_to(victim)
+    os.link(victim, folder / "hard.yaml")
+    (folder / "linked").symlink_to(tmp_path)
+    for name, message in [("soft.yaml", "symbolic link"), ("hard.yaml", "hard link")]:
+        with pytest.raises(WalktuneError, match=message):
+            write_file(folder / name, "ours\n")
+    with pytest.raises(WalktuneError, match="leads outside"):
+        write_file(folder / "linked" / "x.yaml", "ours\n", inside=folder)
+    assert victim.read_text() == "theirs\n" and not (tmp_path / "x.yaml").exists()
+    write_file(folder / "new.yaml", "ours\n")
+    write_file(folder / "new.yaml", "ours again\n")
+    assert (folder / "new.yaml").read_text() == "ours again\n"
+    assert sorted(p.name for p in folder.iterdir()) == ["hard.yaml", "linked", "new.yaml", "soft.yaml"]  # no temp left
+
+
+def test_a_campaign_resumes_next_to_links_planted_at_every_fixed_name_and_writes_nothing_outside(tmp_path: Path) -> None:
+    """The old fixed temp name and the error log are planted as links: the run completes, the
+    files outside are untouched (the refused names are the fuzz test's cases)."""
+    from walktune.execution.campaign import CampaignSettings, run_campaign
+
+    directory = tmp_path / "c"
+    progress = {"n": 0}
+    settings = CampaignSettings.build(algorithms=("random",), objectives=("g1",), runs=1, budget=6, problem="synthetic")
+    run_campaign(directory, settings, executor="serial", should_stop=lambda: progress["n"] >= 3,
+                 on_progress=lambda p: progress.__setitem__("n", p.done))
+    victim = tmp_path / "victim.txt"
+    victim.write_text("theirs\n")
+    study = next((directory / "studies").glob("*.sqlite"))
+    for planted in (directory / "campaign.json.tmp", study.with_name(study.name + ".error.log")):
+        planted.symlink_to(victim)
+    result = subprocess.run([*WALKTUNE, "campaign", "--resume", "--executor", "serial", "--out", str(directory)],
+                            env=ENV, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    report = subprocess.run([*WALKTUNE, "report", str(directory)], env=ENV, capture_output=True, text=True, timeout=300)
+    assert report.returncode == 0, report.stderr
+    assert victim.read_text() == "theirs\n"
+    assert json.loads((directory / "campaign.json").read_text())["status"] == "finished"
+
+
+# --- a study beyond the limits -----------------------------------------------------------------
+@pytest.mark.slow
+def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_path: Path) -> None:
+    from test_bad_input_fuzz import huge_study  # the fuzz test's generator
+
+    small = tmp_path / "small.sqlite"
+    subprocess.run([*WALKTUNE, "tune", "--problem", "synthetic", "--algo", "random", "--budget", "4", "--executor",
+                    "serial", "--study", str(small)], env=ENV, check=True, capture_output=True, timeout=120)
+    folder = tmp_path / "huge"
+    folder.mkdir()
+    path = huge_study(folder, small, 1_000_000)
+    started = time.perf_counter()
+    result = subprocess.run([*WALKTUNE, "report", str(folder)], env=ENV, capture_output=True, text=True, timeout=60)
+    elapsed = time.perf_counter() - started
+    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1 and "a report reads at most 100,000 per study" in lines[0], lines
+    print(f"{path.stat().st_size / 1e6:.0f} MB study refused in {elapsed:.1f} s, peak {peak_mb:.0f} MB")
+    assert elapsed < 10 and peak_mb < 500
+
+
+# --- a full disk -------------------------------------------------------------------------------
+def test_a_full_disk_leaves_the_study_interrupted_and_resumable(tmp_path: Path) -> None:
+    """RLIMIT_FSIZE stands in for a full disk (writes fail with EFBIG, as with ENOSPC)."""
+    from walktune.storage import StudyStore
+
+    study = tmp_path / "s.sqlite"
+    tune = [*WALKTUNE, "tune", "--problem", "synthetic", "--algo", "random", "--budget", "400", "--popsize", "4",
+            "--executor", "serial", "--study", str(study)]
+    full = subprocess.run(tune, env=ENV, capture_output=True, text=True, timeout=120,
+                          preexec_fn=_limit_file_size(64 << 10))
+    lines = full.stderr.strip().splitlines()
+    assert full.returncode == 2 and lines[-1].startswith("walktune: error: ") and "disk is full" in lines[-1], full.stderr
+    with StudyStore.open(study, readonly=True) as store:
+        done = store.count()
+        assert 0 < done < 400
+        assert store.status().value == "interrupted"
+    resumed = subprocess.run([*WALKTUNE, "tune", "--resume", str(study), "--executor", "serial"], env=ENV,
+                             capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    with StudyStore.open(study, readonly=True) as store:
+        assert store.count() == 400 and store.status().value == "finished"
+
+
+def _limit_file_size(limit: int):
+    def apply() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    return apply
+
+
+# --- workers end with their driver ---------------------------------------------------------------
+def _children(pid: int) -> list[int]:
+    found = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                fields = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                found.append(int(entry))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
+def test_no_worker_outlives_its_driver_by_more_than_2_s(tmp_path: Path, signum: int) -> None:
+    study = tmp_path / "s.sqlite"
+    driver = subprocess.Popen([*WALKTUNE, "tune", "--problem", "synthetic", "--synthetic-cost", "60", "--algo", "random",
+                               "--budget", "8", "--popsize", "2", "--workers", "2", "--executor", "process",
+                               "--study", str(study)], env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                              start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not (study.exists() and len(_children(driver.pid)) >= 2):  # the file exists once the workers are ready
+        assert driver.poll() is None and time.monotonic() < deadline, driver.communicate()
+        time.sleep(0.1)
+    time.sleep(1.0)  # both workers are inside a 60-s walk
+    workers = _children(driver.pid)
+    driver.send_signal(signum)
+    driver.communicate(timeout=30)
+    exited = time.monotonic()
+    while any(_alive(w) for w in workers) and time.monotonic() - exited < 5:
+        time.sleep(0.05)
+    lasted = time.monotonic() - exited
+    for worker in workers:  # leave nothing behind, whatever the outcome
+        if _alive(worker):
+            os.kill(worker, signal.SIGKILL)
+    assert lasted <= 2.0, f"a worker outlived its driver by {lasted:.1f} s after {signal.Signals(signum).name}"
