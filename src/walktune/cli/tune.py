@@ -22,16 +22,14 @@ from walktune.cli._options import (
 from walktune.cli.app import StopFlag as _StopFlag
 from walktune.cli.app import app, handles_errors
 from walktune.errors import ConfigurationError
-from walktune.files import escape
-
+from walktune.files import escape, parse_yaml
 
 
 def _parse_value(text: str) -> Any:
-    import yaml
-
+    """An option's value as YAML 1.2 core (``0x1`` and ``1:40`` stay text), or the text itself."""
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
+        return parse_yaml(text, "--option", ConfigurationError)
+    except ConfigurationError:
         return text
 
 
