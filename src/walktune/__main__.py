@@ -1,5 +1,5 @@
 """`python -m walktune` is the `walktune` command."""
 
-from walktune.cli import main
+from walktune.cli.entry import main
 
 main()

@@ -11,9 +11,7 @@ from walktune.cli.app import app
 
 
 def main() -> None:  # pragma: no cover - console entry
-    from walktune.cli import main as entry
-
-    entry()
+    app()
 
 
 __all__ = ["app", "main"]

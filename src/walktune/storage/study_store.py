@@ -37,6 +37,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import re
 import sqlite3
 import stat
 import time
@@ -135,10 +136,20 @@ def _expected_objects() -> frozenset[tuple[Any, ...]]:
             db.execute(_SNAPSHOTS_TABLE)
             if migrate:
                 db.execute(f"ALTER TABLE evaluations ADD COLUMN {_TRACKING} REAL")
-            found |= set(db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master"))
+            found |= {_canonical(row) for row in db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master")}
         finally:
             db.close()
     return frozenset(found)
+
+
+def _canonical(row: tuple[Any, ...]) -> tuple[Any, ...]:
+    """An object's row with its SQL's whitespace made canonical (SQLite keeps the text as written,
+    and its ALTER TABLE rewrites it: the same schema can differ in spaces and line breaks only).
+    Our schema has no string literal, so no SQL that differs from it otherwise can match."""
+    kind, name, table, sql = row
+    if isinstance(sql, str):
+        sql = re.sub(r"\s*([(),])\s*", r"\1", re.sub(r"\s+", " ", sql)).strip()
+    return kind, name, table, sql
 
 
 _EXPECTED = _expected_objects()
@@ -266,7 +277,7 @@ class StudyStore:
         if not any(kind == "table" and name == "meta" for kind, name, _, _ in objects):
             raise StudyError(f"cannot read study {str(path)!r}: not a walktune study file (no meta table)")
         unexpected = sorted(f"{kind} {escape(str(name))[:100]}" for kind, name, table, sql in objects
-                            if (kind, name, table, sql) not in _EXPECTED)
+                            if _canonical((kind, name, table, sql)) not in _EXPECTED)
         if unexpected:
             raise StudyError(f"study {str(path)!r} holds what no walktune study has ({', '.join(unexpected)[:300]}); "
                              "refused")

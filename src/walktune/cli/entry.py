@@ -1,0 +1,33 @@
+"""The `walktune` command's entry point: signals handled from its first instruction."""
+
+
+def _interrupted(signum: int, frame: object) -> None:
+    """Before a command's own handler (``StopFlag``) takes over nothing is written yet: stop at once."""
+    import os
+    import sys
+
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError):
+        pass
+    os.write(2, b"walktune: interrupted\n")
+    os._exit(128 + signum)
+
+
+def main() -> None:
+    """The ``walktune`` command. Its first instruction installs the signal handlers: a Ctrl-C or a
+    SIGTERM from here on is one line and exit 128 + the signal, even while the libraries load
+    (importing the commands takes a second or more), never a traceback."""
+    import signal
+    import sys
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(signum) is not signal.SIG_IGN:  # nohup and friends keep theirs
+            signal.signal(signum, _interrupted)
+    try:
+        from walktune.cli.main import app
+
+        app(prog_name="walktune")
+    except KeyboardInterrupt:
+        sys.stderr.write("walktune: interrupted\n")
+        sys.exit(130)
