@@ -157,6 +157,19 @@ class MpcWeights:
     def from_gains(cls, gains: Gains) -> MpcWeights:
         return cls(**{name: getattr(gains, name) for name in cls.__dataclass_fields__})
 
+    def at_sampling_time(self, sampling_time_s: float, reference_s: float = 0.1) -> MpcWeights:
+        """The weights that give the same cost, as a time integral, on knots of ``sampling_time_s`` as these give
+        on knots of ``reference_s`` (Table I's, the paper's 10 Hz): with r = dt / dt_ref there are 1/r times as many
+        knots, so each per-knot term is scaled by r; a force rate of change per second moves u by r times as much
+        per knot (W_fdot: 1 / r); the momentum scale L_nom = m g d_nom dt shrinks with dt (W_homega: r^3); W_p is
+        one term per landing (unchanged). r = 1 returns these weights unchanged."""
+        r = sampling_time_s / reference_s
+        if r == 1.0:
+            return self
+        return MpcWeights(self.w_force * r, self.w_force_rate_xy / r, self.w_force_rate_z / r,
+                          self.w_linear_momentum_xy * r, self.w_linear_momentum_z * r,
+                          self.w_angular_momentum * r ** 3, self.w_contact_position)
+
 
 @dataclass(frozen=True)
 class CentroidalState:

@@ -33,13 +33,24 @@ from walktune.robot.model import Robot
 GRAVITY = np.array([0.0, 0.0, -GRAVITY_MPS2])
 
 
+def mpc_settings_for_period(period_s: float) -> MpcSettings:
+    """The MPC re-plans every ``period_s`` on knots of that length over the same 1.2 s horizon (as BLF's
+    ``sampling_time`` is both); 0.1 s is the default, ``MpcSettings()`` itself."""
+    default = MpcSettings()
+    if period_s == default.sampling_time_s:
+        return default
+    horizon_s = default.sampling_time_s * default.horizon_knots
+    return MpcSettings(sampling_time_s=period_s, horizon_knots=int(round(horizon_s / period_s)))
+
+
 class MpcLayer:
     def __init__(self, robot: Robot, gains: Gains, plan: WalkingPlan, settings, mpc_settings: MpcSettings | None = None) -> None:  # noqa: ANN001
         self.plan = plan
         self.settings = settings
-        self.mpc_settings = mpc_settings or MpcSettings()
+        self.mpc_settings = mpc_settings or mpc_settings_for_period(settings.mpc_period_s)
         self.mass_kg = robot.mass_kg
-        self.mpc = CentroidalMPC(robot.mass_kg, robot.corner_offsets_m(), self.mpc_settings, MpcWeights.from_gains(gains))
+        weights = MpcWeights.from_gains(gains).at_sampling_time(self.mpc_settings.sampling_time_s)
+        self.mpc = CentroidalMPC(robot.mass_kg, robot.corner_offsets_m(), self.mpc_settings, weights)
         self.n = self.mpc_settings.horizon_knots
         self.dt = self.mpc_settings.sampling_time_s
         self._knot_times = self.dt * np.arange(self.n + 1)  # from the solve's time: the references' knots

@@ -1,6 +1,7 @@
 """The three-layer walking controller: centroidal MPC -> ZMP-CoM -> whole-body QP.
 
-Rates follow the paper's code: MPC every 100 ms over a 1.2 s horizon, ZMP-CoM and QP every 10 ms.
+Rates follow the paper's code: MPC every 100 ms over a 1.2 s horizon, ZMP-CoM and QP every 10 ms
+(``ControllerSettings.for_robot(robot, rates="robot")``: the real robot's, from its profile).
 Between MPC solves, the CoM reference is the centroidal dynamics integrated under the MPC's
 first-knot forces; the desired ZMP is the ZMP of those forces.
 """
@@ -17,10 +18,14 @@ from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
 from walktune.control.step_adapter import StepAdapter, StepAdapterSettings
 from walktune.control.whole_body_qp import FeetTargets, QpGains, WholeBodyQP, feet_rotations
 from walktune.control.zmp_com import ZmpComGains, zmp_com_velocity
+from walktune.errors import ConfigurationError
 from walktune.gains import Gains
 from walktune.planning.plan import WalkingPlan
 from walktune.robot.builder import GRAVITY_MPS2
 from walktune.robot.model import Robot
+
+
+RATES = ("default", "robot")
 
 
 @dataclass(frozen=True)
@@ -46,11 +51,25 @@ class ControllerSettings:
     toe_off_rad: float = 0.0
 
     @classmethod
-    def for_robot(cls, robot: Robot) -> ControllerSettings:
+    def for_robot(cls, robot: Robot, rates: str = "default") -> ControllerSettings:
         """The defaults for a robot: its profile may switch push stepping off (``controller.push_stepping``) and
-        set the toe-off pitch (``controller.toe_off_rad``)."""
+        set the toe-off pitch (``controller.toe_off_rad``). ``rates``: ``default`` (10 ms control, 100 ms MPC: the
+        paper's, every walk walktune scores) or ``robot`` (the real robot's, ``controller.robot_rates`` of its
+        profile). Every gain is per second (or a cost over time, ``MpcWeights.at_sampling_time``), so a gain means
+        the same at either."""
+        if rates not in RATES:
+            raise ConfigurationError(f"unknown rates {rates!r}; choose one of {', '.join(RATES)}")
         toe_off = robot.profile.toe_off_rad
-        return cls(toe_off_rad=toe_off) if robot.profile.push_stepping else cls(step_adapter=None, toe_off_rad=toe_off)
+        settings = cls(toe_off_rad=toe_off) if robot.profile.push_stepping else cls(step_adapter=None, toe_off_rad=toe_off)
+        if rates == "robot":
+            profile = robot.profile
+            control, mpc = profile.robot_control_period_s, profile.robot_mpc_period_s
+            steps = control / robot.model.opt.timestep
+            if steps < 1 - 1e-9 or abs(steps - round(steps)) > 1e-9:
+                raise ConfigurationError(f"robot {profile.name!r}: its whole-body period {control:g} s is not a whole "
+                                         f"number of physics steps of {robot.model.opt.timestep:g} s")
+            settings = replace(settings, control_period_s=control, mpc_period_s=mpc)
+        return settings
 
 
 @dataclass

@@ -72,6 +72,12 @@ class RobotProfile:
     # The trailing foot's heel-up pitch before its swing (``controller.toe_off_rad``, ``ControllerSettings.toe_off_rad``;
     # 0: flat feet): behind a long stride the ankle otherwise bends past its joint limit.
     toe_off_rad: float = 0.0
+    # The real robot's control rates, from its stack's config files (``controller.robot_rates``): the whole-body
+    # loop's period and the MPC's, in s. ``ControllerSettings.for_robot(robot, rates="robot")`` walks at them;
+    # the default walks keep walktune's 10 ms / 100 ms (the paper's).
+    robot_control_period_s: float = 0.01
+    robot_mpc_period_s: float = 0.1
+    robot_rates_source: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -89,6 +95,9 @@ class RobotProfile:
             push_stepping = controller.get("push_stepping", True)
             if not isinstance(push_stepping, bool):
                 raise ValueError(f"controller.push_stepping must be true or false, got {push_stepping!r}")
+            rates = controller.get("robot_rates", {})
+            if not isinstance(rates, dict):
+                raise ValueError(f"controller.robot_rates must be a mapping, got {rates!r}")
             groups = tuple(
                 ActuatorGroup(
                     joints=tuple(g["joints"]),
@@ -126,6 +135,9 @@ class RobotProfile:
                 friction_cone=str(sim.get("friction_cone", "elliptic")),
                 push_stepping=push_stepping,
                 toe_off_rad=_number(controller.get("toe_off_rad", 0.0)),
+                robot_control_period_s=_number(rates.get("whole_body_period_s", 0.01)),
+                robot_mpc_period_s=_number(rates.get("mpc_period_s", 0.1)),
+                robot_rates_source=str(rates.get("source", "")),
                 extra=dict(data.get("extra", {})),
             )
         except (KeyError, TypeError, ValueError) as exc:
@@ -174,6 +186,11 @@ def _check_ranges(profile: RobotProfile, origin: str) -> None:
     if not 0 <= profile.toe_off_rad <= 0.5:
         raise RobotModelError(f"robot profile {origin}: controller.toe_off_rad must be in [0, 0.5] rad, "
                               f"got {profile.toe_off_rad}")
+    control, mpc = profile.robot_control_period_s, profile.robot_mpc_period_s
+    ticks = mpc / control if control > 0 else 0.0
+    if not (0 < control <= 0.1 and control <= mpc <= 1.0 and abs(ticks - round(ticks)) < 1e-9):
+        raise RobotModelError(f"robot profile {origin}: controller.robot_rates needs 0 < whole_body_period_s <= 0.1 s "
+                              f"and an mpc_period_s of a whole number of those up to 1 s, got {control} and {mpc}")
     if not 0 < profile.timestep_s <= 0.01:
         raise RobotModelError(f"robot profile {origin}: simulation.timestep_s must be in (0, 0.01] s, got {profile.timestep_s}")
 

@@ -89,8 +89,11 @@ def simulate(
     settings: ControllerSettings | None = None,
     criteria: FallCriteria | None = None,
     perturbation: object | None = None,
+    rates: str = "default",
 ) -> EpisodeResult:
-    """Walk ``trajectory`` for ``duration`` s of simulated time (default: the trajectory's own)."""
+    """Walk ``trajectory`` for ``duration`` s of simulated time (default: the trajectory's own). ``rates``:
+    ``default`` (10 ms control, 100 ms MPC) or ``robot`` (the profile's, ``ControllerSettings.for_robot``);
+    explicit ``settings`` win."""
     wall_start = time.perf_counter()
     spec = load_trajectory(trajectory) if isinstance(trajectory, str) else trajectory
     duration_s = spec.duration_s if duration is None else float(duration)
@@ -98,8 +101,12 @@ def simulate(
         raise ConfigurationError(f"duration must be in (0, 600] s, got {duration}")
     if not isinstance(gains, Gains):
         raise ConfigurationError("gains must be a walktune.Gains")
-    settings = settings or ControllerSettings.for_robot(robot)
+    settings = settings or ControllerSettings.for_robot(robot, rates)
     criteria = criteria or FallCriteria()
+    period = getattr(perturbation, "control_period_s", settings.control_period_s)
+    if perturbation is not None and period != settings.control_period_s:
+        raise ConfigurationError(f"the perturbation is drawn for {period:g} s control ticks, the controller runs "
+                                 f"{settings.control_period_s:g} s ones: perturbed walks run at the default rates only")
     model = robot.model
     sensed_robot = robot  # whose model the sensors read: the plant's
     if perturbation is not None:

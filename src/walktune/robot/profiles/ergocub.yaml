@@ -135,3 +135,11 @@ controller:
   # the default gains 76 instead of 83, ergocub-walk-0.2 80 instead of 84 (main 876c8dc), and on the paper's
   # walk it gains little: chest pushes for 0.1 s, 20 draws, 100 N 16 -> 16, 150 N 16 -> 16, 200 N 12 -> 14.
   push_stepping: false
+  # The real ergoCubSN001's rates (`--rates robot`), from the dnn-mpc-walking app the paper's experiment ran on
+  # (paper_romualdi_viceconte_2024_humanoids_dnn-mpc-walking 50d8269, ergoCubSN001/dnn-mpc-walking.ini):
+  # [WHOLE_BODY_RUNNER] sampling_time 0.002 (500 Hz) and [CENTOIDAL_MPC_RUNNER] sampling_time 0.05 (20 Hz);
+  # walking-controllers runs ergoCubSN001 at 1 kHz (it has no centroidal MPC).
+  robot_rates:
+    whole_body_period_s: 0.002
+    mpc_period_s: 0.05
+    source: "dnn-mpc-walking 50d8269 ergoCubSN001 (500 Hz whole-body loop, 20 Hz MPC)"

@@ -100,3 +100,12 @@ controller:
   # robot falls in the first steps (docs/envelope/stride-ceiling.md). 0.2: every rung still walks with the default
   # and the shipped gains; 0.3 lost icub-walk-0.25 on walk-0.25 (13.0 s). 0 restores the flat feet.
   toe_off_rad: 0.2
+  # The real iCubGenova09's rates (`--rates robot`): walking-controllers runs its whole-body loop at 500 Hz
+  # (robotology/walking-controllers 7e76f51, iCubGenova09/dcm_walking_with_joypad.ini [GENERAL] sampling_time
+  # 0.002); the centroidal MPC of centroidal-mpc-walking runs at 10 Hz (paper_romualdi_2022_icra_centroidal-mpc-walking
+  # 0bed18c, iCubGenova09/centroidal_mpc_walking.ini [CENTOIDAL_MPC_RUNNER] sampling_time 0.1; that app runs its
+  # whole-body loop at 100 Hz, walktune's default).
+  robot_rates:
+    whole_body_period_s: 0.002
+    mpc_period_s: 0.1
+    source: "walking-controllers 7e76f51 iCubGenova09 (500 Hz whole-body loop); centroidal-mpc-walking 0bed18c iCubGenova09 (10 Hz MPC)"
