@@ -9,8 +9,8 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "src" / "walktune"
 
 # low -> high; the package root is the public facade (robot, planning, simulation, objectives)
-LAYERS = ["errors", "files", "gains", "robot", "planning", "control", "simulation", "objectives", "tasks", "rendering",
-          "optimisers", "storage", "execution", "tuning", "validation", "reports", "cli"]
+LAYERS = ["errors", "files", "gains", "robot", "deploy", "planning", "control", "simulation", "objectives", "tasks",
+          "rendering", "optimisers", "storage", "execution", "tuning", "validation", "reports", "cli"]
 RANK = {name: i for i, name in enumerate(LAYERS)}
 RANK["walktune"] = RANK["objectives"]
 DYNAMIC_IMPORTS = ("__import__", "import_module")  # called with a literal module name

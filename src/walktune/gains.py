@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +48,44 @@ GAIN_SPECS: tuple[GainSpec, ...] = (
     GainSpec("k_torso_angular", "qp", 1.0, 10.0, "1/s", "torso orientation gain k_omegaT"),
 )
 
+# The wide box (``box="wide"``): Table I widened to hold every value a real robot runs (``walktune.deploy``'s
+# deployed.yaml: ergoCubSN001, iCubGenova09), so that the gains a robot runs today can be simulated, evaluated and
+# validated. One rule for every gain: from min(Table I low, smallest deployed / 10) to max(Table I high, 10 x the
+# largest deployed), a decade beyond anything run on hardware on each side (an MPC weight only counts relative to
+# the others, so a decade is its natural unit); the 1/s gains stop at 50 1/s, a 20 ms time constant, two ticks of
+# the 100 Hz loop (k dt = 0.5: beyond k dt = 1 the discrete loop overshoots at every tick).
+# tests/test_deploy.py checks these numbers against the rule and the deployed data. The paper's box stays the
+# default of every command, search and stored study.
+WIDE_BOUNDS: dict[str, tuple[float, float]] = {
+    "w_force": (1.0, 150.0),  # dnn-mpc contact_force_symmetry_weight 10
+    "w_force_rate_xy": (0.01, 150.0),  # force_rate_of_change_weight x, y: ergoCubSN001 0.1, iCubGenova09 10
+    "w_force_rate_z": (1.0, 150.0),  # z: 10 on both
+    "w_linear_momentum_xy": (0.1, 100.0),  # com_weight x, y: 10, 1
+    "w_linear_momentum_z": (10.0, 2000.0),  # com_weight z: 100, 200
+    "w_angular_momentum": (10.0, 5000.0),  # angular_momentum_weight: 500, 100
+    "w_contact_position": (6.0, 2000.0),  # contact_position_weight: 60, 200
+    "k_zmp": (0.08, 18.0),  # zmp_gain 0.8, 1.0; kZMP_walking 1.3, 1.8
+    "k_com": (0.4, 50.0),  # com_gain 4, 5; kCoM_walking 5
+    "k_foot_linear": (0.5, 50.0),  # feet kp_linear 10, 5, 7
+    "k_foot_angular": (0.4, 50.0),  # feet kp_angular 4, 4, 5
+    "k_com_qp": (0.2, 50.0),  # CoM kp_linear 10, 10, 2
+    "k_torso_height": (0.05, 50.0),  # root kp_linear 5 (dnn-mpc), 1 and 0.5 (walking-controllers)
+    "k_torso_angular": (0.5, 50.0),  # chest kp_angular 5 everywhere
+}
+BOXES = ("paper", "wide")
+_BOX_SPECS: dict[str, tuple[GainSpec, ...]] = {
+    "paper": GAIN_SPECS,
+    "wide": tuple(replace(s, lower=WIDE_BOUNDS[s.name][0], upper=WIDE_BOUNDS[s.name][1]) for s in GAIN_SPECS),
+}
+
+
+def box_specs(box: str) -> tuple[GainSpec, ...]:
+    """The gains' specs with the bounds of ``box`` (``paper``: Table I; ``wide``: ``WIDE_BOUNDS``)."""
+    if box not in _BOX_SPECS:
+        raise InvalidGainsError(f"unknown gain box {box!r}; choose one of {', '.join(BOXES)}")
+    return _BOX_SPECS[box]
+
+
 GAIN_NAMES: tuple[str, ...] = tuple(s.name for s in GAIN_SPECS)
 N_GAINS = len(GAIN_SPECS)
 LOWER_BOUNDS = np.array([s.lower for s in GAIN_SPECS])
@@ -73,7 +111,9 @@ def _check_value(spec: GainSpec, value: float) -> float:
 
 @dataclass(frozen=True)
 class Gains:
-    """One point xi of the search space. Construction validates every gain against Table I."""
+    """One point xi of the search space. Construction validates every gain against Table I, or against the
+    wide box with ``box="wide"`` (gains a robot runs, imported by ``walktune import``; see ``WIDE_BOUNDS``).
+    ``box`` says which check was made; it is not a gain (equal values are equal gains)."""
 
     w_force: float
     w_force_rate_xy: float
@@ -89,14 +129,19 @@ class Gains:
     k_com_qp: float
     k_torso_height: float
     k_torso_angular: float
+    box: str = field(default="paper", compare=False, repr=False)
 
     def __post_init__(self) -> None:
-        for spec in GAIN_SPECS:
+        for spec in box_specs(self.box):
             object.__setattr__(self, spec.name, _check_value(spec, getattr(self, spec.name)))
+
+    def outside_table_i(self) -> list[str]:
+        """The names of the gains outside the paper's Table I box (only a wide-box Gains has any)."""
+        return [s.name for s in GAIN_SPECS if not s.lower <= getattr(self, s.name) <= s.upper]
 
     # --- conversions -------------------------------------------------------------------------
     @classmethod
-    def from_vector(cls, vector: Any) -> Gains:
+    def from_vector(cls, vector: Any, box: str = "paper") -> Gains:
         """Build from a length-14 sequence in the paper's order."""
         try:
             values = [float(v) for v in np.asarray(vector, dtype=float).ravel()]
@@ -106,16 +151,16 @@ class Gains:
             raise InvalidGainsError(
                 f"a gain vector must have {N_GAINS} entries ({', '.join(GAIN_NAMES)}), got {len(values)}"
             )
-        return cls(*values)
+        return cls(*values, box=box)
 
     def to_vector(self) -> np.ndarray:
         return np.array([getattr(self, n) for n in GAIN_NAMES])
 
     def to_dict(self) -> dict[str, float]:
-        return asdict(self)
+        return {name: getattr(self, name) for name in GAIN_NAMES}
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Gains:
+    def from_dict(cls, data: dict[str, Any], box: str = "paper") -> Gains:
         if not isinstance(data, dict):
             raise InvalidGainsError(f"gains must be a mapping of the {N_GAINS} gain names to numbers")
         data = data.get("gains", data) if isinstance(data.get("gains"), dict) else data
@@ -125,7 +170,7 @@ class Gains:
             raise InvalidGainsError(f"unknown gain name(s) {unknown}; valid names: {', '.join(GAIN_NAMES)}")
         if missing:
             raise InvalidGainsError(f"missing gain(s) {missing}")
-        return cls(**{n: data[n] for n in GAIN_NAMES})
+        return cls(**{n: data[n] for n in GAIN_NAMES}, box=box)
 
     @classmethod
     def from_normalised(cls, unit_vector: Any) -> Gains:
@@ -151,9 +196,9 @@ class Gains:
         return path
 
     @classmethod
-    def load(cls, path: str | Path) -> Gains:
+    def load(cls, path: str | Path, box: str = "paper") -> Gains:
         """Read a YAML (``.yaml``/``.yml``) or JSON gains file: ``{gains: {name: value}}`` or the
-        mapping alone; every gain must be a number (not a quoted one) within its bounds."""
+        mapping alone; every gain must be a number (not a quoted one) within the bounds of ``box``."""
         path = Path(path)
         text = read_text_file(path, "gains file", InvalidGainsError)
         origin = f"gains file {str(path)!r}"
@@ -161,7 +206,7 @@ class Gains:
             data = parse_yaml(text, origin, InvalidGainsError)
         else:
             data = parse_json(text, origin, InvalidGainsError)
-        return cls.from_dict(data)
+        return cls.from_dict(data, box)
 
     @classmethod
     def named(cls, name: str) -> Gains:
@@ -196,9 +241,9 @@ class Gains:
 MAX_SEED = 2**32 - 1  # numpy's legacy seeds (pygad, pycma) take 32 bits
 
 
-def resolve_gains(text: str) -> tuple[str, Gains]:
+def resolve_gains(text: str, box: str = "paper") -> tuple[str, Gains]:
     """(label, Gains) of the GAINS argument every command takes: ``default``, ``random:SEED``, the name of
-    a shipped tuned set, or a YAML/JSON gains file."""
+    a shipped tuned set, or a YAML/JSON gains file (checked against ``box``: Table I, or the wide box)."""
     word = text.strip()
     if word.lower() == "default":
         return "default", Gains.default()
@@ -212,7 +257,7 @@ def resolve_gains(text: str) -> tuple[str, Gains]:
     if word in tuned_gains_names():
         return word, Gains.named(word)
     path = Path(text)
-    return path.stem, Gains.load(path)
+    return path.stem, Gains.load(path, box)
 
 
 def tuned_gains_names() -> list[str]:
