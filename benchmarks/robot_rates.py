@@ -4,7 +4,8 @@
 
 Walks every shipped gain set on its rung twice, at ``rates="default"`` and ``rates="robot"`` (the profile's
 ``controller.robot_rates``: iCub 500 Hz / 10 Hz, ergoCub 500 Hz / 20 Hz), serially in this process, and prints a
-markdown table: walked time, mean torque norm, CoM tracking, and the wall time ratio (robot / default). A short
+markdown table: walked time, mean torque norm, CoM tracking, and the CPU-time ratio of the walk (robot / default;
+CPU time rather than wall time, which a loaded host inflates). A short
 warm-up walk first loads the compiled kernels, so no row pays for them. ``--census N`` adds N random Table I
 vectors (seeds 0..N-1) on forward and walk-0.25 at both rates. Not a timing benchmark of the machine: the ratio
 is what matters, both walks of a row run back to back on the same load.
@@ -33,9 +34,9 @@ SHIPPED = (  # (robot, gains, rung): each set on the rung it was tuned for, and 
 
 
 def walk(robot: wt.Robot, gains: wt.Gains, rung: str, rates: str) -> dict:
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = wt.simulate(robot, gains, trajectory=rung, rates=rates)
-    return {"success": result.success, "walked_s": result.walked_time_s, "torque_nm": result.mean_torque_norm_nm,
+    return {"cpu_s": time.process_time() - cpu, "success": result.success, "walked_s": result.walked_time_s, "torque_nm": result.mean_torque_norm_nm,
             "tracking_m": result.com_tracking_rms_m, "distance_m": result.distance_m,
             "wall_s": time.perf_counter() - start, "failure": result.failure_detail}
 
@@ -63,13 +64,13 @@ def main() -> None:
                "robot_rates": walk(robots[robot_name], gains, rung, "robot")}
         rows.append(row)
         print(json.dumps(row), flush=True)
-    print("\n| robot | gains | rung | walked s (100/10 Hz -> robot) | torque N m | CoM tracking mm | wall ratio |")
+    print("\n| robot | gains | rung | walked s (100/10 Hz -> robot) | torque N m | CoM tracking mm | CPU-time ratio |")
     print("|---|---|---|---|---|---|---|")
     for row in rows:
         a, b = row["default"], row["robot_rates"]
         print(f"| {row['robot']} | `{row['gains']}` | {row['rung']} | {a['walked_s']:.2f} -> {b['walked_s']:.2f} | "
               f"{a['torque_nm']:.1f} -> {b['torque_nm']:.1f} | {1000 * a['tracking_m']:.1f} -> {1000 * b['tracking_m']:.1f} | "
-              f"{b['wall_s'] / a['wall_s']:.1f}x |")
+              f"{b['cpu_s'] / a['cpu_s']:.1f}x |")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(rows, indent=1) + "\n")

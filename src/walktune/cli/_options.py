@@ -31,6 +31,12 @@ TrajectoryOption = Annotated[str, typer.Option("--trajectory", help="Trajectory 
 DurationOption = Annotated[Optional[float], typer.Option(
     "--duration", help="Simulated seconds (default: the trajectory's, 20 s).")]
 JsonOption = Annotated[bool, typer.Option("--json", help="Print one JSON object.")]
+GainBoxOption = Annotated[str, typer.Option(
+    "--bounds", help="Box the gains must lie in: paper (Table I) or wide (also every value the real robots run, "
+                     "for gains from `walktune import`; docs/deploy.md).")]
+RatesOption = Annotated[str, typer.Option(
+    "--rates", help="Control rates: default (100 Hz whole-body loop, 10 Hz MPC, the paper's) or robot (the real "
+                    "robot's, from its profile: iCub 500/10 Hz, ergoCub 500/20 Hz).")]
 BoundOption = Annotated[list[str], typer.Option("--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable).")]
 RobustOption = Annotated[Optional[int], typer.Option(
     "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal].")]

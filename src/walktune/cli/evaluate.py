@@ -6,8 +6,10 @@ import json
 
 from walktune.cli._options import (
     DurationOption,
+    GainBoxOption,
     GainsArgument,
     JsonOption,
+    RatesOption,
     RobotModelOption,
     RobotOption,
     TrajectoryOption,
@@ -16,6 +18,7 @@ from walktune.cli._options import (
     resolve_gains,
 )
 from walktune.cli.app import app, handles_errors
+from walktune.errors import ConfigurationError
 
 
 @app.command()
@@ -27,18 +30,27 @@ def evaluate(
     trajectory: TrajectoryOption = "forward",
     duration: DurationOption = None,
     as_json: JsonOption = False,
+    bounds: GainBoxOption = "paper",
+    rates: RatesOption = "default",
 ) -> None:
     """Simulate one walk and print success, walked time, distance, torque, G1 and G2."""
     from walktune import load_robot, load_trajectory, simulate
     from walktune.objectives import g1, g2
 
-    _, gains = resolve_gains(gains_arg)
+    from walktune.control.walking_controller import RATES, ControllerSettings
+
+    if rates not in RATES:
+        raise ConfigurationError(f"--rates must be one of {', '.join(RATES)}, got {rates!r}")
+    _, gains = resolve_gains(gains_arg, bounds)
     spec = load_trajectory(trajectory)
     duration_s = check_duration(duration, spec)
     check_robot(robot, robot_model)
     model = load_robot(robot, robot_model)
-    result = simulate(model, gains, spec, duration_s)
+    settings = ControllerSettings.for_robot(model, rates)
+    result = simulate(model, gains, spec, duration_s, settings=settings)
     summary = result.to_dict() | {"g1": g1(result), "g2": g2(result), "robot": model.name, "trajectory": spec.name}
+    if rates != "default":
+        summary |= {"control_period_s": settings.control_period_s, "mpc_period_s": settings.mpc_period_s}
     if as_json:
         print(json.dumps(summary))
         return

@@ -163,18 +163,12 @@ def export_gains(gains: Gains, fmt_name: str, out: str | Path, version: str | No
 def _entry(tree: yarp_ini.IniGroup, key: GainKey, origin: str) -> yarp_ini.IniEntry:
     group = tree.group(key.group) if key.group else tree
     if group is None:
-        expected = sorted({k.group for k in _all_keys() if k.file == key.file and k.group})
-        unknown = sorted(set(tree.groups) - set(expected))
-        found = f"its groups {unknown} are not those of the stack" if unknown else "it has no groups"
+        found = f"its groups: {', '.join(tree.groups)}" if tree.groups else "it has no groups"
         raise ConfigurationError(f"{origin}: no group [{key.group}] for {key.key} ({found}); wrong file or format?")
     entry = group.entries.get(key.key)
     if entry is None:
         raise ConfigurationError(f"{origin}: missing key {key.key!r}" + (f" in [{key.group}]" if key.group else ""))
     return entry
-
-
-def _all_keys() -> list[GainKey]:
-    return [k for fmt in FORMATS.values() for v in fmt.versions for k in fmt.keys(v)]
 
 
 def _check_shape(entry: yarp_ini.IniEntry, key: GainKey, origin: str) -> tuple[float, ...]:
