@@ -97,6 +97,8 @@ def tune(
     fidelity: FidelityOption = None,
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
+    rates: Optional[str] = typer.Option(None, "--rates", help="Control rates of every walk: default (100 Hz / 10 Hz) or "
+                                                            "robot (the real robot's, from its profile) \[default: default]."),
 ) -> None:
     """Tune the 14 gains: run (or --resume) a study, then write the best gains file."""
     from walktune.tuning.presets import preset as check_preset
@@ -115,7 +117,7 @@ def tune(
         k: v for k, v in {
             "algorithm": algo, "objective": objective, "budget": budget, "popsize": popsize, "seed": seed,
             "duration_s": duration, "robot": robot, "robot_model": robot_model, "trajectory": trajectory,
-            "robust_k": robust, "robust_perturb": robust_perturb, "fidelity": fidelity,
+            "robust_k": robust, "robust_perturb": robust_perturb, "fidelity": fidelity, "rates": rates,
         }.items() if v is not None
     }
     bounds = parse_bounds(bound)

@@ -16,8 +16,10 @@ import typer
 
 from walktune.cli._options import (
     DurationOption,
+    GainBoxOption,
     GainsArgument,
     JsonOption,
+    RatesOption,
     RobotModelOption,
     RobotOption,
     TaskOption,
@@ -33,6 +35,7 @@ from walktune.cli._options import (
     resolve_gains,
 )
 from walktune.cli.app import app, fail, handles_errors
+from walktune.errors import ConfigurationError
 
 MAX_TRIALS = 10_000
 
@@ -102,6 +105,8 @@ def validate(
     plot: Optional[Path] = typer.Option(None, "--plot", help="Also write a Fig.-5 tracking plot (PNG + SVG) of the complete runs."),
     zoom: str = typer.Option("6,11", "--zoom", help="Zoomed window of the plot, START,END s."),
     as_json: JsonOption = False,
+    bounds: GainBoxOption = "paper",
+    rates: RatesOption = "default",
 ) -> None:
     """Success rate overall and per kind of perturbation, walked time and torque.
 
@@ -114,7 +119,9 @@ def validate(
     _check_counts(trials, seed, workers)
     spec = parse_perturb(perturb)
     zoom_s = parse_zoom(zoom)
-    label, gains = resolve_gains(gains_arg)
+    label, gains = resolve_gains(gains_arg, bounds)
+    if rates not in ("default", "robot"):
+        raise ConfigurationError(f"--rates must be default or robot, got {rates!r}")
     traj = load_trajectory(trajectory)
     duration = check_duration(duration, traj)
     check_robot(robot, robot_model)
@@ -134,7 +141,7 @@ def validate(
 
     report = run_validation(robot, gains, trajectory, duration, spec, trials, seed, robot_model=robot_model,
                             per_kind=not combined_only, executor="serial" if workers == 1 else "process",
-                            workers=workers, log_signals=plot is not None, progress=progress)
+                            workers=workers, log_signals=plot is not None, progress=progress, rates=rates)
     summary: dict[str, Any] = {"gains": label, "robot": model.name} | report.to_dict()
     if plot is not None:
         from walktune.validation import Run

@@ -55,6 +55,9 @@ class EvaluationSpec:
         robust_perturb: the perturbation sizes of the robust objective.
         robust_seed: the seed the K perturbations are drawn from (a task's ``seed``).
         log_signals: return each walk's logged signals (CoM, ZMP, forces...) with its outcome.
+        rates: the controller's rates, ``default`` (100 Hz / 10 Hz) or ``robot`` (the profile's real robot's).
+        gains_box: the box the workers check each gain vector against, ``paper`` (Table I) or ``wide`` (gains a
+            robot runs, ``walktune import``; the optimisers still search Table I).
     """
 
     robot: str = "icub"
@@ -69,6 +72,8 @@ class EvaluationSpec:
     robust_perturb: str = ROBUST_PERTURB_DEFAULT
     robust_seed: int = 0
     log_signals: bool = False
+    rates: str = "default"
+    gains_box: str = "paper"
 
     def __post_init__(self) -> None:
         if self.problem not in PROBLEMS:
@@ -81,6 +86,10 @@ class EvaluationSpec:
             raise ConfigurationError(f"synthetic_cost must be one of {', '.join(SYNTHETIC_COSTS)}, got {self.synthetic_cost!r}")
         if not self.synthetic_cost_s >= 0:
             raise ConfigurationError(f"synthetic_cost_s must be >= 0, got {self.synthetic_cost_s!r}")
+        if self.rates not in ("default", "robot"):
+            raise ConfigurationError(f"rates must be default or robot, got {self.rates!r}")
+        if self.gains_box not in ("paper", "wide"):
+            raise ConfigurationError(f"the gain box must be paper or wide, got {self.gains_box!r}")
         if not isinstance(self.log_signals, bool):
             raise ConfigurationError(f"log_signals must be true or false, got {self.log_signals!r}")
         if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or self.robust_k < 0:
@@ -198,14 +207,14 @@ class EvaluationContext:
 
             return combine_results(self.walk_trials(gains))
         return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s,
-                              log_signals=self.spec.log_signals, perturbation=perturbation)
+                              log_signals=self.spec.log_signals, perturbation=perturbation, rates=self.spec.rates)
 
     def walk_trials(self, gains: Gains, start: int = 0, stop: int | None = None) -> list[EpisodeResult]:
         """Walk trials ``[start, stop)`` of the spec's task (multi-fidelity scores a prefix)."""
         from walktune.tasks import walk_trials
 
         return walk_trials(self.robot, gains, self.trials, self.spec.robust_perturb, self.spec.duration_s,
-                           self.trajectories, start, stop, log_signals=self.spec.log_signals)
+                           self.trajectories, start, stop, log_signals=self.spec.log_signals, rates=self.spec.rates)
 
     def run(self, job: Job) -> EvaluationOutcome:
         return self.evaluate(job.eval_id, job.gains, job.perturbation)
@@ -214,7 +223,7 @@ class EvaluationContext:
         """Simulate; an unexpected exception comes back as ``error`` (never raised)."""
         started = time.time()
         try:
-            episode = self.episode(Gains.from_vector(gains_vector), perturbation)
+            episode = self.episode(Gains.from_vector(gains_vector, self.spec.gains_box), perturbation)
             return EvaluationOutcome(eval_id, episode, self.worker, started, time.time())
         except Exception:  # noqa: BLE001 - reported to the driver, which stops the study cleanly
             return dataclasses.replace(EvaluationOutcome.lost(eval_id, self.worker, "error", ""),
@@ -245,7 +254,7 @@ def evaluate_trials(spec: EvaluationSpec, eval_id: int, gains_vector: Any, start
 
     context = worker_context(spec)
     started = time.time()
-    episode = combine_results(context.walk_trials(Gains.from_vector(gains_vector), start, stop))
+    episode = combine_results(context.walk_trials(Gains.from_vector(gains_vector, spec.gains_box), start, stop))
     return EvaluationOutcome(eval_id, episode, context.worker, started, time.time(), first_trial=int(start))
 
 

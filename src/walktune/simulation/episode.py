@@ -103,10 +103,9 @@ def simulate(
         raise ConfigurationError("gains must be a walktune.Gains")
     settings = settings or ControllerSettings.for_robot(robot, rates)
     criteria = criteria or FallCriteria()
-    period = getattr(perturbation, "control_period_s", settings.control_period_s)
-    if perturbation is not None and period != settings.control_period_s:
-        raise ConfigurationError(f"the perturbation is drawn for {period:g} s control ticks, the controller runs "
-                                 f"{settings.control_period_s:g} s ones: perturbed walks run at the default rates only")
+    if perturbation is not None and getattr(perturbation, "control_period_s", None) not in (None, settings.control_period_s):
+        # its sensing stream (latency in ticks, noise drawn per tick) follows the controller's ticks
+        perturbation = dataclasses.replace(perturbation, control_period_s=settings.control_period_s)  # type: ignore[type-var]
     model = robot.model
     sensed_robot = robot  # whose model the sensors read: the plant's
     if perturbation is not None:

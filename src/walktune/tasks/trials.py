@@ -51,7 +51,7 @@ def draw_perturbation(trial: Trial, spec: PerturbationSpec | str, robot: Any, tr
 
 def walk_trials(robot: Any, gains: Any, trials: Sequence[Trial], spec: PerturbationSpec | str,
                 duration_s: float | None, trajectories: dict[str, Any], start: int = 0, stop: int | None = None,
-                *, log_signals: bool = False) -> list[EpisodeResult]:
+                *, log_signals: bool = False, rates: str = "default") -> list[EpisodeResult]:
     """Walk trials ``[start, stop)`` of ``trials`` (``trajectories``: name -> loaded TrajectorySpec)."""
     from walktune.simulation.episode import simulate
 
@@ -60,7 +60,7 @@ def walk_trials(robot: Any, gains: Any, trials: Sequence[Trial], spec: Perturbat
         trajectory = trajectories[trial.trajectory]
         perturbation = draw_perturbation(trial, spec, robot, trajectory, duration_s)
         results.append(simulate(robot, gains, trajectory, duration_s, log_signals=log_signals,
-                                perturbation=perturbation))
+                                perturbation=perturbation, rates=rates))
     return results
 
 

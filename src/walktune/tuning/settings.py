@@ -181,7 +181,7 @@ def task_mismatch(requested: Any, stored: Any, what: str) -> str:
 
 
 _TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "robust_perturb",
-                "fidelity")
+                "fidelity", "rates", "gains_box")
 _INT_FIELDS = ("budget", "seed", "robust_k", "robust_seed")
 _FLOAT_FIELDS = ("duration_s", "synthetic_cost_s")
 

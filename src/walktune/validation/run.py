@@ -102,15 +102,16 @@ def validate(robot: str, gains: Gains, trajectory: str = "curved", duration: flo
              spec: PerturbationSpec | str = DEFAULT_SPEC_TEXT, trials: int = 10, seed: int = 0, *,
              robot_model: str | None = None, per_kind: bool = True, nominal: bool = True,
              executor: str | Executor = "serial", workers: int | None = None, log_signals: bool = False,
-             progress: Callable[[Trial, int, int], None] | None = None) -> ValidationReport:
+             progress: Callable[[Trial, int, int], None] | None = None, rates: str = "default") -> ValidationReport:
     """Run the nominal episode, ``trials`` episodes per kind of ``spec`` (that kind alone) and
     ``trials`` with every kind at once, on ``executor``; the same seeds give the same report on any.
 
     ``robot`` and ``trajectory`` are names (or profile / trajectory files), as workers load them.
-    ``progress(trial, done, total)`` is called after each episode, in completion order.
+    ``progress(trial, done, total)`` is called after each episode, in completion order. ``rates``: the
+    controller's (``default`` or ``robot``); gains outside Table I (``Gains(box="wide")``) are walked as given.
     """
     spec = PerturbationSpec.parse(spec)
-    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration, log_signals)
+    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration, log_signals, rates, gains.box)
     plan = validation_plan(spec, context.robot, context.trajectory, duration, trials, seed, per_kind=per_kind,
                            nominal=nominal)
     done: list[int] = []
@@ -128,14 +129,14 @@ def validate(robot: str, gains: Gains, trajectory: str = "curved", duration: flo
 
 
 def walk_spec_and_context(robot: str, robot_model: str | None, trajectory: str, duration: float | None,
-               log_signals: bool) -> tuple[EvaluationSpec, Any]:
+               log_signals: bool, rates: str = "default", gains_box: str = "paper") -> tuple[EvaluationSpec, Any]:
     """The workers' spec, and this process's context of it (the robot and trajectory perturbations
     are drawn for)."""
     from walktune.planning import load_trajectory
 
     duration_s = load_trajectory(trajectory).duration_s if duration is None else float(duration)
     spec = EvaluationSpec(robot=robot, robot_model=robot_model, trajectory=trajectory, duration_s=duration_s,
-                          log_signals=log_signals)
+                          log_signals=log_signals, rates=rates, gains_box=gains_box)
     return spec, worker_context(spec)
 
 
