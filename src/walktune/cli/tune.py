@@ -98,7 +98,7 @@ def tune(
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
     rates: Optional[str] = typer.Option(None, "--rates", help="Control rates of every walk: default (100 Hz / 10 Hz) or "
-                                                            "robot (the real robot's, from its profile) \[default: default]."),
+                                                            "robot (the real robot's, from its profile) \\[default: default]."),
 ) -> None:
     """Tune the 14 gains: run (or --resume) a study, then write the best gains file."""
     from walktune.tuning.presets import preset as check_preset
