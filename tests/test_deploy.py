@@ -355,10 +355,21 @@ def test_default_rates_are_the_old_settings_and_robot_rates_keep_the_costs_meani
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("trajectory", ["forward", "walk-0.2"])
-def test_icub_genova09_deployed_gains_walk_on_icub(trajectory):
+@pytest.mark.parametrize(("robot_name", "fmt", "trajectory"), [
+    ("icub", "blf-centroidal-mpc", "forward"), ("icub", "blf-centroidal-mpc", "walk-0.2"),
+    ("ergocub", "blf-dnn-mpc", "forward"), ("ergocub", "blf-dnn-mpc", "walk-0.2")])
+def test_the_robots_deployed_gains_walk_in_simulation(robot_name, fmt, trajectory):
+    """ergoCubSN001's dnn-mpc gains on ergoCub and iCubGenova09's centroidal-mpc gains on iCub walk 20 s
+    (measured: docs/deploy.md); ergoCub needs the model of tests/test_ergocub.py."""
     import walktune as wt
 
-    gains = import_gains([FIXTURE_OF["blf-centroidal-mpc"]], "blf-centroidal-mpc").gains
-    result = wt.simulate(wt.load_robot("icub"), gains, trajectory)
-    assert result.walked_time_s > 0
+    model = None
+    if robot_name == "ergocub":
+        from test_ergocub import URDF
+
+        if not URDF.is_file():
+            pytest.skip(f"no ergoCub model at {URDF}")
+        model = str(URDF)
+    gains = import_gains([FIXTURE_OF[fmt]], fmt).gains
+    result = wt.simulate(wt.load_robot(robot_name, model), gains, trajectory)
+    assert result.success, result.failure_detail

@@ -77,5 +77,6 @@ def import_command(
         _warn(f"outside the paper's Table I, kept (use --bounds wide): {', '.join(report.outside_table_i)}")
     for note in report.notes:
         _warn(note)
+    out.parent.mkdir(parents=True, exist_ok=True)
     write_file(out, gains_file_text(report, fmt, version, base_label))
     typer.echo(str(out))
