@@ -338,7 +338,9 @@ def test_default_rates_are_the_old_settings_and_robot_rates_keep_the_costs_meani
     from walktune.control.walking_controller import ControllerSettings
 
     robot = wt.load_robot("icub")
-    assert ControllerSettings.for_robot(robot) == ControllerSettings.for_robot(robot, "default") == ControllerSettings()
+    default = ControllerSettings.for_robot(robot)
+    assert default == ControllerSettings.for_robot(robot, "default")
+    assert (default.control_period_s, default.mpc_period_s) == (0.01, 0.1)
     fast = ControllerSettings.for_robot(robot, "robot")
     assert (fast.control_period_s, fast.mpc_period_s) == (0.002, 0.1)
     assert mpc_settings_for_period(0.1) == MpcSettings()

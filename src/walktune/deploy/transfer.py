@@ -19,7 +19,7 @@ import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from walktune.deploy import yarp_ini
+from walktune.deploy.yarp_ini import IniEntry, IniGroup, Value, dump, format_value, parse, read_text, replace_values
 from walktune.deploy.blf_centroidal_mpc import FORMAT as CENTROIDAL
 from walktune.deploy.blf_dnn_mpc import FORMAT as DNN_MPC
 from walktune.deploy.deployed import outside_deployed
@@ -134,21 +134,21 @@ def export_gains(gains: Gains, fmt_name: str, out: str | Path, version: str | No
         file_keys = [k for k in keys if k.file == file]
         header = _header(label, fmt, version, file, missing, warnings, template is not None)
         if template is None:
-            top: dict[str, yarp_ini.Value] = {}
-            groups: dict[str, dict[str, yarp_ini.Value]] = {}
+            top: dict[str, Value] = {}
+            groups: dict[str, dict[str, Value]] = {}
             for key in file_keys:
                 (groups.setdefault(key.group, {}) if key.group else top)[key.key] = _values(key, gains)
-            texts[file] = yarp_ini.dump(top, groups, header)
+            texts[file] = dump(top, groups, header)
         else:
             path = Path(template) / file
-            text = yarp_ini.read_text(path)
-            tree = yarp_ini.parse(text, str(path), follow_includes=False)
+            text = read_text(path)
+            tree = parse(text, str(path), follow_includes=False)
             edits = []
             for key in file_keys:
                 entry = _entry(tree, key, str(path))
                 _check_shape(entry, key, str(path))
-                edits.append((entry.span, yarp_ini.format_value(_values(key, gains))))
-            texts[file] = "".join(f"# {h}\n" for h in header) + yarp_ini.replace_values(text, edits)
+                edits.append((entry.span, format_value(_values(key, gains))))
+            texts[file] = "".join(f"# {h}\n" for h in header) + replace_values(text, edits)
     out = Path(out)
     written = []
     for file, text in texts.items():
@@ -160,7 +160,7 @@ def export_gains(gains: Gains, fmt_name: str, out: str | Path, version: str | No
 # --- reading -------------------------------------------------------------------------------------------------
 
 
-def _entry(tree: yarp_ini.IniGroup, key: GainKey, origin: str) -> yarp_ini.IniEntry:
+def _entry(tree: IniGroup, key: GainKey, origin: str) -> IniEntry:
     group = tree.group(key.group) if key.group else tree
     if group is None:
         found = f"its groups: {', '.join(tree.groups)}" if tree.groups else "it has no groups"
@@ -171,7 +171,7 @@ def _entry(tree: yarp_ini.IniGroup, key: GainKey, origin: str) -> yarp_ini.IniEn
     return entry
 
 
-def _check_shape(entry: yarp_ini.IniEntry, key: GainKey, origin: str) -> tuple[float, ...]:
+def _check_shape(entry: IniEntry, key: GainKey, origin: str) -> tuple[float, ...]:
     value = entry.value
     values = value if isinstance(value, tuple) else (value,)
     where = f"{origin}:{entry.line}: {key.key}"
@@ -221,7 +221,7 @@ def import_gains(paths: list[str | Path], fmt_name: str, version: str | None = N
     located = _locate([Path(p) for p in paths], fmt, version)
     trees = {}
     for file, path in located.items():
-        trees[file] = yarp_ini.parse(yarp_ini.read_text(path), str(path), follow_includes=False)
+        trees[file] = parse(read_text(path), str(path), follow_includes=False)
     values: dict[str, tuple[float, str]] = {}
     notes = []
     for key in fmt.keys(version):
