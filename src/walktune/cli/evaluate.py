@@ -50,7 +50,8 @@ def evaluate(
     result = simulate(model, gains, spec, duration_s, settings=settings)
     summary = result.to_dict() | {"g1": g1(result), "g2": g2(result), "robot": model.name, "trajectory": spec.name}
     if rates != "default":
-        summary |= {"control_period_s": settings.control_period_s, "mpc_period_s": settings.mpc_period_s}
+        summary |= {"control_period_s": settings.control_period_s, "mpc_period_s": settings.mpc_period_s,
+                    "rates_source": model.profile.robot_rates_source}
     if as_json:
         print(json.dumps(summary))
         return
