@@ -6,7 +6,7 @@ import circle.
 
 from __future__ import annotations
 
-from walktune.cli import evaluate, tune, campaign, report, validate, render  # noqa: F401, I001 - registers them, in help order
+from walktune.cli import evaluate, tune, campaign, report, validate, render, dashboard  # noqa: F401, I001 - registers them, in help order
 from walktune.cli.app import app
 
 

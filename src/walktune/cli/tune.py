@@ -71,7 +71,7 @@ def _default_study_path(algorithm: str, objective: str, seed: int) -> Path:
 def tune(
     study_argument: Optional[Path] = typer.Argument(None, metavar="[STUDY]", help="Study file (same as --study)."),
     algo: Optional[str] = typer.Option(None, "--algo", help="Optimiser: ga, cmaes, de, es, random, cma-ipop, tpe, zo \\[default: cma-ipop]."),
-    objective: Optional[str] = typer.Option(None, help="g1 or g2 \\[default: g2]."),
+    objective: Optional[str] = typer.Option(None, help="g1, g2 or success \\[default: the task's objective, g2 without a task]."),
     budget: Optional[int] = typer.Option(None, help="Evaluations in the whole study \\[default: 300]."),
     popsize: Optional[int] = typer.Option(None, help="Population / batch size \\[default: the algorithm's]."),
     workers: Optional[int] = typer.Option(None, help="Parallel workers \\[default: all cores]."),

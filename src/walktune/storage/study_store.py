@@ -304,18 +304,20 @@ class StudyStore:
             f"SELECT eval_id, generation, tells_before, {', '.join(UNIT_COLUMNS)} FROM asks ORDER BY eval_id", convert
         )
 
-    def records(self) -> list[EvaluationRecord]:
-        """Every finished evaluation in the order it was told (``tell_index`` 0, 1, 2, ...: checked)."""
+    def records(self, since: int = 0) -> list[EvaluationRecord]:
+        """Every finished evaluation in the order it was told (``tell_index`` 0, 1, 2, ...: checked);
+        ``since``: only those told from that index on (a follower reads what is new)."""
         def convert(rows: list[tuple]) -> list[EvaluationRecord]:
             records = [EvaluationRecord.from_row(r) for r in rows]
-            for expected, record in enumerate(records):
+            for expected, record in enumerate(records, start=since):
                 if record.tell_index != expected:
                     raise RecordError(f"tell indexes must be 0, 1, 2, ...; {expected} is missing or repeated")
             return records
 
         old = not self._has_tracking()
         columns = [f"NULL AS {c}" if old and c == _TRACKING else c for c in EVALUATION_COLUMNS]
-        return self._read(f"SELECT {', '.join(columns)} FROM evaluations ORDER BY tell_index", convert)
+        return self._read(f"SELECT {', '.join(columns)} FROM evaluations WHERE tell_index >= {int(since)} "
+                          "ORDER BY tell_index", convert)
 
     def _has_tracking(self) -> bool:
         """Whether ``evaluations`` has the column schema 4 added (a read-only older file has not)."""
@@ -357,8 +359,9 @@ class StudyStore:
     def _has_table(self, name: str) -> bool:
         return name in self._read("SELECT name FROM sqlite_master WHERE type = 'table'", lambda rows: {r[0] for r in rows})
 
-    def trials(self) -> dict[int, tuple[TrialRecord, ...]]:
-        """eval_id -> its trials in trial order (none in files before schema 3, nor for lost work)."""
+    def trials(self, from_eval_id: int | None = None) -> dict[int, tuple[TrialRecord, ...]]:
+        """eval_id -> its trials in trial order (none in files before schema 3, nor for lost work);
+        ``from_eval_id``: only the trials of evaluations from that id on."""
         if not self._has_table("trials"):
             return {}
 
@@ -369,7 +372,8 @@ class StudyStore:
                 out.setdefault(record.eval_id, []).append(record)
             return {eval_id: tuple(trials) for eval_id, trials in out.items()}
 
-        return self._read(f"SELECT {', '.join(TrialRecord.COLUMNS)} FROM trials ORDER BY eval_id, trial", convert)
+        where = "" if from_eval_id is None else f"WHERE eval_id >= {int(from_eval_id)} "
+        return self._read(f"SELECT {', '.join(TrialRecord.COLUMNS)} FROM trials {where}ORDER BY eval_id, trial", convert)
 
     def lost_attempts(self) -> list[LostAttempt]:
         """Every lost attempt (worker died), in the order they happened; none in schema-1 files."""

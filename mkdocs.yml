@@ -1,0 +1,46 @@
+site_name: walktune
+site_description: Tune every gain of a humanoid walking controller with gradient-free optimisers in MuJoCo.
+docs_dir: docs
+site_dir: site
+strict: true
+dev_addr: 127.0.0.1:8000
+theme:
+  name: mkdocs
+markdown_extensions:
+  - tables
+  - toc:
+      permalink: true
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Usage: usage.md
+  - Tasks and objectives: tasks.md
+  - The live dashboard: dashboard.md
+  - Design: design.md
+  - Results:
+      - The walking envelope: results/envelope.md
+      - Where tuning pays: results/tasks.md
+      - Comparing the optimisers: results/campaigns.md
+      - Validation: results/validation.md
+      - Multi-fidelity search: results/fidelity.md
+  - Performance: performance.md
+  - Known limitations: limitations.md
+  - Development: development.md
+# Data beside the pages (benchmark outputs, campaign reports), kept in the repository, not pages.
+exclude_docs: |
+  envelope/*.md
+  results/*/report/*.md
+  *.sqlite
+  results/held-out/*.md
+  results/fidelity*/*.md
+  validation/README.md
+validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+    absolute_links: warn
+  links:
+    not_found: warn
+    absolute_links: warn
+    unrecognized_links: warn
+    anchors: warn

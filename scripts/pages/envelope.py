@@ -1,0 +1,114 @@
+"""docs/results/envelope.md: the walking envelope, from docs/envelope/ (benchmarks/envelope.py's grids,
+benchmarks/random_gains.py's census, the speed ladder and the shipped gain sets)."""
+
+from __future__ import annotations
+
+import csv
+import sys
+from collections import Counter
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _page import DOCS, main, table  # noqa: E402
+
+DATA = DOCS / "envelope"
+ROBOTS = {"icub": "iCub", "ergocub": "ergoCub"}
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with path.open(encoding="utf-8", newline="") as stream:
+        return list(csv.DictReader(stream))
+
+
+def _grid_summary() -> tuple[str, list[str]]:
+    rows, figures = [], []
+    for robot, label in ROBOTS.items():
+        path = DATA / f"envelope-{robot}.csv"
+        if not path.is_file():
+            continue
+        cells = _rows(path)
+        for gains in dict.fromkeys(c["gains"] for c in cells):
+            mine = [c for c in cells if c["gains"] == gains]
+            walks = [c for c in mine if c["success"] == "True"]
+            fastest = max(walks, key=lambda c: float(c["speed_mps"]), default=None)
+            falls = Counter(c["failure"] for c in mine if c["success"] != "True")
+            rows.append([label, f"`{gains}`", f"{len(walks)} of {len(mine)}",
+                         "–" if fastest is None else
+                         f"{float(fastest['speed_mps']):.2f} m/s ({fastest['swing_s']} s swing, "
+                         f"{fastest['double_support_s']} s double support, {fastest['stride_m']} m strides)",
+                         ", ".join(f"{k} {v}" for k, v in falls.most_common())])
+            image = f"envelope-{robot}-{gains}.png"
+            if (DATA / image).is_file():
+                figures.append(f"![{label}'s envelope with `{gains}`: walked time per gait](../envelope/{image})")
+    header = ["robot", "gains", "gaits walked 20 s", "fastest walk", "falls by kind"]
+    return table(header, rows), figures
+
+
+def _census() -> str:
+    lines = [line for line in (DATA / "census.md").read_text(encoding="utf-8").splitlines() if line.startswith("|")]
+    return "\n".join(lines)
+
+
+def build() -> str:
+    ladder = _rows(DATA / "ladder.csv")
+    tuned = _rows(DATA / "tuned.csv")
+    grid, figures = _grid_summary()
+    return "\n".join([
+        "# The walking envelope",
+        "",
+        "iCub and ergoCub walk the paper's slow gait and a ladder of built-in trajectories, 20 s each (the",
+        "walk ends before 17 s, then the robot stands). A trajectory's stride is how far a foot moves per",
+        "swing; the CoM advances half a stride per step. Speeds are measured: the CoM's distance over the",
+        "walking phase (first lift-off to last touch-down), default gains unless said.",
+        "",
+        "## The speed ladder",
+        "",
+        table(["trajectory", "swing / double support / stride", "iCub", "ergoCub"],
+              [[f"`{r['trajectory']}`" if " " not in r["trajectory"] else r["trajectory"],
+                f"{r['swing_s']} s / {r['double_support_s']} s / {r['stride_m']} m", r["icub"], r["ergocub"] or "–"]
+               for r in ladder]),
+        "",
+        "## Shipped tuned gains",
+        "",
+        "Each set was found by `walktune tune` from the box centre (the command is in each file's header;",
+        "`walktune evaluate NAME --trajectory T` walks it). Unless said, the command was",
+        "`walktune tune --algo cma-ipop --objective g2 --popsize 11 --seed 0 --budget 44` and:",
+        "",
+        table(["name", "found by", "walks", "mean torque, tuned / default"],
+              [[f"`{r['name']}`", r["found_by"], r["walks"], r["torque_tuned_default"] or "–"] for r in tuned]),
+        "",
+        "## The gait grid",
+        "",
+        "`benchmarks/envelope.py` walks one gain set over a grid of gaits (5 swing times × 4 double",
+        "supports × 6 strides, 120 gaits), each the built-in `forward` walk with the cell's timing and as",
+        "many steps as land by 17 s. The full tables, cell by cell, are `docs/envelope/envelope-ROBOT.md`",
+        "beside the CSV files they come from.",
+        "",
+        grid,
+        "",
+        *[line for figure in figures for line in (figure, "")],
+        "```bash",
+        "python benchmarks/envelope.py --robot icub --gains default --gains icub-walk-0.3 --out docs/envelope",
+        "python scripts/pages/envelope.py      # this page, from docs/envelope/",
+        "```",
+        "",
+        "## How hard is the tuning problem? 100 random gain vectors per rung",
+        "",
+        "`Gains.random(seed)` for seeds 0–99 (uniform in the Table I box), iCub, 20 s, every rung",
+        "(`benchmarks/random_gains.py`). Up to 0.2 m/s the controller walks with any gains in the box, so",
+        "G1 cannot rank them and only G2's torque term separates them; on the rungs where most of the box",
+        "falls an optimiser has something to find. Speed alone does not make a rung hard: `walk-0.35`'s",
+        "short quick steps are walked by almost all of the box, `walk-0.3`'s longer, slower ones by a fifth.",
+        "",
+        _census(),
+        "",
+        "```bash",
+        "python benchmarks/random_gains.py -n 100 --robot icub \\",
+        "    --trajectory forward,walk-0.1,walk-0.2,walk-0.25,walk-0.3,walk-0.35,walk-0.4,turn-0.1 \\",
+        "    --markdown docs/envelope/census.md",
+        "```",
+    ])
+
+
+if __name__ == "__main__":
+    sys.exit(main("envelope.py", DOCS / "results" / "envelope.md", build))
