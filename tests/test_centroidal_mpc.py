@@ -177,7 +177,6 @@ def test_osqp_and_piqp_agree():
 
 
 def test_qp_agrees_with_the_exact_nonlinear_problem_in_double_support():
-    pytest.importorskip("casadi")
     from walktune.control.centroidal_mpc_nlp import solve_nlp
 
     mpc = make_mpc("piqp")

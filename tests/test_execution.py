@@ -49,14 +49,14 @@ def test_process_executor_gives_the_serial_results(serial_results: dict[int, dic
 
 
 def test_ray_executor_on_two_cpus_gives_the_serial_results(serial_results: dict[int, dict]) -> None:
-    ray = pytest.importorskip("ray")
+    import ray
+
     from walktune.execution.ray_executor import RayExecutor
 
-    walktune = pytest.importorskip("walktune")
-    if hasattr(walktune, "load_robot"):  # a worker's setup error reaches the driver, type and message
-        with pytest.raises(WalktuneError, match="unknown robot 'no-such-robot'"):
-            RayExecutor(EvaluationSpec(robot="no-such-robot"), n_workers=1).start()
-        assert not ray.is_initialized()
+    # a worker's setup error reaches the driver, type and message
+    with pytest.raises(WalktuneError, match="unknown robot 'no-such-robot'"):
+        RayExecutor(EvaluationSpec(robot="no-such-robot"), n_workers=1).start()
+    assert not ray.is_initialized()
     executor = make_executor("ray", SPEC, n_workers=2)  # starts a local Ray with num_cpus=2
     executor.start()
     try:
@@ -160,9 +160,8 @@ def test_unexpected_worker_exception_stops_the_study_with_the_evaluations_saved(
 
 
 def test_real_evaluation_context_builds_once_and_scores() -> None:
-    walktune = pytest.importorskip("walktune")
-    if not hasattr(walktune, "simulate"):
-        pytest.skip("walktune.simulate is not there yet")
+    import walktune
+
     from walktune.execution.evaluation import evaluate, worker_context
     from walktune.objectives import g2
 
@@ -209,9 +208,6 @@ def test_a_walk_is_built_once_in_the_worker_and_stored_as_it_is(tmp_path: Path) 
 
 
 def test_worker_setup_errors_reach_the_caller() -> None:
-    walktune = pytest.importorskip("walktune")
-    if not hasattr(walktune, "load_robot"):
-        pytest.skip("walktune.load_robot is not there yet")
     executor = make_executor("process", EvaluationSpec(robot="no-such-robot"), n_workers=1)
     with pytest.raises(WalktuneError, match="no-such-robot"):
         executor.start()

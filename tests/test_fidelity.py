@@ -129,8 +129,6 @@ def test_resumed_multi_fidelity_study_ends_with_the_same_evaluations(tmp_path: P
 @pytest.mark.parametrize("executor", ["process", pytest.param("ray", marks=pytest.mark.slow)])
 def test_asynchronous_promotion_on_two_workers(tmp_path: Path, executor: str) -> None:
     """Two workers, episodes of unequal length: every vector is told once, promotions end as ASHA's rule says."""
-    if executor == "ray":
-        pytest.importorskip("ray")
     settings = synthetic(budget=20, popsize=4, fidelity="asha:eta=3", synthetic_cost_s=0.02, algorithm="cma-ipop")
     result = run_study(tmp_path / "p.sqlite", settings, executor=executor, workers=2)
     assert result.status == "finished" and result.done == 20

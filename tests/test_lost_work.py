@@ -66,7 +66,8 @@ def test_a_killed_worker_process_is_replaced_and_its_evaluation_rerun(tmp_path: 
 
 
 def test_a_killed_ray_actor_is_replaced_and_its_evaluation_rerun(tmp_path: Path, reference) -> None:
-    ray = pytest.importorskip("ray")
+    import ray
+
     from walktune.execution.ray_executor import RayExecutor
 
     pool = RayExecutor(SETTINGS.evaluation_spec(), n_workers=2)

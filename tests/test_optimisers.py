@@ -12,8 +12,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("walktune.optimisers")
-
 from walktune.errors import ConfigurationError  # noqa: E402
 from walktune.execution.synthetic import synthetic_walked_fraction  # noqa: E402
 from walktune.gains import GAIN_NAMES, LOWER_BOUNDS, UPPER_BOUNDS, Gains  # noqa: E402

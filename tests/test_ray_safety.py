@@ -17,8 +17,6 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("ray")
-
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 TUNE = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune"]
 SMALL_TUNE = ["--executor", "ray", "--workers", "1", "--algo", "random", "--budget", "4", "--popsize", "2",

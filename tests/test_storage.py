@@ -10,8 +10,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-pytest.importorskip("walktune.storage")
-
 from walktune.errors import StudyError  # noqa: E402
 from walktune.gains import GAIN_NAMES, Gains  # noqa: E402
 from walktune.storage import (  # noqa: E402

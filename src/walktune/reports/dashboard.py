@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import threading
 import time
+from datetime import datetime
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -139,12 +140,15 @@ class Mirror:
 
         distributions = {spec.name: FloatDistribution(min(spec.lower, lo), max(spec.upper, hi))
                          for spec, lo, hi in zip(GAIN_SPECS, lower, upper)}
-        return self._optuna.trial.create_trial(
+        trial = self._optuna.trial.create_trial(
             params=dict(zip((s.name for s in GAIN_SPECS), record.gains)),
             distributions=distributions,
             value=record.score,
             user_attrs=trial_attrs(record, trials),
         )
+        trial.datetime_start = datetime.fromtimestamp(record.started_at)  # when the walk ran, not the copy
+        trial.datetime_complete = datetime.fromtimestamp(max(record.finished_at, record.started_at))
+        return trial
 
     def _attach_videos(self, source: Source, study: Any) -> None:
         """The best walk's video (``<study>.best.mp4``, ``.gif`` or ``.webm``), once, as a study artifact."""
