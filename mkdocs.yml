@@ -15,8 +15,10 @@ nav:
   - Getting started: getting-started.md
   - Usage: usage.md
   - Tasks and objectives: tasks.md
+  - Robust by default: robust.md
   - The live dashboard: dashboard.md
   - Design: design.md
+  - The engine: engine.md
   - Results:
       - The walking envelope: results/envelope.md
       - Where tuning pays: results/tasks.md

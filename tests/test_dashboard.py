@@ -24,6 +24,7 @@ from test_ray_safety import LOOPBACK, env, listening_of_tree
 from walktune.gains import GAIN_NAMES
 from walktune.reports.dashboard import Mirror, speed_m_s
 from walktune.storage import StudyStore
+from walktune.validation.verdict import Verdict
 
 ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN = ROOT / "docs" / "results" / "fast"
@@ -60,6 +61,25 @@ def test_a_campaign_is_mirrored_grouped_by_algorithm_with_the_walk_as_attributes
     finally:
         mirror.close()
     assert not any(p.name.endswith((".optuna", ".journal")) for p in CAMPAIGN.rglob("*"))  # nothing written there
+
+
+def test_a_study_s_held_out_verdict_becomes_its_attributes(tmp_path):
+    study = tmp_path / "s.sqlite"
+    shutil.copy(CAMPAIGN / "studies" / "cmaes-success-run00.sqlite", study)
+    verdict = Verdict(trials=20, perturb="noise=0.01", seed=0, trajectories=("walk-0.4",), best_walked=17,
+                      default_walked=2, best_walked_time_mean_s=19.1, default_walked_time_mean_s=4.2)
+    with StudyStore.open(study) as store:  # as a tune stores it at its end
+        store.record_verdict(verdict.to_dict())
+    mirror = Mirror(study)
+    try:
+        mirror.step()
+        (summary,) = mirror.storage.get_all_studies()
+    finally:
+        mirror.close()
+    assert summary.user_attrs["held_out_best_walked"] == "17/20"
+    assert summary.user_attrs["held_out_default_walked"] == "2/20"
+    assert summary.user_attrs["held_out_robust"] is True
+    assert summary.user_attrs["held_out_verdict"] == verdict.line()
 
 
 def test_bad_paths_and_a_port_in_use_are_one_line_and_exit_2(tmp_path):

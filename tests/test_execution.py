@@ -160,8 +160,6 @@ def test_unexpected_worker_exception_stops_the_study_with_the_evaluations_saved(
 
 
 def test_real_evaluation_context_builds_once_and_scores() -> None:
-    import walktune
-
     from walktune.execution.evaluation import evaluate, worker_context
     from walktune.objectives import g2
 

@@ -7,7 +7,7 @@ is rebuilt from the study file at each start, so nothing is written beside a stu
 read-only campaign folder can be viewed as it is); the best walk's video, where one was rendered, is
 attached from a temporary artifact folder. A campaign folder gives one optuna study per walktune
 study, named ``algorithm/objective/run-N`` and created in algorithm order, so the dashboard's list
-groups them by algorithm.
+groups them by algorithm; a study's held-out verdict becomes its attributes.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from walktune.errors import StudyError
+from walktune.errors import StudyError, WalktuneError
 from walktune.gains import GAIN_SPECS
 from walktune.storage import EvaluationRecord, StudyStore, TrialRecord
 from walktune.storage.manifest import confined, manifest_path, read_manifest
@@ -97,6 +97,7 @@ class Mirror:
         self._studies: dict[str, Any] = {}
         self._done: dict[str, int] = {}
         self._videos: dict[str, set[str]] = {}
+        self._verdicts: set[str] = set()
         self._stop = threading.Event()
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         for source in self.sources:  # every study now, in algorithm order, so the list stays grouped
@@ -131,8 +132,24 @@ class Mirror:
                     study.add_trials([self._trial(r, trials.get(r.eval_id, ()), row.lower, row.upper) for r in records])
                     self._done[source.name] += len(records)
                     new += len(records)
+                self._attach_verdict(source, store.verdict(), study)
             self._attach_videos(source, study)
         return new
+
+    def _attach_verdict(self, source: Source, stored: dict[str, Any] | None, study: Any) -> None:
+        """The held-out verdict a tune stores at its end, once, as the study's attributes (the best
+        trial is finished when it comes, and optuna keeps a finished trial as it was)."""
+        if stored is None or source.name in self._verdicts:
+            return
+        from walktune.validation.verdict import Verdict
+
+        verdict = Verdict.from_dict(stored)
+        for key, value in (("held_out_verdict", verdict.line()),
+                           ("held_out_best_walked", f"{verdict.best_walked}/{verdict.trials}"),
+                           ("held_out_default_walked", f"{verdict.default_walked}/{verdict.trials}"),
+                           ("held_out_robust", verdict.robust), ("held_out_perturb", verdict.perturb)):
+            study.set_user_attr(key, value)
+        self._verdicts.add(source.name)
 
     def _trial(self, record: EvaluationRecord, trials: tuple[TrialRecord, ...], lower: tuple[float, ...],
                upper: tuple[float, ...]) -> Any:
@@ -167,7 +184,7 @@ class Mirror:
         while True:
             try:
                 self.step()
-            except StudyError as exc:  # a writer mid-migration, a file replaced: say it, keep following
+            except WalktuneError as exc:  # a writer mid-migration, a file replaced: say it, keep following
                 if on_error is not None:
                     on_error(exc)
             if self._stop.wait(self.interval_s):
