@@ -2,7 +2,7 @@
 
     python benchmarks/envelope.py [--robot icub] [--robot-model PATH] [--gains default --gains FILE ...]
         [--swing 0.3,0.4,0.5,0.6,0.8] [--double-support 0.1,0.2,0.4,0.6] [--stride 0.16,0.24,0.28,0.32,0.40,0.48]
-        [--walk-end 17] [--workers N] [--out docs/envelope]
+        [--walk-end 17] [--toe-off RAD] [--workers N] [--out docs/envelope]
 
 One trajectory speaks for one gait only; the envelope says which gaits a gain set walks, and so
 how far the fastest one is from where it falls. Each cell is the ``forward`` walk with that swing
@@ -10,7 +10,8 @@ time, double support and stride, and as many steps as end before ``--walk-end`` 
 stands until 20 s, so a walk that ends unstable still falls inside the episode). Per cell: walked
 time, success, failure kind, and the average forward speed over the walking phase, (CoM distance)
 / (walking end - initial double support), measured for complete walks and planned for all.
-``--gains`` takes what ``walktune evaluate`` takes (``default``, ``random:SEED``, a gains file).
+``--gains`` takes what ``walktune evaluate`` takes (``default``, ``random:SEED``, a gains file). ``--toe-off``
+replaces the robot's default toe-off pitch (``ControllerSettings.toe_off_rad``; 0: flat feet), for A/B runs.
 Writes ``envelope-ROBOT.csv`` (every cell), ``envelope-ROBOT.md`` (the tables, also printed) and
 one heat map ``envelope-ROBOT-GAINS.png`` per gain set. Not a timing benchmark.
 """
@@ -32,6 +33,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per walk: the pool pro
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from walktune import Gains, Robot, WalktuneError, load_robot, load_trajectory, simulate  # noqa: E402
+from walktune.control.walking_controller import ControllerSettings  # noqa: E402
 from walktune.gains import resolve_gains  # noqa: E402 - the GAINS argument of every command
 from walktune.errors import TrajectoryError  # noqa: E402
 from walktune.planning import TrajectorySpec  # noqa: E402
@@ -84,16 +86,19 @@ def planned_speed_mps(spec: TrajectorySpec) -> float:
 
 
 _ROBOT: Robot | None = None  # each worker's robot, built once
+_SETTINGS: ControllerSettings | None = None  # None: the robot's defaults
 
 
-def _init_worker(robot: str, robot_model: str | None) -> None:
-    global _ROBOT
+def _init_worker(robot: str, robot_model: str | None, toe_off_rad: float | None = None) -> None:
+    global _ROBOT, _SETTINGS
     _ROBOT = load_robot(robot, model_path=robot_model)
+    if toe_off_rad is not None:
+        _SETTINGS = replace(ControllerSettings.for_robot(_ROBOT), toe_off_rad=toe_off_rad)
 
 
 def _walk(robot: str, label: str, gains: Gains, spec: TrajectorySpec) -> CellResult:
     assert _ROBOT is not None, "worker not initialised"
-    episode = simulate(_ROBOT, gains, spec)
+    episode = simulate(_ROBOT, gains, spec, settings=_SETTINGS)
     return CellResult(
         robot=robot, gains=label, swing_s=spec.swing_s, double_support_s=spec.double_support_s,
         stride_m=spec.stride_m, steps=spec.steps, walking_end_s=spec.walking_end_s,
@@ -104,13 +109,13 @@ def _walk(robot: str, label: str, gains: Gains, spec: TrajectorySpec) -> CellRes
 
 
 def run_grid(robot: str, robot_model: str | None, gain_sets: dict[str, Gains], gaits: list[Gait],
-             walk_end_s: float, workers: int) -> list[CellResult]:
+             walk_end_s: float, workers: int, toe_off_rad: float | None = None) -> list[CellResult]:
     """Every gain set at every gait, one walk per core at a time."""
     base = load_trajectory("forward")
     specs = [gait.trajectory(base, walk_end_s) for gait in gaits]  # a bad gait is refused before any walk
     context = multiprocessing.get_context("spawn")  # MuJoCo and the solvers are not fork-safe
     with ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                             initargs=(robot, robot_model)) as pool:
+                             initargs=(robot, robot_model, toe_off_rad)) as pool:
         futures = [pool.submit(_walk, robot, label, gains, spec)
                    for label, gains in gain_sets.items() for spec in specs]
         return [future.result() for future in futures]
@@ -207,6 +212,7 @@ def main() -> None:
     parser.add_argument("--double-support", type=_floats, default=[0.1, 0.2, 0.4, 0.6])
     parser.add_argument("--stride", type=_floats, default=[0.16, 0.24, 0.28, 0.32, 0.40, 0.48])
     parser.add_argument("--walk-end", type=float, default=17.0, help="the last step lands by this time [s]")
+    parser.add_argument("--toe-off", type=float, default=None, help="toe-off pitch [rad] instead of the robot's default")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--out", type=Path, default=Path("docs/envelope"))
     args = parser.parse_args()
@@ -216,7 +222,7 @@ def main() -> None:
         check_robot_source(args.robot, args.robot_model)
         gain_sets = dict(resolve_gains(text) for text in args.gains or ["default"])
         gaits = [Gait(swing, ds, stride) for stride in args.stride for swing in args.swing for ds in args.double_support]
-        cells = run_grid(args.robot, args.robot_model, gain_sets, gaits, args.walk_end, args.workers)
+        cells = run_grid(args.robot, args.robot_model, gain_sets, gaits, args.walk_end, args.workers, args.toe_off)
     except WalktuneError as exc:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None

@@ -79,3 +79,44 @@ def test_zero_toe_off_is_the_flat_plan():
         assert np.array_equal(positions, expected[0]) and np.array_equal(velocities, expected[2])
         assert np.array_equal(angular, expected[3]) and np.array_equal(yaws, expected[1])
         assert np.allclose(rotations[:, 2], [[0, 0, 1], [0, 0, 1]])
+
+
+def test_the_profile_sets_the_default_toe_off_and_refuses_nonsense(icub):
+    """iCub's profile turns toe-off on (0.2 rad), ergoCub's leaves its feet flat (measured: 0.2 rad lost a
+    0.36 m-stride gait there); a pitch outside [0, 0.5] rad or not a number is refused in one line."""
+    import copy
+    from importlib import resources
+
+    import yaml
+
+    from walktune.control.walking_controller import ControllerSettings
+    from walktune.errors import RobotModelError
+    from walktune.robot.profile import RobotProfile, load_builtin_profile
+
+    assert icub.profile.toe_off_rad == 0.2 and ControllerSettings.for_robot(icub).toe_off_rad == 0.2
+    assert ControllerSettings().toe_off_rad == 0.0  # explicit settings: flat feet unless asked
+    assert load_builtin_profile("ergocub").toe_off_rad == 0.0
+    data = yaml.safe_load((resources.files("walktune.robot") / "profiles" / "icub.yaml").read_text())
+    for bad in (-0.1, 0.6, "high", True):
+        broken = copy.deepcopy(data)
+        broken["controller"] = {"toe_off_rad": bad}
+        with pytest.raises(RobotModelError):
+            RobotProfile.from_dict(broken, "test")
+
+
+@pytest.mark.slow
+def test_default_gains_walk_036_m_strides_at_045_mps_only_with_toe_off(icub):
+    """The issue's must: a straight walk with 0.36 m strides at 0.45 m/s (0.3 s swing, 0.1 s double support),
+    default gains, 20 s. With flat feet the same walk falls within its first steps."""
+    from walktune import Gains, simulate
+    from walktune.control.walking_controller import ControllerSettings
+
+    base = load_trajectory("forward")
+    spec = dataclasses.replace(base, steps=40, swing_s=0.3, double_support_s=0.1, stride_m=0.36)
+    walking_s = spec.walking_end_s - spec.initial_double_support_s
+    result = simulate(icub, Gains.default(), spec)
+    assert result.success, result.failure_detail
+    assert result.distance_m / walking_s >= 0.45
+    flat = dataclasses.replace(ControllerSettings.for_robot(icub), toe_off_rad=0.0)
+    fallen = simulate(icub, Gains.default(), spec, settings=flat)
+    assert not fallen.success and fallen.walked_time_s < 4.0
