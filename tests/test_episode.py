@@ -42,8 +42,9 @@ def test_standing_still_is_quiet(icub):
 
 
 def test_a_gait_beyond_the_robot_falls_and_says_why(icub):
-    # 0.44 m/s with 8 cm swings: past iCub's envelope (walk-0.35 already falls, README Envelope)
-    sprint = TrajectorySpec(name="sprint", duration_s=6, steps=10, stride_m=0.44, initial_double_support_s=0.5,
+    # 0.5 m strides with 8 cm swings: past iCub's envelope (README Envelope; 0.44 m strides walk
+    # this gait with toe-off, docs/envelope/stride-ceiling.md)
+    sprint = TrajectorySpec(name="sprint", duration_s=6, steps=10, stride_m=0.50, initial_double_support_s=0.5,
                             double_support_s=0.1, swing_s=0.4, swing_height_m=0.08)
     result = simulate(icub, Gains.default(), sprint)
     assert not result.success

@@ -106,13 +106,13 @@ def test_the_profile_sets_the_default_toe_off_and_refuses_nonsense(icub):
 
 @pytest.mark.slow
 def test_default_gains_walk_036_m_strides_at_045_mps_only_with_toe_off(icub):
-    """The issue's must: a straight walk with 0.36 m strides at 0.45 m/s (0.3 s swing, 0.1 s double support),
-    default gains, 20 s. With flat feet the same walk falls within its first steps."""
+    """The issue's must: a straight walk with 0.36 m strides at 0.45 m/s or more (0.3 s swing, 0.05 s double
+    support: 0.505 m/s measured), default gains, 20 s. With flat feet the same walk falls in its first steps."""
     from walktune import Gains, simulate
     from walktune.control.walking_controller import ControllerSettings
 
     base = load_trajectory("forward")
-    spec = dataclasses.replace(base, steps=40, swing_s=0.3, double_support_s=0.1, stride_m=0.36)
+    spec = dataclasses.replace(base, steps=45, swing_s=0.3, double_support_s=0.05, stride_m=0.36)
     walking_s = spec.walking_end_s - spec.initial_double_support_s
     result = simulate(icub, Gains.default(), spec)
     assert result.success, result.failure_detail
