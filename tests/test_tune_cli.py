@@ -13,16 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-<<<<<<< HEAD
-try:
-    from walktune.cli.main import app  # noqa: F401
-except ImportError as exc:  # part of the package is not there yet
-    pytest.skip(f"walktune CLI not importable: {exc}", allow_module_level=True)
-
 from walktune.tuning.run import StudySettings, run_study  # noqa: E402
-=======
-from walktune.execution.tuning import StudySettings, run_study  # noqa: E402
->>>>>>> 18a379d (Tests: test_readme (every README command parses and has --help, the cheap one runs), test_docs (strict site build, pages match their data, no commit/date/load words), test_dashboard (mirror, bad input exit 2, live browser test via playwright + system chromium); the slow set listed in conftest (tests measured at 12 s or more); no importorskip of our modules or hard dependencies)
 from walktune.gains import Gains  # noqa: E402
 from walktune.storage import load_evaluations  # noqa: E402
 from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
