@@ -493,7 +493,8 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         *[["--robust", "8", "--fidelity", v] for v in ["", "nope", "asha:", "asha:eta", "asha:eta=1", "asha:eta=abc",
                                                        "asha:eta=1e3", "asha:min=0", "asha:min=8", "asha:k=2",
                                                        "asha:eta=2,eta=3", "full:eta=2", "asha:eta=101"]],
-        ["--fidelity", "asha"], ["--robust", "1", "--fidelity", "asha"],
+        ["--nominal", "--fidelity", "asha"], ["--robust", "1", "--fidelity", "asha"], ["--nominal", "--robust", "2"],
+        ["--start", "nosuch"], ["--algo", "ga", "--start", "default"], ["--verdict-trials", "-1"],
     ]
     for args in tune_bad:
         yield ["tune", "--executor", "serial", *study, *args] if "--executor" not in args else ["tune", *study, *args]
