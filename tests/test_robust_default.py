@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import sqlite3
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -103,3 +104,28 @@ def test_bad_verdict_trials_are_one_line_before_any_walk(tmp_path, command):
     result = _cli(command, "--verdict-trials", "-1", *target)
     assert result.exit_code == 2 and "--verdict-trials must be in [0, 1000]" in result.output
     assert not any(tmp_path.iterdir())
+
+
+def test_a_robots_imported_gains_start_a_tune_in_the_wide_box(tmp_path):
+    """`import` -> `tune --bounds wide --start FILE`: the start is walked first, outside Table I, and the study
+    resumes."""
+    from pathlib import Path
+
+    from walktune.gains import LOWER_BOUNDS, UPPER_BOUNDS, Gains
+
+    stacks = Path(__file__).parent / "fixtures" / "stacks" / "blf-centroidal-mpc" / "iCubGenova09"
+    imported = tmp_path / "icub.yaml"
+    assert _cli("import", str(stacks), "--format", "blf-centroidal-mpc", "--out", str(imported)).exit_code == 0
+    start = Gains.load(imported, box="wide")
+    vector = start.to_vector()
+    assert ((vector < LOWER_BOUNDS) | (vector > UPPER_BOUNDS)).any()  # what the robot runs lies outside Table I
+    study = tmp_path / "wide.sqlite"
+    args = ["--bounds", "wide", "--start", str(imported), "--trajectory", "walk-0.2", "--duration", "2.5",
+            "--popsize", "2", "--executor", "serial", "--verdict-trials", "0", "--study", str(study)]
+    assert _cli("tune", *args, "--budget", "2").exit_code == 0
+    with StudyStore.open(study, readonly=True) as store:
+        first = store.records()[0]
+        np.testing.assert_allclose(first.gains, start.to_vector(), rtol=1e-12)  # through the unit cube and back
+        assert store.settings()["gains_box"] == "wide"
+    assert _cli("tune", "--resume", str(study), "--budget", "2", "--executor", "serial").exit_code == 0
+    assert _cli("tune", *args[2:], "--budget", "2", "--study", str(tmp_path / "paper.sqlite")).exit_code == 2

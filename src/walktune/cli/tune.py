@@ -10,6 +10,7 @@ from typing import Any, Optional
 import typer
 
 from walktune.cli._options import (
+    GainBoxOption,
     FidelityOption,
     TaskOption,
     check_executor,
@@ -47,6 +48,19 @@ DEFAULT_START = "default"  # a tune improves on the default gains: at the envelo
 START_SIGMA0 = 0.15  # box widths around a given start (0.3, cma-ipop's own, from the box centre)
 
 
+def _box_bounds(box: str, bounds: Any, items: list[str]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The search box of ``--bounds wide``: the wide box, with the ``--bound`` items given in it."""
+    from walktune.gains import GAIN_NAMES, box_specs
+
+    lower = [s.lower for s in box_specs(box)]
+    upper = [s.upper for s in box_specs(box)]
+    named = {item.partition("=")[0] for item in items}
+    for i, name in enumerate(GAIN_NAMES):
+        if bounds is not None and name in named:
+            lower[i], upper[i] = bounds[0][i], bounds[1][i]
+    return tuple(map(float, lower)), tuple(map(float, upper))
+
+
 def _start_point(text: str, explicit: dict[str, Any], bounds: Any) -> list[float]:
     """``--start GAINS`` as cma-ipop's first mean: the gains in the study's box, as a point of the unit cube."""
     import numpy as np
@@ -55,7 +69,7 @@ def _start_point(text: str, explicit: dict[str, Any], bounds: Any) -> list[float
 
     if explicit.get("algorithm", "cma-ipop") != "cma-ipop":
         raise ConfigurationError(f"--start is for --algo cma-ipop, not {explicit['algorithm']!r}")
-    _, gains = resolve_gains(text)
+    _, gains = resolve_gains(text, explicit.get("gains_box", "paper"))
     lower, upper = (np.asarray(b, dtype=float) for b in (bounds or (LOWER_BOUNDS, UPPER_BOUNDS)))
     unit = (gains.to_vector() - lower) / (upper - lower)
     if not np.all((unit >= 0) & (unit <= 1)):
@@ -103,6 +117,7 @@ def tune(
     robot_model: Optional[str] = typer.Option(None, "--robot-model", help="Robot model file overriding the profile's."),
     trajectory: Optional[str] = typer.Option(None, help="Trajectory name \\[default: forward]."),
     bound: list[str] = typer.Option([], "--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable)."),
+    box: GainBoxOption = "paper",
     start: Optional[str] = typer.Option(None, "--start", help="cma-ipop's first mean: default (the default gains), centre (the box centre), a shipped set or a gains file \\[default: default]."),
     option: list[str] = typer.Option([], "--option", help="Algorithm option KEY=VALUE, e.g. sigma0=0.3 (repeatable)."),
     resume: bool = typer.Option(False, "--resume", help="Continue the study to its full budget."),
@@ -141,6 +156,9 @@ def tune(
         }.items() if v is not None
     }
     bounds = parse_bounds(bound)
+    if box != "paper":
+        bounds = _box_bounds(box, bounds, bound)
+        explicit["gains_box"] = box
     if bounds is not None:
         explicit["lower"], explicit["upper"] = bounds
     options = _parse_options(option)

@@ -10,7 +10,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from walktune.errors import ConfigurationError
-from walktune.gains import GAIN_NAMES, GAIN_SPECS, LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS, Gains
+from walktune.gains import GAIN_NAMES, LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS, Gains
 
 
 class SearchSpace:
@@ -20,7 +20,10 @@ class SearchSpace:
     it (``Gains`` refuses values outside Table I) and have ``lower < upper`` for every gain.
     """
 
-    def __init__(self, lower: Any = None, upper: Any = None) -> None:
+    def __init__(self, lower: Any = None, upper: Any = None, box: str = "paper") -> None:
+        from walktune.gains import box_specs
+
+        specs = box_specs(box)  # Table I, or the wide box of the gains robots run (``walktune import``)
         lower_arr = LOWER_BOUNDS.copy() if lower is None else np.asarray(lower, dtype=float).ravel()
         upper_arr = UPPER_BOUNDS.copy() if upper is None else np.asarray(upper, dtype=float).ravel()
         for name, arr in (("lower", lower_arr), ("upper", upper_arr)):
@@ -28,15 +31,17 @@ class SearchSpace:
                 raise ConfigurationError(f"{name} bounds must have {N_GAINS} entries, got {arr.size}")
             if not np.all(np.isfinite(arr)):
                 raise ConfigurationError(f"{name} bounds must be finite, got {arr.tolist()}")
-        for spec, lo, hi in zip(GAIN_SPECS, lower_arr, upper_arr):
+        for spec, lo, hi in zip(specs, lower_arr, upper_arr):
             if not lo < hi:
                 raise ConfigurationError(
                     f"bounds of {spec.name!r} are inverted or empty: lower must be < upper, got [{lo:g}, {hi:g}]"
                 )
             if lo < spec.lower or hi > spec.upper:
                 raise ConfigurationError(
-                    f"bounds of {spec.name!r} [{lo:g}, {hi:g}] leave its Table I range [{spec.lower:g}, {spec.upper:g}]"
+                    f"bounds of {spec.name!r} [{lo:g}, {hi:g}] leave its {'Table I' if box == 'paper' else box + ' box'} "
+                    f"range [{spec.lower:g}, {spec.upper:g}]" + (" (--bounds wide widens it)" if box == "paper" else "")
                 )
+        self.box = box
         lower_arr.setflags(write=False)
         upper_arr.setflags(write=False)
         self.lower = lower_arr
@@ -50,7 +55,7 @@ class SearchSpace:
         u = np.clip(np.asarray(unit_vector, dtype=float).ravel(), 0.0, 1.0)
         if self.is_default:
             return Gains.from_normalised(u)
-        return Gains.from_vector(np.clip(self.lower + u * (self.upper - self.lower), self.lower, self.upper))
+        return Gains.from_vector(np.clip(self.lower + u * (self.upper - self.lower), self.lower, self.upper), self.box)
 
     def to_unit(self, gains: Gains) -> np.ndarray:
         return (gains.to_vector() - self.lower) / (self.upper - self.lower)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from walktune.files import preview
-from walktune.gains import GAIN_NAMES, GAIN_SPECS, N_GAINS
+from walktune.gains import GAIN_NAMES, N_GAINS, box_specs
 from walktune.simulation.result import EpisodeResult, Failure
 
 UNIT_COLUMNS: tuple[str, ...] = tuple(f"u_{i:02d}" for i in range(N_GAINS))
@@ -70,7 +70,9 @@ def check_unit_vector(values: Sequence[Any]) -> tuple[float, ...]:
 def check_gain_values(values: Sequence[Any]) -> tuple[float, ...]:
     if len(values) != N_GAINS:
         raise RecordError(f"a gain vector has {N_GAINS} entries, got {len(values)}")
-    return tuple(check_float(spec.name, v, spec.lower, spec.upper) for spec, v in zip(GAIN_SPECS, values))
+    # the wide box (``gains.WIDE_BOUNDS``) holds Table I and every value the real robots run: a study tuned with
+    # ``--bounds wide`` stores gains outside Table I
+    return tuple(check_float(spec.name, v, spec.lower, spec.upper) for spec, v in zip(box_specs("wide"), values))
 
 
 @dataclass(frozen=True)

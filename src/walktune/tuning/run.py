@@ -52,7 +52,7 @@ class StudyResult:
 
     @property
     def best_gains(self) -> Gains | None:
-        return None if self.best is None else Gains.from_vector(self.best.gains)
+        return None if self.best is None else Gains.from_vector(self.best.gains, "wide")  # within its study's box
 
 
 def check_executor(executor: str | Executor, workers: int | None) -> None:

@@ -65,7 +65,7 @@ class StudySettings(EvaluationSpec):
             return self
         cls = optimiser_class(self.algorithm)  # unknown algorithm -> ConfigurationError
         get_objective(self.objective)  # unknown objective -> ConfigurationError
-        space = SearchSpace(self.lower, self.upper)
+        space = SearchSpace(self.lower, self.upper, self.gains_box)
         self.evaluation_spec()
         if self.task is not None:
             task = Task.from_dict(self.task, origin="the study's task")
@@ -96,7 +96,7 @@ class StudySettings(EvaluationSpec):
         return EvaluationSpec(**{f.name: getattr(self, f.name) for f in dataclasses.fields(EvaluationSpec)})
 
     def search_space(self) -> SearchSpace:
-        return SearchSpace(self.lower, self.upper)
+        return SearchSpace(self.lower, self.upper, self.gains_box)
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)

@@ -10,6 +10,7 @@ interval. A nominal study is judged on the real robot's error model: that is wha
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
@@ -120,8 +121,10 @@ def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT
     counts = {"best": [0, 0.0], "default": [0, 0.0]}
     done = [0]
     for t_index, trajectory in enumerate(trajectories):
-        walk_spec = EvaluationSpec(robot=spec.robot, robot_model=spec.robot_model, trajectory=trajectory,
-                                   duration_s=spec.duration_s)
+        # the study's robot, model, duration, rates and gain box; one trajectory, no tuning draws
+        walk_spec = dataclasses.replace(EvaluationSpec(**{f.name: getattr(spec, f.name)
+                                                          for f in dataclasses.fields(EvaluationSpec)}),
+                                        trajectory=trajectory, extra_trajectories=(), robust_k=0, log_signals=False)
         context = worker_context(walk_spec)
         draws = [Perturbation.draw(perturb, context.robot, context.trajectory, spec.duration_s, seeds[j])
                  for j in range(trials) if j % len(trajectories) == t_index]
@@ -162,7 +165,7 @@ def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: An
         best = store.best()
     if best is None or settings.problem != "walk":
         return None
-    verdict = held_out_verdict(settings.evaluation_spec(), Gains.from_vector(best.gains), trials=trials,
+    verdict = held_out_verdict(settings.evaluation_spec(), Gains.from_vector(best.gains, "wide"), trials=trials,
                                seed=settings.robust_seed, executor=executor, workers=workers, progress=progress,
                                defaults_cache=defaults_cache)
     with StudyStore.open(path) as store:
