@@ -224,9 +224,16 @@ def write_file(path: str | Path, data: bytes | str, error: type[WalktuneError] =
 
 
 def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+    """The process umask, read once (reading it means setting it: not while other threads create files)."""
+    if not _UMASK:
+        mask = os.umask(0o022)
+        os.umask(mask)
+        _UMASK.append(mask)
+    return _UMASK[0]
+
+
+_UMASK: list[int] = []
+_umask()
 
 
 def _size(limit: int) -> str:
