@@ -17,8 +17,8 @@ def icub():
     return load_robot("icub")
 
 
-# The slow set, beside the tests marked `slow` in their own files: each of these took 12 s or more
-# (several processes, Ray, signals and resumes, whole campaigns, real videos). `scripts/test.sh` leaves
+# The slow set, beside the tests marked `slow` in their own files: each of these took 12 s or more, or
+# shares a fixture that does (several processes, Ray, signals and resumes, whole campaigns, real videos). `scripts/test.sh` leaves
 # them out; `scripts/test.sh --all` and CI run them. A name that matches no test is an error.
 SLOW = {
     "test_campaign.py": {"test_sigint_then_sigkill_then_resume_gives_exact_budgets_and_no_repeats"},
@@ -40,6 +40,8 @@ SLOW = {
     "test_render.py": {"test_render_cli_picks_an_offscreen_backend_itself", "test_video_and_gif_are_written"},
     "test_report.py": {"test_report_counts_runs_that_never_walked",
                        "test_report_of_a_real_campaign_has_every_table_number_from_the_store",
+                       "test_report_of_a_real_campaign_has_non_empty_images_and_a_linked_report",
+                       "test_real_campaign_stores_the_real_walks",
                        "test_report_of_a_single_real_study",
                        "test_report_of_a_task_study_counts_the_share_of_trials_walked_and_cpu_seconds"},
     "test_signals.py": {"test_a_population_or_budget_that_would_exhaust_memory_is_refused_at_once",
