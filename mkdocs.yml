@@ -27,10 +27,12 @@ nav:
       - Multi-fidelity search: results/fidelity.md
   - Performance: performance.md
   - Known limitations: limitations.md
+  - Safety: safety.md
+  - Deploying gains to a robot: deploy.md
   - Development: development.md
 # Data beside the pages (benchmark outputs, campaign reports), kept in the repository, not pages.
 exclude_docs: |
-  envelope/*.md
+  envelope/**/*.md
   results/*/report/*.md
   *.sqlite
   results/held-out/*.md

@@ -116,7 +116,5 @@ def test_the_readme_links_to_pages_of_the_docs():
     text = README.read_text(encoding="utf-8")
     links = re.findall(r"\]\((docs/[^)#]+)", text)
     assert links
-    # safety.md and deploy.md are written with the safety and export work; every other page is here
-    missing = [link for link in links if not (ROOT / link).is_file() and link not in ("docs/safety.md",
-                                                                                       "docs/deploy.md")]
+    missing = [link for link in links if not (ROOT / link).is_file()]
     assert not missing, missing
