@@ -35,8 +35,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
-from walktune.objectives import g2  # noqa: E402
 from walktune.gains import Gains  # noqa: E402
+from walktune.objectives import g2  # noqa: E402
 
 
 def real_simulate_available() -> bool:

@@ -29,16 +29,16 @@ import numpy as np
 
 from walktune.execution import make_executor
 from walktune.execution.evaluation import EvaluationContext, RobustTrial
-from walktune.tuning.fidelity_study import FidelityStudy
 from walktune.execution.scheduler import Scheduler
-from walktune.tuning.settings import StudySettings, apply_task
-from walktune.tuning.study import Study
-from walktune.tuning.studies import create_study
 from walktune.gains import Gains
 from walktune.objectives import get_objective
-from walktune.simulation.perturbations import combine_results
+from walktune.simulation.result import combine_results
 from walktune.storage import StudyStore
 from walktune.tasks import Task, load_task
+from walktune.tuning.fidelity_study import FidelityStudy
+from walktune.tuning.settings import StudySettings, apply_task
+from walktune.tuning.studies import create_study
+from walktune.tuning.study import Study
 
 
 def children_cpu_s() -> float:

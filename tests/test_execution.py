@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 import walktune
-from walktune.errors import WalktuneError  # noqa: E402
-from walktune.execution import EvaluationSpec, Job, make_executor  # noqa: E402
-from walktune.execution.evaluation import EvaluationContext  # noqa: E402
-from walktune.execution.synthetic import SYNTHETIC_OPTIMUM, synthetic_walked_fraction  # noqa: E402
-from walktune.tuning.run import StudySettings, run_study  # noqa: E402
-from walktune.gains import Gains  # noqa: E402
-from walktune.storage import load_evaluations  # noqa: E402
-from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
+from walktune.errors import WalktuneError
+from walktune.execution import EvaluationSpec, Job, make_executor
+from walktune.execution.evaluation import EvaluationContext
+from walktune.execution.synthetic import SYNTHETIC_OPTIMUM, synthetic_walked_fraction
+from walktune.gains import Gains
+from walktune.storage import load_evaluations
+from walktune.storage.study_store import UNIT_COLUMNS
+from walktune.tuning.run import StudySettings, run_study
 
 SPEC = EvaluationSpec(problem="synthetic")
 
@@ -53,8 +53,7 @@ def test_ray_executor_on_two_cpus_gives_the_serial_results(serial_results: dict[
 
     from walktune.execution.ray_executor import RayExecutor
 
-    # a worker's setup error reaches the driver, type and message
-    with pytest.raises(WalktuneError, match="unknown robot 'no-such-robot'"):
+    with pytest.raises(WalktuneError, match="unknown robot 'no-such-robot'"):  # a worker's setup error, type and message
         RayExecutor(EvaluationSpec(robot="no-such-robot"), n_workers=1).start()
     assert not ray.is_initialized()
     executor = make_executor("ray", SPEC, n_workers=2)  # starts a local Ray with num_cpus=2

@@ -11,14 +11,15 @@ import pytest
 
 from walktune.errors import ConfigurationError, StudyError
 from walktune.execution.evaluation import EvaluationContext, EvaluationSpec, RobustTrial
-from walktune.tuning.fidelity import FidelitySpec
-from walktune.tuning.fidelity_study import fidelity_summary
-from walktune.tuning.studies import resume_study
 from walktune.execution.synthetic import SYNTHETIC_OPTIMUM, SYNTHETIC_SCALES
-from walktune.tuning.run import StudySettings, run_study
 from walktune.gains import LOWER_BOUNDS, UPPER_BOUNDS, Gains
-from walktune.simulation.perturbations import combine_results
+from walktune.simulation.result import combine_results
 from walktune.storage import StudyStore
+from walktune.tuning.fidelity import FidelitySpec
+from walktune.tuning.fidelity_study import FidelityStudy, fidelity_summary
+from walktune.tuning.run import StudySettings, run_study
+from walktune.tuning.studies import create_study, resume_study, study_class
+from walktune.tuning.study import Study, StudyCore
 
 K = 8
 
@@ -178,3 +179,20 @@ def test_the_report_scores_a_multi_fidelity_study_on_all_its_trials(tmp_path: Pa
     assert stopped
     shares = dict(zip(multi.evaluations["eval_id"], multi.evaluations["trial_share"]))
     assert all(shares[e] <= walked[e] / K for e in stopped)
+
+
+def test_the_two_study_kinds_are_siblings_over_one_core(tmp_path: Path) -> None:
+    """Full fidelity and rungs are two Schedulables over StudyCore; neither subclasses the other."""
+    assert issubclass(FidelityStudy, StudyCore) and issubclass(Study, StudyCore)
+    assert not issubclass(FidelityStudy, Study) and not issubclass(Study, FidelityStudy)
+    assert study_class(synthetic(fidelity="full").resolved()) is Study
+    assert study_class(synthetic().resolved()) is FidelityStudy
+    path = tmp_path / "rungs.sqlite"
+    run_study(path, synthetic(budget=6), executor="serial")
+    with pytest.raises(StudyError, match="already exists"):
+        create_study(path, synthetic(budget=6))
+    study = resume_study(path)  # the kind comes from the stored settings
+    try:
+        assert type(study) is FidelityStudy and study.finished and study.pending == []
+    finally:
+        study.close()

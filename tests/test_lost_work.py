@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from walktune.execution.process import ProcessExecutor
-from walktune.tuning.run import StudySettings, run_study
 from walktune.storage import StudyStore, load_evaluations
+from walktune.tuning.run import StudySettings, run_study
 
 # Random search: its points do not depend on the order of the scores, so the reference run is exact.
 SETTINGS = StudySettings(algorithm="random", budget=14, seed=4, problem="synthetic", synthetic_cost_s=0.8)

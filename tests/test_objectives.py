@@ -1,7 +1,7 @@
 import pytest
 
-from walktune.objectives import MIN_REMAINING_TIME_S, W1, W2, g1, g2, get_objective
 from walktune.errors import ConfigurationError
+from walktune.objectives import MIN_REMAINING_TIME_S, W1, W2, g1, g2, get_objective
 from walktune.simulation.result import EpisodeResult, Failure
 
 
@@ -43,7 +43,7 @@ def _trial(walked: float, torque: float = 30.0, tracking: float = 0.01) -> Episo
 
 
 def _task_result(*trials: EpisodeResult) -> EpisodeResult:
-    from walktune.simulation.perturbations import combine_results
+    from walktune.simulation.result import combine_results
 
     return combine_results(list(trials))
 

@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from walktune.errors import ConfigurationError  # noqa: E402
-from walktune.execution.synthetic import synthetic_walked_fraction  # noqa: E402
-from walktune.gains import GAIN_NAMES, LOWER_BOUNDS, UPPER_BOUNDS, Gains  # noqa: E402
-from walktune.optimisers import ALGORITHMS, Optimiser, OptimiserSettings, SearchSpace, make_optimiser  # noqa: E402
+from walktune.errors import ConfigurationError
+from walktune.execution.synthetic import synthetic_walked_fraction
+from walktune.gains import GAIN_NAMES, LOWER_BOUNDS, UPPER_BOUNDS, Gains
+from walktune.optimisers import ALGORITHMS, Optimiser, OptimiserSettings, SearchSpace, make_optimiser
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 

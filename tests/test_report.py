@@ -17,12 +17,12 @@ import pytest
 from typer.testing import CliRunner
 
 from walktune.cli.main import app
-from walktune.tuning.campaign import CampaignSettings, run_campaign
-from walktune.tuning.run import StudySettings, run_study
 from walktune.gains import GAIN_NAMES
 from walktune.reports.convergence import quantile_with_inf
 from walktune.reports.report import build_report
 from walktune.reports.tables import BEST_DIGITS, fmt
+from walktune.tuning.campaign import CampaignSettings, run_campaign
+from walktune.tuning.run import StudySettings, run_study
 
 runner = CliRunner()
 

@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from walktune.errors import StudyError  # noqa: E402
-from walktune.gains import GAIN_NAMES, Gains  # noqa: E402
-from walktune.storage import (  # noqa: E402
+from walktune.errors import StudyError
+from walktune.gains import GAIN_NAMES, Gains
+from walktune.storage import (
     EVALUATION_COLUMNS,
     EvaluationRecord,
     StudyStore,
@@ -20,7 +20,7 @@ from walktune.storage import (  # noqa: E402
     export_study,
     load_evaluations,
 )
-from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
+from walktune.storage.study_store import UNIT_COLUMNS
 
 SETTINGS = {
     "algorithm": "ga", "objective": "g2", "budget": 10, "popsize": 4, "seed": 3, "robot": "icub",

@@ -22,10 +22,10 @@ from typer.testing import CliRunner
 
 from walktune.cli.main import app
 from walktune.errors import StudyError
-from walktune.tuning.campaign import CampaignSettings, run_campaign
-from walktune.tuning.run import StudySettings, run_study
 from walktune.storage import Lease, StudyStore, load_evaluations
 from walktune.storage.study_store import SCHEMA_VERSION
+from walktune.tuning.campaign import CampaignSettings, run_campaign
+from walktune.tuning.run import StudySettings, run_study
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "laptop" / "studies"

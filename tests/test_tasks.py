@@ -13,10 +13,10 @@ from typer.testing import CliRunner
 from walktune.cli.main import app
 from walktune.errors import ConfigurationError
 from walktune.execution.evaluation import EvaluationContext, EvaluationSpec
-from walktune.tuning.settings import StudySettings, apply_task
 from walktune.gains import Gains
 from walktune.storage import StudyStore
 from walktune.tasks import Task, TaskError, builtin_task_names, load_task, plan_trials
+from walktune.tuning.settings import StudySettings, apply_task
 
 runner = CliRunner()
 

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from walktune.tuning.run import StudySettings, run_study  # noqa: E402
-from walktune.gains import Gains  # noqa: E402
-from walktune.storage import load_evaluations  # noqa: E402
-from walktune.storage.study_store import UNIT_COLUMNS  # noqa: E402
+from walktune.gains import Gains
+from walktune.storage import load_evaluations
+from walktune.storage.study_store import UNIT_COLUMNS
+from walktune.tuning.run import StudySettings, run_study
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 LAUNCH = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune"]

@@ -68,7 +68,7 @@ class Executor(abc.ABC):
       * ``wait(timeout)`` blocks until at least one job has finished (or ``timeout`` seconds
         passed, or nothing is pending) and returns every finished outcome, in completion order.
       * a job is returned exactly once; a worker that dies returns its job as a lost evaluation
-        (``failure = "worker_lost"``) and is replaced.
+        (``lost_reason == "worker_lost"``, no ``episode``) and is replaced.
       * ``close()`` stops the workers; jobs still queued or running are dropped.
     """
 

@@ -22,7 +22,7 @@ from walktune.errors import ConfigurationError
 from walktune.execution.synthetic import SyntheticProblem
 from walktune.gains import Gains
 from walktune.planning.trajectory import MAX_DURATION_S
-from walktune.simulation.result import EpisodeResult
+from walktune.simulation.result import EpisodeResult, combine_results
 
 PROBLEMS = ("walk", "synthetic")
 # The robust objective's default perturbations: the errors a real robot brings, mild enough that the
@@ -203,8 +203,6 @@ class EvaluationContext:
         if isinstance(perturbation, RobustTrial):  # one trial of the task (a multi-fidelity job)
             return self.walk_trials(gains, perturbation.index, perturbation.index + 1)[0]
         if perturbation is None and (len(self.trials) > 1 or self.trials[0].seed is not None):
-            from walktune.simulation.perturbations import combine_results
-
             return combine_results(self.walk_trials(gains))
         return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s,
                               log_signals=self.spec.log_signals, perturbation=perturbation, rates=self.spec.rates)
@@ -250,8 +248,6 @@ def evaluate_trials(spec: EvaluationSpec, eval_id: int, gains_vector: Any, start
                     stop: int | None = None) -> EvaluationOutcome:
     """Walk trials ``[start, stop)`` of ``spec``'s task for one gain vector: an outcome whose fields
     are those trials' mean walk and whose ``trials`` are each of them (a multi-fidelity rung)."""
-    from walktune.simulation.perturbations import combine_results
-
     context = worker_context(spec)
     started = time.time()
     episode = combine_results(context.walk_trials(Gains.from_vector(gains_vector, spec.gains_box), start, stop))

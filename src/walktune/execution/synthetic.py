@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from walktune.gains import GAIN_NAMES, Gains
-from walktune.simulation.result import EpisodeResult, Failure
+from walktune.simulation.result import EpisodeResult, Failure, combine_results
 
 _SYNTHETIC_RNG = np.random.default_rng(20240918)
 SYNTHETIC_OPTIMUM = _SYNTHETIC_RNG.uniform(0.2, 0.8, len(GAIN_NAMES))
@@ -68,8 +68,6 @@ class SyntheticProblem:
         """The nominal synthetic walk; trial ``trial`` of the robust one; the mean of ``robust_k``
         trials when robust and no trial is named (as ``robust_episode``)."""
         if trial is None and self.robust_k:
-            from walktune.simulation.perturbations import combine_results
-
             return combine_results([self.episode(gains, j) for j in range(self.robust_k)])
         started = time.perf_counter()
         u = gains.to_normalised()

@@ -7,7 +7,7 @@ trajectory duration. A complete walk makes t* - t zero; the paper's code used t*
 paper's dt_sim, without the artefact), so a complete walk has the finite, documented
 G1 = 1 / 0.002 = 500 and G2 = 1 / (W1 * 0.002 + W2 ||tau||) (about 4.5 for iCub): every complete
 walk ties under G1 and is ranked by its torque under G2. On a task of several trials (K perturbed
-walks, or several trajectories) G1 and G2 score the mean walk (``perturbations.combine_results``:
+walks, or several trajectories) G1 and G2 score the mean walk (``simulation.result.combine_results``:
 mean walked time, mean torque; complete only when every trial is), exactly as ``--robust K`` did.
 
 ``success`` ranks by what users tune for, lexicographically: the number of trials walked to the end

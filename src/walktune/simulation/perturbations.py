@@ -53,8 +53,7 @@ from __future__ import annotations
 import copy
 import math
 import re
-from collections import Counter, deque
-from collections.abc import Callable, Sequence
+from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -65,7 +64,7 @@ from walktune.control.measurement import Measurement
 from walktune.errors import ConfigurationError
 from walktune.robot.builder import GRAVITY_MPS2
 from walktune.robot.model import Robot
-from walktune.simulation.result import EpisodeResult, Failure
+from walktune.simulation.result import EpisodeResult, combine_results
 
 # The first five kinds are the original ones; the real robot's error model (``walktune.simulation.error_model``)
 # added the others after them, so each kind keeps its random stream (stream i of KINDS[i]) and every stored
@@ -638,38 +637,7 @@ def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", durati
     return combine_results(results)
 
 
-def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
-    """The mean episode of several (see ``robust_episode``); ``trials`` keeps each one (no signals)."""
-    if not results:
-        raise ConfigurationError("no episodes to combine")
-    fell = [r for r in results if not r.success]
-    failure = Failure.NONE
-    detail = ""
-    if fell:
-        failure = Counter(r.failure for r in fell).most_common(1)[0][0]
-        detail = f"{len(fell)}/{len(results)} perturbed episodes fell; first: {fell[0].failure_detail}"
-    timings: dict[str, float] = {}
-    for r in results:
-        for key, value in r.timings_s.items():
-            timings[key] = timings.get(key, 0.0) + value
-    mean_walked = float(np.mean([r.walked_time_s for r in results]))
-    duration = results[0].duration_s
-    return EpisodeResult(
-        success=not fell,
-        walked_time_s=duration if not fell else min(mean_walked, duration),
-        duration_s=duration,
-        failure=failure,
-        distance_m=float(np.mean([r.distance_m for r in results])),
-        mean_torque_norm_nm=float(np.mean([r.mean_torque_norm_nm for r in results])),
-        wall_time_s=float(sum(r.wall_time_s for r in results)),
-        failure_detail=detail,
-        com_tracking_rms_m=float(np.mean([r.com_tracking_rms_m for r in results])),
-        trials=tuple(replace(r, signals=None, trials=()) for r in results),
-        timings_s=timings,
-    )
-
-
 __all__ = [
     "DEFAULT_SPEC_TEXT", "KINDS", "ROBUST_STREAM", "VALIDATION_STREAM", "Perturbation", "PerturbationSpec",
-    "combine_results", "perturbed_episode", "robust_episode", "trial_seed",
+    "perturbed_episode", "robust_episode", "trial_seed",
 ]

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any
 
 import numpy as np
+
+from walktune.errors import ConfigurationError
 
 
 class Failure(str, Enum):
@@ -38,7 +42,7 @@ class EpisodeResult:
     # CoM - mean of the true feet) - (reference CoM - mean of the planned feet), so that a heading drift
     # over a long walk does not count (0 for a state that diverged to NaN: such a walk is a failure)
     com_tracking_rms_m: float = 0.0
-    # the walks this result summarises, one per trial of a task (``perturbations.combine_results``);
+    # the walks this result summarises, one per trial of a task (``combine_results``);
     # empty for a single walk, which is its own only trial
     trials: tuple[EpisodeResult, ...] = field(default=(), repr=False, compare=False)
     signals: dict[str, np.ndarray] | None = field(default=None, repr=False, compare=False)
@@ -63,3 +67,37 @@ class EpisodeResult:
             "com_tracking_rms_m": self.com_tracking_rms_m,
             "wall_time_s": self.wall_time_s,
         }
+
+
+def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
+    """The mean episode of several (see ``robust_episode``); ``trials`` keeps each one (no signals)."""
+    if not results:
+        raise ConfigurationError("no episodes to combine")
+    fell = [r for r in results if not r.success]
+    failure = Failure.NONE
+    detail = ""
+    if fell:
+        failure = Counter(r.failure for r in fell).most_common(1)[0][0]
+        detail = f"{len(fell)}/{len(results)} perturbed episodes fell; first: {fell[0].failure_detail}"
+    timings: dict[str, float] = {}
+    for r in results:
+        for key, value in r.timings_s.items():
+            timings[key] = timings.get(key, 0.0) + value
+    mean_walked = float(np.mean([r.walked_time_s for r in results]))
+    duration = results[0].duration_s
+    return EpisodeResult(
+        success=not fell,
+        walked_time_s=duration if not fell else min(mean_walked, duration),
+        duration_s=duration,
+        failure=failure,
+        distance_m=float(np.mean([r.distance_m for r in results])),
+        mean_torque_norm_nm=float(np.mean([r.mean_torque_norm_nm for r in results])),
+        wall_time_s=float(sum(r.wall_time_s for r in results)),
+        failure_detail=detail,
+        com_tracking_rms_m=float(np.mean([r.com_tracking_rms_m for r in results])),
+        trials=tuple(replace(r, signals=None, trials=()) for r in results),
+        timings_s=timings,
+    )
+
+
+__all__ = ["EpisodeResult", "Failure", "combine_results"]

@@ -44,7 +44,7 @@ from walktune.tuning.campaign_settings import (
 from walktune.tuning.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
 from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
 from walktune.tuning.settings import walktune_version
-from walktune.tuning.study import Study
+from walktune.tuning.study import StudyCore
 from walktune.tuning.studies import create_study, resume_study
 from walktune.tuning.run import check_executor
 from walktune.storage import EvaluationRecord, Lease, StudyStatus
@@ -164,9 +164,9 @@ def _stored_campaign(directory: Path, requested: dict[str, Any] | None) -> tuple
     return manifest, settings
 
 
-def _open_studies(directory: Path, settings: CampaignSettings) -> list[Study]:
+def _open_studies(directory: Path, settings: CampaignSettings) -> list[StudyCore]:
     """Every study of the campaign, created or resumed (each must keep the campaign's settings)."""
-    studies: list[Study] = []
+    studies: list[StudyCore] = []
     try:
         for entry in settings.studies():
             path = confined(directory, entry.path)
@@ -258,7 +258,7 @@ def _campaign_lease(directory: Path, manifest: dict[str, Any], pool: Executor, r
 
 
 def _drive(
-    directory: Path, manifest: dict[str, Any], settings: CampaignSettings, studies: list[Study], pool: Executor,
+    directory: Path, manifest: dict[str, Any], settings: CampaignSettings, studies: list[StudyCore], pool: Executor,
     on_progress: Callable[[CampaignProgress], None] | None, on_start: Callable[[CampaignSettings, int], None] | None,
     should_stop: Callable[[], bool], poll_s: float, manifest_every_s: float, max_attempts: int,
 ) -> CampaignResult:
@@ -274,7 +274,7 @@ def _drive(
         manifest["status"] = str(StudyStatus.RUNNING)
     session.refresh(done_at_start)
 
-    def report(study: Study, record: EvaluationRecord) -> None:
+    def report(study: StudyCore, record: EvaluationRecord) -> None:
         done = sum(s.done for s in studies)
         if on_progress is not None:
             elapsed = time.perf_counter() - started

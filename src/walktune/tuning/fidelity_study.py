@@ -44,12 +44,11 @@ from walktune.errors import StudyError
 from walktune.execution.evaluation import EvaluationOutcome, RobustTrial
 from walktune.tuning.fidelity import FidelitySpec
 from walktune.tuning.settings import StudySettings
-from walktune.tuning.study import Study, trial_records
-from walktune.objectives import get_objective
+from walktune.tuning.study import StudyCore, trial_records
 from walktune.optimisers import Candidate
-from walktune.simulation.perturbations import combine_results
+from walktune.simulation.result import combine_results
 from walktune.simulation.result import EpisodeResult, Failure
-from walktune.storage import EvaluationRecord, LostAttempt, StudyStore, TrialRecord
+from walktune.storage import EvaluationRecord, StudyStore, TrialRecord
 
 
 @dataclass(frozen=True)
@@ -64,16 +63,16 @@ class EpisodeTicket:
         return self.candidate.id
 
 
-class FidelityStudy(Study):
-    """A study whose gain vectors climb the rungs of their robust trials (see the module)."""
+class FidelityStudy(StudyCore):
+    """A study whose gain vectors climb the rungs of their robust trials (see the module); the sibling
+    of the full-fidelity ``Study``, sharing its core (file, optimiser, replay, commit)."""
 
     def __init__(self, store: StudyStore, settings: StudySettings, label: str = "") -> None:
         super().__init__(store, settings, label)
         self.fidelity = FidelitySpec.parse(settings.fidelity)
         self.rungs = self.fidelity.rungs(len(settings.trials()))
-        self._objective = get_objective(settings.objective)
-        self._evaluations = {r.eval_id: r for r in store.records()}  # what the optimiser was told
-        pending = {c.id: c for c in self._rerun}
+        self._evaluations = {r.eval_id: r for r in self.records}  # what the optimiser was told
+        pending = {c.id: c for c in self.pending}
         self._candidates = {a.eval_id: pending.get(a.eval_id) or _told(a.eval_id, a.generation, a.unit_vector)
                             for a in store.asks()}
         self._episodes: dict[int, dict[int, TrialRecord]] = {}  # vector -> trial -> its stored walk
@@ -97,8 +96,7 @@ class FidelityStudy(Study):
                                  "and its told score disagree")
             for r in range(self._completed(i) + 1):
                 self._scores[r][i] = self._score(i, r)
-            self._queue.extend((i, j) for j in range(self.rungs[level]) if j not in trials)
-        self._rerun = []  # their missing first-rung trials are in the queue
+            self._queue.extend((i, j) for j in range(self.rungs[level]) if j not in trials)  # pending ones too
         self._update_best()
 
     # --- the rungs -----------------------------------------------------------------------------
@@ -112,7 +110,7 @@ class FidelityStudy(Study):
         return combine_results([self._episodes[i][j].walk() for j in range(self.rungs[r])])
 
     def _score(self, i: int, r: int) -> float:
-        return float(self._objective(self._combined(i, r)))
+        return float(self.objective(self._combined(i, r)))
 
     def _promotion(self) -> int | None:
         """The vector ASHA promotes next, or None (highest rung first; the best 1/eta of each rung)."""
@@ -141,7 +139,7 @@ class FidelityStudy(Study):
         if r == 0:
             return told
         episode = self._combined(i, r)
-        return told.with_walk(episode, float(self._objective(episode)))
+        return told.with_walk(episode, float(self.objective(episode)))
 
     # --- scheduling ----------------------------------------------------------------------------
     @property
@@ -210,25 +208,15 @@ class FidelityStudy(Study):
         i = candidate.id
         outcomes = self._first_rung.pop(i)
         episode = combine_results([outcomes[j].walk for j in range(self.rungs[0])])
-        record = EvaluationRecord.of_walk(
-            episode, eval_id=i, tell_index=self.optimiser.n_told, generation=candidate.generation,
-            score=float(self._objective(episode)), worker=outcomes[0].worker,
+        self._evaluations[i] = self.commit(
+            candidate, episode, [self._episodes[i][j] for j in range(self.rungs[0])], worker=outcomes[0].worker,
             wall_time_s=sum(o.wall_time_s for o in outcomes.values()),
             started_at=min(o.started_at for o in outcomes.values()),
-            finished_at=max(o.finished_at for o in outcomes.values()),
-            unit_vector=candidate.unit_vector, gains=self._space.to_gains(candidate.unit_vector).to_vector(),
-        )
-        self.store.add_evaluation(record, [self._episodes[i][j] for j in range(self.rungs[0])])
-        self._evaluations[i] = record
-        self.optimiser.tell(candidate, record.score)
-        self.done += 1
-        self.walked = self.walked or record.success
+            finished_at=max(o.finished_at for o in outcomes.values()))
 
     def record_lost(self, ticket: EpisodeTicket, outcome: EvaluationOutcome, attempt: int, final: bool) -> None:
-        self.store.add_lost_attempt(LostAttempt(ticket.id, attempt, outcome.worker, outcome.detail,
-                                                outcome.finished_at, final))
+        self.commit_lost(ticket.id, outcome, attempt, final)
         if final:
-            self.failed = True
             self._running.discard((ticket.id, ticket.trial))
 
     def drop(self, ticket: EpisodeTicket) -> None:

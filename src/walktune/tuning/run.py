@@ -22,7 +22,7 @@ from walktune.tuning.settings import (
     StudySettings,
     walktune_version,
 )
-from walktune.tuning.study import ReplayDiverged, Study, replay
+from walktune.tuning.study import ReplayDiverged, StudyCore, replay
 from walktune.tuning.studies import create_study, resume_study
 from walktune.gains import Gains
 from walktune.storage import EvaluationRecord, StudyStatus
@@ -117,7 +117,7 @@ def run_study(
 
 
 def _drive(
-    study: Study, pool: Executor, on_progress: Callable[[Progress], None] | None,
+    study: StudyCore, pool: Executor, on_progress: Callable[[Progress], None] | None,
     on_start: Callable[[StudySettings, int], None] | None, should_stop: Callable[[], bool], poll_s: float,
     max_attempts: int,
 ) -> StudyResult:
@@ -130,7 +130,7 @@ def _drive(
         pool.start()
     loop_started = time.perf_counter()  # the rate leaves out replay and worker start-up
 
-    def report(study: Study, record: EvaluationRecord) -> None:
+    def report(study: StudyCore, record: EvaluationRecord) -> None:
         if on_progress is not None:
             elapsed = time.perf_counter() - loop_started
             rate = (study.done - done_at_start) / elapsed if elapsed > 0 else 0.0

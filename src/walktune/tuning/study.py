@@ -1,5 +1,10 @@
 """A ``Study``: one study file open for writing, its optimiser brought up to date, asked and told.
 
+``StudyCore`` is what every kind of study shares (the file, the optimiser and its replay, the
+commit of a scored walk); ``Study`` walks every trial of a point at once (full fidelity), and its
+sibling ``FidelityStudy`` (``tuning.fidelity_study``) walks them rung by rung. ``tuning.studies``
+picks the kind.
+
 Create it (``Study.create``) or continue it (``Study.resume``): resume replays the stored history
 into a fresh optimiser built with the same settings and seed. For each stored ask (in eval-id
 order) the scores told before it are told again, in their original order, then ``ask`` must
@@ -16,6 +21,7 @@ executor serves studies of any objective.
 
 from __future__ import annotations
 
+import abc
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +33,7 @@ from walktune.tuning.settings import StudySettings, walktune_version
 from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.optimisers import Candidate, Optimiser, make_optimiser
+from walktune.simulation.result import EpisodeResult
 from walktune.storage import EvaluationRecord, LostAttempt, StudyStatus, StudyStore, TrialRecord
 from walktune.storage.records import best_of
 
@@ -92,8 +99,13 @@ def open_stored(path: str | Path, requested: dict[str, Any] | None = None) -> tu
     return store, settings
 
 
-class Study:
-    """One study open for writing (it holds the file's lease until ``close``)."""
+class StudyCore(abc.ABC):
+    """One study open for writing (it holds the file's lease until ``close``): what every kind shares.
+
+    A kind is a ``Schedulable`` (``execution.scheduler``): it implements ``can_ask``, ``load``,
+    ``next_job``, ``record``, ``record_lost`` and ``drop`` over its own tickets, and commits each
+    scored walk with ``commit``.
+    """
 
     def __init__(self, store: StudyStore, settings: StudySettings, label: str = "") -> None:
         self.store = store
@@ -101,32 +113,31 @@ class Study:
         self.label = label or store.path.name
         self.optimiser = make_optimiser(settings.optimiser_settings())
         self.objective = get_objective(settings.objective)
-        records = store.records()  # read (and checked) once
-        store.check(records)  # every stored value, and each evaluation is its ask's point
-        self._rerun = list(reversed(replay(self.optimiser, store, records)))  # pop() takes the lowest id first
+        self.records = store.records()  # read (and checked) once
+        store.check(self.records)  # every stored value, and each evaluation is its ask's point
+        self.pending = replay(self.optimiser, store, self.records)  # asked, never finished (lowest id first)
         self._space = settings.search_space()
-        self._gains: dict[int, Gains] = {}
-        self.done = len(records)
-        self.best = best_of(records)
-        self.walked = any(r.success for r in records)
+        self.done = len(self.records)
+        self.best = best_of(self.records)
+        self.walked = any(r.success for r in self.records)
         self.failed = False
         self.error_log: Path | None = store.path.with_suffix(store.path.suffix + ".error.log")
 
     # --- opening -----------------------------------------------------------------------------
     @classmethod
-    def create(cls, path: str | Path, settings: StudySettings, label: str = "") -> Study:
+    def create(cls, path: str | Path, settings: StudySettings, label: str = "") -> StudyCore:
         resolved = settings.resolved()
         store = StudyStore.create(Path(path), resolved.to_dict(), walktune_version())
         return cls.from_store(store, resolved, label)
 
     @classmethod
-    def resume(cls, path: str | Path, requested: dict[str, Any] | None = None, label: str = "") -> Study:
+    def resume(cls, path: str | Path, requested: dict[str, Any] | None = None, label: str = "") -> StudyCore:
         """Continue a study; each ``requested`` setting must match the stored one (StudyError)."""
         store, settings = open_stored(path, requested)
         return cls.from_store(store, settings, label)
 
     @classmethod
-    def from_store(cls, store: StudyStore, settings: StudySettings, label: str) -> Study:
+    def from_store(cls, store: StudyStore, settings: StudySettings, label: str) -> StudyCore:
         """This kind of study over an open store (closed again if the replay fails)."""
         try:
             return cls(store, settings, label)
@@ -155,6 +166,69 @@ class Study:
     @property
     def active(self) -> bool:
         return not (self.finished or self.failed)
+
+    # --- recording, shared -------------------------------------------------------------------
+    def commit(self, candidate: Candidate, walk: EpisodeResult, trials: list[TrialRecord], *, worker: str,
+               wall_time_s: float, started_at: float, finished_at: float) -> EvaluationRecord:
+        """Score ``walk`` (the point's walk, as the worker built it or its trials combine), commit it with its
+        trial rows in one transaction, then tell the optimiser."""
+        score = float(self.objective(walk))
+        record = EvaluationRecord.of_walk(
+            walk, eval_id=candidate.id, tell_index=self.optimiser.n_told, generation=candidate.generation,
+            score=score, worker=worker, wall_time_s=wall_time_s, started_at=started_at, finished_at=finished_at,
+            unit_vector=candidate.unit_vector, gains=self._space.to_gains(candidate.unit_vector).to_vector(),
+        )
+        self.store.add_evaluation(record, trials)
+        self.optimiser.tell(candidate, score)
+        self.done += 1
+        self.walked = self.walked or record.success
+        return record
+
+    def commit_lost(self, eval_id: int, outcome: EvaluationOutcome, attempt: int, final: bool) -> None:
+        """Keep a lost attempt (worker died) as an infrastructure failure; the optimiser is not told.
+        After the ``final`` one the study stops asking: its point is evaluated again on resume."""
+        self.store.add_lost_attempt(LostAttempt(eval_id, attempt, outcome.worker, outcome.detail,
+                                                outcome.finished_at, final))
+        self.failed = self.failed or final
+
+    def set_status(self, status: StudyStatus) -> None:
+        self.store.set_status(status)
+
+    def final_status(self, stopped: bool) -> StudyStatus:
+        if self.finished:
+            return StudyStatus.FINISHED
+        return StudyStatus.FAILED if self.failed else StudyStatus.INTERRUPTED if stopped else StudyStatus.FAILED
+
+    def close(self) -> None:
+        self.store.close()
+
+    # --- scheduling, per kind ----------------------------------------------------------------
+    @abc.abstractmethod
+    def can_ask(self) -> bool: ...
+
+    @abc.abstractmethod
+    def load(self) -> float: ...
+
+    @abc.abstractmethod
+    def next_job(self) -> tuple[Any, tuple[float, ...], Any]: ...
+
+    @abc.abstractmethod
+    def record(self, ticket: Any, outcome: EvaluationOutcome) -> Any: ...
+
+    @abc.abstractmethod
+    def record_lost(self, ticket: Any, outcome: EvaluationOutcome, attempt: int, final: bool) -> None: ...
+
+    @abc.abstractmethod
+    def drop(self, ticket: Any) -> None: ...
+
+
+class Study(StudyCore):
+    """A full-fidelity study: each job walks every trial of one point (its score is told at once)."""
+
+    def __init__(self, store: StudyStore, settings: StudySettings, label: str = "") -> None:
+        super().__init__(store, settings, label)
+        self._rerun = list(reversed(self.pending))  # pop() takes the lowest id first
+        self._gains: dict[int, Gains] = {}
 
     def load(self) -> float:
         """How far through its budget the study is, counting running evaluations."""
@@ -185,47 +259,23 @@ class Study:
     # --- recording ---------------------------------------------------------------------------
     def record(self, candidate: Candidate, outcome: EvaluationOutcome) -> EvaluationRecord:
         """Score the walk with the study's objective, commit it, then tell the optimiser."""
-        walk = outcome.walk
-        score = float(self.objective(walk))
-        gains = self._gains.pop(candidate.id)
-        record = EvaluationRecord.of_walk(
-            walk, eval_id=candidate.id, tell_index=self.optimiser.n_told, generation=candidate.generation,
-            score=score, worker=outcome.worker, wall_time_s=outcome.wall_time_s, started_at=outcome.started_at,
-            finished_at=outcome.finished_at, unit_vector=candidate.unit_vector, gains=gains.to_vector(),
-        )
-        self.store.add_evaluation(record, trial_records(candidate.id, outcome))
-        self.optimiser.tell(candidate, score)
-        self.done += 1
-        self.walked = self.walked or record.success
-        if self.best is None or score > self.best.score:
+        self._gains.pop(candidate.id)
+        record = self.commit(candidate, outcome.walk, trial_records(candidate.id, outcome), worker=outcome.worker,
+                             wall_time_s=outcome.wall_time_s, started_at=outcome.started_at,
+                             finished_at=outcome.finished_at)
+        if self.best is None or record.score > self.best.score:
             self.best = record
         return record
 
     def record_lost(self, candidate: Candidate, outcome: EvaluationOutcome, attempt: int, final: bool) -> None:
-        """Keep a lost attempt (worker died) as an infrastructure failure; the optimiser is not told.
-
-        After the ``final`` one the study stops asking: its point is evaluated again on resume.
-        """
-        self.store.add_lost_attempt(LostAttempt(candidate.id, attempt, outcome.worker, outcome.detail,
-                                                outcome.finished_at, final))
+        """Keep a lost attempt (``commit_lost``); after the final one its point waits for a resume."""
+        self.commit_lost(candidate.id, outcome, attempt, final)
         if final:
-            self.failed = True
             self._gains.pop(candidate.id, None)
 
     def drop(self, candidate: Candidate) -> None:
         """Forget a running evaluation (asked again on resume)."""
         self._gains.pop(candidate.id, None)
-
-    def set_status(self, status: StudyStatus) -> None:
-        self.store.set_status(status)
-
-    def final_status(self, stopped: bool) -> StudyStatus:
-        if self.finished:
-            return StudyStatus.FINISHED
-        return StudyStatus.FAILED if self.failed else StudyStatus.INTERRUPTED if stopped else StudyStatus.FAILED
-
-    def close(self) -> None:
-        self.store.close()
 
 
 def trial_records(eval_id: int, outcome: EvaluationOutcome) -> list[TrialRecord]:
@@ -241,4 +291,4 @@ def stored_settings(store: StudyStore) -> StudySettings:
         raise StudyError(f"study {str(store.path)!r} has unusable settings: {exc}") from None
 
 
-__all__ = ["ReplayDiverged", "Study", "replay", "stored_settings", "trial_records"]
+__all__ = ["ReplayDiverged", "Study", "StudyCore", "open_stored", "replay", "stored_settings", "trial_records"]
