@@ -92,15 +92,9 @@ def test_stance_is_the_documented_one(ergocub):
     data = ergocub.new_data()
     assert data.qpos[2] == pytest.approx(0.739, abs=1e-3)  # root_link height in stance
     np.testing.assert_allclose(data.qpos[3:7], [1, 0, 0, 0], atol=1e-9)  # root_link is x forward
-    feet = data.site_xpos[ergocub.foot_site_ids]
-    np.testing.assert_allclose(feet[:, 2], 1e-4, atol=1e-6)  # contact boxes flat on the floor
-    for site in ergocub.foot_site_ids:
-        np.testing.assert_allclose(data.site_xmat[site].reshape(3, 3)[:, 2], [0, 0, 1], atol=1e-6)
+    feet = data.site_xpos[ergocub.foot_site_ids]  # flat, the CoM above them: test_robot_contract.py
     assert feet[0, 1] - feet[1, 1] == pytest.approx(0.16, abs=1e-6)
-    np.testing.assert_allclose(data.subtree_com[0][:2], feet.mean(axis=0)[:2], atol=1e-4)
     assert 0.68 < data.subtree_com[0][2] < 0.72
-    joints = ergocub.nominal_joint_positions_rad
-    assert np.all(joints >= ergocub.joint_lower_rad) and np.all(joints <= ergocub.joint_upper_rad)
     # The box is the footprint of the two foot plates: 0.236 x 0.100 m.
     assert ergocub.foot_half_extent_m == pytest.approx((0.118, 0.05))
 

@@ -4,17 +4,6 @@ import pytest
 
 from walktune.errors import RobotModelError
 from walktune.robot import load_robot
-from walktune.robot.builder import GRAVITY_MPS2
-
-
-def test_floating_base_without_helpers(icub):
-    m = icub.model
-    assert m.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
-    assert m.body_weldid[icub.pelvis_body_id] != 0  # not welded to the world
-    assert m.neq == 0  # no equality constraints (welds, connects)
-    np.testing.assert_allclose(m.opt.gravity, [0, 0, -9.81])
-    assert not np.any(m.body_gravcomp)
-    assert m.nu == icub.n_joints == 23
 
 
 def test_torques_are_limited_to_the_effort_limits(icub):
@@ -27,30 +16,10 @@ def test_torques_are_limited_to_the_effort_limits(icub):
     assert np.all(icub.effort_limit_nm <= 60)
 
 
-def test_mass_and_stance(icub):
+def test_mass_and_joints(icub):
+    """iCub's own figures; what every robot must satisfy is ``test_robot_contract.py``."""
     assert icub.mass_kg == pytest.approx(33.06, abs=0.05)
-    data = icub.new_data()
-    feet = data.site_xpos[icub.foot_site_ids]
-    np.testing.assert_allclose(feet[:, 2], 1e-4, atol=1e-6)  # soles flat on the floor
-    for site in icub.foot_site_ids:
-        np.testing.assert_allclose(data.site_xmat[site].reshape(3, 3)[:, 2], [0, 0, 1], atol=1e-6)
-    centre = feet.mean(axis=0)
-    np.testing.assert_allclose(data.subtree_com[0][:2], centre[:2], atol=1e-4)  # CoM above the feet
-    joints = icub.nominal_joint_positions_rad
-    assert np.all(joints >= icub.joint_lower_rad) and np.all(joints <= icub.joint_upper_rad)
-
-
-def test_standing_foot_sensors_carry_the_weight(icub):
-    from walktune.simulation.measurements import foot_wrenches
-
-    data = icub.new_data()
-    mujoco.mj_step(icub.model, data, nstep=500)
-    _, forces, _ = foot_wrenches(icub, data)
-    # The sensors sit above the sole bodies: they see the weight minus what lies below them.
-    below = icub.model.body_subtreemass[icub.model.body_parentid[icub.foot_body_ids]].sum()
-    expected = (icub.mass_kg - below) * GRAVITY_MPS2
-    assert forces[:, 2].sum() == pytest.approx(expected, rel=0.01)
-    assert forces[0, 2] == pytest.approx(forces[1, 2], rel=0.05)  # symmetric split
+    assert icub.model.nu == icub.n_joints == 23
 
 
 def test_unknown_robot_is_a_clear_error():

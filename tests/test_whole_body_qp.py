@@ -85,7 +85,7 @@ def test_the_compiled_assembly_equals_the_numpy_products():
     posture term), on random data: equal to rounding."""
     from scipy.spatial.transform import Rotation
 
-    from walktune.control.whole_body_qp_kernels import assemble
+    from walktune.control.whole_body_qp_kernels import TaskScalars, assemble
     from walktune.robot.stance import rotation_errors
 
     rng = np.random.default_rng(3)
@@ -98,7 +98,7 @@ def test_the_compiled_assembly_equals_the_numpy_products():
     a_task, weight = rng.normal(size=(9, nv)), rng.uniform(0, 10, size=9)
     qpos, posture, diagonal = rng.normal(size=nv + 1), rng.normal(size=nv - 6), rng.uniform(size=nv)
     joint_qpos, joint_dofs = np.arange(7, nv + 1), np.arange(6, nv)
-    scalars = np.array([2.0, 3.0, 4.0, 5.0, 0.5, 0.45, 2.0])
+    scalars = TaskScalars(2.0, 3.0, 4.0, 5.0, 0.5, 0.45, 2.0)
     b_eq, b_task, hessian, gradient, errors = np.zeros(14), np.zeros(9), np.zeros((nv, nv)), np.zeros(nv), np.zeros((4, 3))
     assemble(site_xmat, site_xpos, sites, targets, position, velocity, angular, torso, pelvis, a_task, weight, qpos,
              joint_qpos, posture, joint_dofs, diagonal, scalars, b_eq, b_task, hessian, gradient, errors)

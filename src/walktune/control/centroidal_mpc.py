@@ -54,6 +54,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from walktune.control.centroidal_mpc_kernels import (
+    QpScales,
     linearisation_forces,
     nominal_corners,
     qp_values,
@@ -63,8 +64,8 @@ from walktune.control.centroidal_mpc_kernels import (
 from walktune.control.mpc_qp_backends import BACKENDS, QpData, make_backend
 from walktune.errors import ConfigurationError, WalktuneError
 from walktune.gains import Gains
+from walktune.robot.builder import GRAVITY_MPS2
 
-GRAVITY_MPS2 = 9.81
 N_FEET = 2
 N_CORNERS = 4
 FORCES_PER_KNOT = N_FEET * N_CORNERS * 3  # 24
@@ -382,9 +383,9 @@ class CentroidalQp:
         self._build_shifts()
         self._corners_of: tuple[ContactSchedule, np.ndarray] | None = None  # last schedule, its nominal corners
         # what the compiled assembly and unpacking read (``centroidal_mpc_kernels``)
-        self.scales = np.array([self.dt, self.f_nom, self.d_nom, self.v_nom, self.L_nom, self.d_foot,
-                                 self.fz_max_n / self.f_nom,
-                                 -2.0 * self.weights.w_force * self.settings.even_split_ratio / self.f_nom])
+        self.scales = QpScales(*map(float, (self.dt, self.f_nom, self.d_nom, self.v_nom, self.L_nom, self.d_foot,
+                                            self.fz_max_n / self.f_nom,
+                                            -2.0 * self.weights.w_force * self.settings.even_split_ratio / self.f_nom)))
         self._foothold_box = np.asarray(self.settings.foothold_box_m, dtype=float)
         self._friction_key: bytes | None = None  # the yaws of the cached friction rows
 

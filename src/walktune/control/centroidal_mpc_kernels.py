@@ -9,8 +9,23 @@ the sums over corners and feet run in index order (numpy's reductions pair them)
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
+
+
+class QpScales(NamedTuple):
+    """The nominal magnitudes the QP's variables are scaled by (``CentroidalQp``), and two derived factors."""
+
+    dt_s: float  # the MPC's knot spacing
+    f_nom_n: float  # force per corner
+    d_nom_m: float  # CoM offset from its reference
+    v_nom_mps: float  # CoM velocity offset
+    l_nom: float  # angular momentum offset, in [kg m^2/s]
+    d_foot_m: float  # foothold offset
+    fz_bound: float  # fz_max / f_nom: the scaled bound of a corner's normal force
+    pull: float  # the proximal-pull coefficient of q: -2 w_force even_split_ratio / f_nom
 
 # cache=True: numba keeps each compiled kernel in __pycache__ beside this file (the user's cache directory where
 # that is read-only); its index is a pickle. Like Python's .pyc files, it is written by this installation for
@@ -21,7 +36,7 @@ import numpy as np
 def qp_values(nominal_corners: np.ndarray, active: np.ndarray, adjustable: np.ndarray, c_bar: np.ndarray,
               f_bar: np.ndarray, delta_bar: np.ndarray, x0: np.ndarray, c_ref: np.ndarray, v_ref: np.ndarray,
               l_ref: np.ndarray, gravity: np.ndarray, off_source: np.ndarray, off_sign: np.ndarray,
-              dl_source: np.ndarray, dl_sign: np.ndarray, scales: np.ndarray, lever_start: int, com_start: int,
+              dl_source: np.ndarray, dl_sign: np.ndarray, scales: QpScales, lever_start: int, com_start: int,
               delta_start: int, foothold_box: np.ndarray, values: np.ndarray, lower: np.ndarray,
               upper: np.ndarray, q: np.ndarray) -> None:
     """Write the per-solve entries of A's values (``values``, COO order), the rows' bounds and q (without the
@@ -29,10 +44,11 @@ def qp_values(nominal_corners: np.ndarray, active: np.ndarray, adjustable: np.nd
 
     ``nominal_corners`` (N, 2, 4, 3) without foothold offsets (``delta_bar`` (2, 2) is added on the
     ``adjustable`` knots); ``off_*`` / ``dl_*``: the ``_skew_table`` of the lever and foothold entries;
-    ``scales``: dt, f_nom, d_nom, v_nom, L_nom, d_foot, fz_max / f_nom, the proximal-pull coefficient of q."""
+    ``scales``: a ``QpScales``."""
     n = nominal_corners.shape[0]
-    dt, f_nom, d_nom, v_nom, l_nom, d_foot = scales[0], scales[1], scales[2], scales[3], scales[4], scales[5]
-    fz_bound, pull = scales[6], scales[7]
+    dt, f_nom, d_nom, v_nom, l_nom, d_foot = (scales.dt_s, scales.f_nom_n, scales.d_nom_m, scales.v_nom_mps,
+                                              scales.l_nom, scales.d_foot_m)
+    fz_bound, pull = scales.fz_bound, scales.pull
     any_adjustable = False
     for k in range(n):
         for foot in range(2):
@@ -207,11 +223,11 @@ def twin_row_values(l: np.ndarray, u: np.ndarray, b0: int, a_data: np.ndarray, f
 
 @numba.njit(cache=True, nogil=True)
 def unpacked(x: np.ndarray, x0: np.ndarray, c_ref: np.ndarray, v_ref: np.ndarray, l_ref: np.ndarray,
-             active: np.ndarray, scales: np.ndarray):  # noqa: ANN201
+             active: np.ndarray, scales: QpScales):  # noqa: ANN201
     """``CentroidalQp.unpack``: the solution vector in SI units, forces (N, 2, 4, 3) (zero on a foot in the
     air), states (N+1, 9) from x0, foothold offsets (2, 2). ``scales`` as in ``qp_values``."""
     n = active.shape[0]
-    f_nom, d_nom, v_nom, l_nom, d_foot = scales[1], scales[2], scales[3], scales[4], scales[5]
+    f_nom, d_nom, v_nom, l_nom, d_foot = scales.f_nom_n, scales.d_nom_m, scales.v_nom_mps, scales.l_nom, scales.d_foot_m
     forces = np.empty((n, 2, 4, 3))
     i = 0
     for k in range(n):

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 
 from walktune.control.measurement import Measurement
-from walktune.control.whole_body_qp_kernels import assemble
+from walktune.control.whole_body_qp_kernels import TaskScalars, assemble
 from walktune.errors import WalktuneError
 from walktune.robot.model import Robot
 
@@ -142,7 +142,6 @@ class WholeBodyQP:
         self._joint_qpos_int = self._joint_qpos.astype(np.int64)
         self._joint_dofs_int = self._joint_dofs.astype(np.int64)
         self._hessian_diagonal = self._posture_weight + REGULARISATION  # posture weights + regulariser
-        self._scalars = np.zeros(7)  # gains, torso height and its reference, posture coefficient
         self._hessian = np.zeros((nv, nv))
         self._gradient = np.zeros(nv)
         self._errors = np.zeros((4, 3))
@@ -230,9 +229,9 @@ class WholeBodyQP:
         # rows 0-2 torso position (only z weighted), 3-5 torso rotation, 6-8 pelvis rotation
         mujoco.mj_jacBody(m, d, torso_p, torso_r, robot.torso_body_id)
         mujoco.mj_jacBody(m, d, pelvis_p, pelvis_r, robot.pelvis_body_id)
-        scalars = self._scalars
-        scalars[:] = (g.k_foot_linear_per_s, g.k_foot_angular_per_s, g.k_torso_height_per_s, g.k_torso_angular_per_s,
-                      torso_height, self.torso_height_m, POSTURE_WEIGHT * POSTURE_GAIN_PER_S)
+        scalars = TaskScalars(*map(float, (g.k_foot_linear_per_s, g.k_foot_angular_per_s, g.k_torso_height_per_s,
+                                           g.k_torso_angular_per_s, torso_height, self.torso_height_m,
+                                           POSTURE_WEIGHT * POSTURE_GAIN_PER_S)))
         hessian, gradient = self._hessian, self._gradient
         assemble(d.site_xmat, d.site_xpos, sites, targets, feet.position_m, feet.velocity_mps,
                  feet.angular_velocity_radps, torso, pelvis, self._a_task, self._task_weight, d.qpos,

@@ -10,8 +10,23 @@ so the last bits differ from numpy's products (the walks' figures were re-verifi
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
+
+
+class TaskScalars(NamedTuple):
+    """The per-tick numbers of the assembly: the task gains [1/s], the torso height and its reference [m],
+    and the posture coefficient (posture weight x posture gain)."""
+
+    k_foot_linear_per_s: float
+    k_foot_angular_per_s: float
+    k_torso_height_per_s: float
+    k_torso_angular_per_s: float
+    torso_height_m: float
+    torso_height_ref_m: float
+    posture_coefficient: float
 
 # cache=True: numba keeps each compiled kernel in __pycache__ beside this file (the user's cache directory where
 # that is read-only); its index is a pickle. Like Python's .pyc files, it is written by this installation for
@@ -38,18 +53,18 @@ def _rotation_error(target: np.ndarray, current: np.ndarray, out: np.ndarray, ro
 def assemble(site_xmat: np.ndarray, site_xpos: np.ndarray, feet_sites: np.ndarray, targets: np.ndarray,
              feet_position: np.ndarray, feet_velocity: np.ndarray, feet_angular: np.ndarray, torso: np.ndarray,
              pelvis: np.ndarray, a_task: np.ndarray, task_weight: np.ndarray, qpos: np.ndarray, joint_qpos: np.ndarray,
-             posture: np.ndarray, joint_dofs: np.ndarray, hessian_diagonal: np.ndarray, scalars: np.ndarray,
+             posture: np.ndarray, joint_dofs: np.ndarray, hessian_diagonal: np.ndarray, scalars: TaskScalars,
              b_eq: np.ndarray, b_task: np.ndarray, hessian: np.ndarray, gradient: np.ndarray,
              errors: np.ndarray) -> None:
     """Fill rows 2-13 of ``b_eq`` (both feet: linear, angular), ``b_task`` (torso height, torso and pelvis
     rotation), the Hessian (nv, nv) and gradient (nv,) of the weighted tasks plus the posture task.
 
     ``targets`` (4, 3, 3): rotation targets of left foot, right foot, torso, pelvis; the feet's current
-    rotations are the sites' ``site_xmat`` rows. ``scalars``: k_foot_linear, k_foot_angular,
-    k_torso_height, k_torso_angular, measured torso height, its reference, posture coefficient.
+    rotations are the sites' ``site_xmat`` rows; ``scalars``: a ``TaskScalars``.
     ``errors`` (4, 3) receives the rotation errors."""
-    k_linear, k_angular, k_height, k_torso = scalars[0], scalars[1], scalars[2], scalars[3]
-    height, height_ref, posture_coefficient = scalars[4], scalars[5], scalars[6]
+    k_linear, k_angular = scalars.k_foot_linear_per_s, scalars.k_foot_angular_per_s
+    k_height, k_torso = scalars.k_torso_height_per_s, scalars.k_torso_angular_per_s
+    height, height_ref, posture_coefficient = scalars.torso_height_m, scalars.torso_height_ref_m, scalars.posture_coefficient
     for foot in range(2):
         _rotation_error(targets[foot], site_xmat[feet_sites[foot]].reshape(3, 3), errors, foot)
     _rotation_error(targets[2], torso, errors, 2)

@@ -1,5 +1,5 @@
-"""Run evaluations: the worker-side evaluation, the executors, and the tuning loop that joins
-optimiser, executor and study store.
+"""Transport: run a ``Job`` on some worker and get its ``EvaluationOutcome`` back (the worker-side
+evaluation, the executors and the scheduler's one loop); studies and campaigns are ``walktune.tuning``.
 
 ``make_executor("process", spec, n_workers=2)``; ``EXECUTORS`` lists the names.
 """
@@ -7,8 +7,8 @@ optimiser, executor and study store.
 from __future__ import annotations
 
 from walktune.errors import ConfigurationError
-from walktune.execution.base import Executor, Job
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, evaluate
+from walktune.execution.base import Executor
+from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job, evaluate
 
 EXECUTORS: tuple[str, ...] = ("process", "serial", "ray")
 

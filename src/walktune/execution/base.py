@@ -12,6 +12,7 @@ from typing import Any
 from walktune.errors import WalktuneError
 from walktune.execution.evaluation import EvaluationContext, EvaluationOutcome, EvaluationSpec, Job, worker_context
 
+SETUP_TIMEOUT_S = 300.0  # how long a worker may take to build its context (load a robot, compile kernels)
 # Thread pools a worker's numerical libraries may start; one thread per worker process, since
 # the parallelism is across workers (the paper's code set these to 100 with 100 workers).
 THREAD_ENV_VARS = (

@@ -16,10 +16,16 @@ import warnings
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from walktune.execution.base import Executor, WorkerSetupError, build_worker_context, environment, single_thread_env
+from walktune.execution.base import (
+    SETUP_TIMEOUT_S,
+    Executor,
+    WorkerSetupError,
+    build_worker_context,
+    environment,
+    single_thread_env,
+)
 from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job
 
-_SETUP_TIMEOUT_S = 300.0
 
 
 def _die_with_driver(driver_pid: int) -> None:
@@ -68,7 +74,7 @@ class _Worker:
         self.name = f"pid{self.process.pid}"
 
     def await_ready(self) -> None:
-        ready = wait([self.conn, self.process.sentinel], timeout=_SETUP_TIMEOUT_S)
+        ready = wait([self.conn, self.process.sentinel], timeout=SETUP_TIMEOUT_S)
         if self.conn in ready:
             try:
                 kind, payload = self.conn.recv()

@@ -17,17 +17,16 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from walktune.errors import ConfigurationError
-from walktune.errors import WalktuneError
+from walktune.errors import ConfigurationError, WalktuneError
 from walktune.execution.base import (
+    SETUP_TIMEOUT_S,
     Executor,
-    Job,
     WorkerSetupError,
     build_worker_context,
     environment,
     single_thread_env,
 )
-from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec
+from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job
 
 
 def import_ray() -> Any:
@@ -148,7 +147,7 @@ class RayExecutor(Executor):
 
     def __init__(
         self, spec: EvaluationSpec, n_workers: int | None = None, address: str | None = None,
-        setup_timeout_s: float = 300.0,
+        setup_timeout_s: float = SETUP_TIMEOUT_S,
     ) -> None:
         super().__init__(spec, n_workers or 0)
         self.address = address

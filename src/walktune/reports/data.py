@@ -17,9 +17,9 @@ import pandas as pd
 from walktune.errors import StudyError
 from walktune.gains import GAIN_NAMES
 from walktune.optimisers import ALGORITHMS
+from walktune.storage.manifest import CAMPAIGN_FILE
 from walktune.storage.study_store import StudyStore
 
-CAMPAIGN_FILE = "campaign.json"
 
 
 @dataclass

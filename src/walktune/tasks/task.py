@@ -29,10 +29,10 @@ from typing import Any
 
 from walktune.errors import ConfigurationError, TrajectoryError
 from walktune.files import parse_yaml, preview, read_text_file, write_file
+from walktune.gains import MAX_SEED
 from walktune.objectives import get_objective
 
 MAX_TRIALS = 100  # K per trajectory: 100 walks per gain vector is already a cluster's job
-MAX_SEED = 2**32 - 1
 MAX_TRAJECTORIES = 10
 _KEYS = ("name", "description", "trajectories", "duration_s", "perturb", "trials", "seed", "objective")
 

@@ -41,13 +41,13 @@ from walktune.tuning.campaign_settings import (
     run_seed,
     study_filename,
 )
-from walktune.tuning.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
 from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
-from walktune.tuning.settings import walktune_version
-from walktune.tuning.study import StudyCore
-from walktune.tuning.studies import create_study, resume_study
-from walktune.tuning.run import check_executor
 from walktune.storage import EvaluationRecord, Lease, StudyStatus
+from walktune.tuning.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
+from walktune.tuning.run import check_executor
+from walktune.tuning.settings import walktune_version
+from walktune.tuning.studies import create_study, resume_study
+from walktune.tuning.study import StudyCore
 from walktune.storage.manifest import (
     CAMPAIGN_FILE,
     MANIFEST_KIND,

@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError
-from walktune.tuning.presets import CAMPAIGN_PRESET, PRESETS, preset
-from walktune.tuning.settings import StudySettings, task_mismatch
 from walktune.objectives import get_objective
 from walktune.optimisers import optimiser_class
+from walktune.tuning.presets import CAMPAIGN_PRESET, PRESETS, preset
+from walktune.tuning.settings import StudySettings, task_mismatch
 
 STUDIES_DIR = "studies"
 DEFAULT_ALGORITHMS: tuple[str, ...] = ("ga", "cmaes", "de", "es", "random")

@@ -42,13 +42,13 @@ import numpy as np
 
 from walktune.errors import StudyError
 from walktune.execution.evaluation import EvaluationOutcome, RobustTrial
-from walktune.tuning.fidelity import FidelitySpec
-from walktune.tuning.settings import StudySettings
-from walktune.tuning.study import StudyCore, trial_records
 from walktune.optimisers import Candidate
 from walktune.simulation.result import combine_results
 from walktune.simulation.result import EpisodeResult, Failure
 from walktune.storage import EvaluationRecord, StudyStore, TrialRecord
+from walktune.tuning.fidelity import FidelitySpec
+from walktune.tuning.settings import StudySettings
+from walktune.tuning.study import StudyCore, trial_records
 
 
 @dataclass(frozen=True)

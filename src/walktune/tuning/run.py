@@ -22,10 +22,10 @@ from walktune.tuning.settings import (
     StudySettings,
     walktune_version,
 )
-from walktune.tuning.study import ReplayDiverged, StudyCore, replay
-from walktune.tuning.studies import create_study, resume_study
 from walktune.gains import Gains
 from walktune.storage import EvaluationRecord, StudyStatus
+from walktune.tuning.studies import create_study, resume_study
+from walktune.tuning.study import ReplayDiverged, StudyCore, replay
 
 
 @dataclass(frozen=True)

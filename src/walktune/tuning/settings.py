@@ -15,11 +15,11 @@ import numpy as np
 
 from walktune.errors import ConfigurationError
 from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationSpec
-from walktune.tuning.fidelity import FidelitySpec
 from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
 from walktune.objectives import get_objective
 from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
 from walktune.tasks import Task
+from walktune.tuning.fidelity import FidelitySpec
 
 DEFAULT_ALGORITHM = "cma-ipop"
 DEFAULT_BUDGET = 300  # ~10 min of 20 s walks on 2 cores; the first full walk comes within the first minute

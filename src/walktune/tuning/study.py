@@ -29,13 +29,13 @@ import numpy as np
 
 from walktune.errors import ConfigurationError, StudyError, WalktuneError
 from walktune.execution.evaluation import EvaluationOutcome
-from walktune.tuning.settings import StudySettings, walktune_version
 from walktune.gains import Gains
 from walktune.objectives import get_objective
 from walktune.optimisers import Candidate, Optimiser, make_optimiser
 from walktune.simulation.result import EpisodeResult
 from walktune.storage import EvaluationRecord, LostAttempt, StudyStatus, StudyStore, TrialRecord
 from walktune.storage.records import best_of
+from walktune.tuning.settings import StudySettings, walktune_version
 
 
 class ReplayDiverged(StudyError):
