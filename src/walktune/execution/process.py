@@ -16,14 +16,8 @@ import warnings
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from walktune.execution.base import (
-    SETUP_TIMEOUT_S,
-    Executor,
-    WorkerSetupError,
-    build_worker_context,
-    environment,
-    single_thread_env,
-)
+from walktune.execution.base import SETUP_TIMEOUT_S, Executor, WorkerSetupError, build_worker_context
+from walktune.execution.base import environment, single_thread_env
 from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job
 
 
