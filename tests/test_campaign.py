@@ -280,7 +280,7 @@ def test_resume_errors_exit_2(serial_campaign, tmp_path: Path) -> None:
     broken = tmp_path / "broken"
     broken.mkdir()
     (broken / "campaign.json").write_text("{not json")
-    assert_usage_error(campaign_cli("--out", str(broken), "--resume"), "cannot read")
+    assert_usage_error(campaign_cli("--out", str(broken), "--resume"), "is not valid JSON")
     other = tmp_path / "other"
     other.mkdir()
     (other / "campaign.json").write_text(json.dumps({"kind": "something else"}))
