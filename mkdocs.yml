@@ -38,6 +38,8 @@ exclude_docs: |
   results/held-out/*.md
   results/fidelity*/*.md
   validation/README.md
+  results/robust-by-default/*.md
+  results/verdict-shipped/*.md
 validation:
   nav:
     omitted_files: warn

@@ -71,12 +71,18 @@ def test_model_kinds_change_their_parameters_of_a_copy_only(icub):
     assert math.isclose(tilt, float(np.linalg.norm(p.tilt_rad)), rel_tol=1e-6) and 0 < tilt <= 0.01
 
 
-def test_encoder_noise_moves_the_joints_the_sensors_read_and_nothing_else(icub):
-    p = _draw(icub, "encoder=0.002")
-    model = p.apply_model(icub)
+def _standing(robot, text):
+    """A drawn perturbation, its plant and the robot standing in it."""
+    p = _draw(robot, text)
+    model = p.apply_model(robot)
     data = mujoco.MjData(model)
-    data.qpos[:] = icub.stance_qpos
+    data.qpos[:] = robot.stance_qpos
     mujoco.mj_forward(model, data)
+    return p, model, data
+
+
+def test_encoder_noise_moves_the_joints_the_sensors_read_and_nothing_else(icub):
+    p, model, data = _standing(icub, "encoder=0.002")
     errors = []
     for _ in range(200):
         sensed = p.sensing_data(model, data)
@@ -90,11 +96,7 @@ def test_encoder_noise_moves_the_joints_the_sensors_read_and_nothing_else(icub):
 
 
 def test_ft_noise_corrupts_the_foot_wrenches_only(icub):
-    p = _draw(icub, "ft=0.5")
-    model = p.apply_model(icub)
-    data = mujoco.MjData(model)
-    data.qpos[:] = icub.stance_qpos
-    mujoco.mj_forward(model, data)
+    p, model, data = _standing(icub, "ft=0.5")
     ft = icub.ft_sensor_indices
     forces = []
     for _ in range(300):
@@ -107,11 +109,7 @@ def test_ft_noise_corrupts_the_foot_wrenches_only(icub):
 
 
 def test_imu_error_rotates_the_orientation_by_about_its_size(icub):
-    p = _draw(icub, "imu=0.005")
-    model = p.apply_model(icub)
-    data = mujoco.MjData(model)
-    data.qpos[:] = icub.stance_qpos
-    mujoco.mj_forward(model, data)
+    p, model, data = _standing(icub, "imu=0.005")
     true = measure(icub, data)
     angles = []
     for _ in range(100):

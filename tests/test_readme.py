@@ -27,8 +27,8 @@ from walktune.cli.main import app
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 MAX_LINES = 300
-# Commands cheap enough to run for real (a walk that falls within seconds).
-RUN_FOR_REAL = {"walktune evaluate default --trajectory walk-0.4"}
+# Commands cheap enough to run for real (one 20 s walk).
+RUN_FOR_REAL = {"walktune evaluate default --trajectory walk-0.45"}
 
 
 def _blocks(language: str) -> list[str]:

@@ -210,6 +210,15 @@ def _rotation_from_vector(w: np.ndarray) -> np.ndarray:
     return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
 
 
+def _delayed_pair(history: deque, ticks: float) -> tuple[Any, Any, float]:
+    """The two samples ``ticks`` control ticks back from the newest of ``history`` (the oldest held before the
+    stream is that long) and the weight of the older one: (1 - f) a + f b is the delayed sample."""
+    k = int(math.floor(ticks + 1e-9))
+    f = ticks - k if ticks - k > 1e-9 else 0.0
+    newest = len(history) - 1
+    return history[max(newest - k, 0)], history[max(newest - k - 1, 0)], f
+
+
 def _world_fixed(per_body: np.ndarray) -> np.ndarray:
     """Per-body values with the world body's (row 0) zeroed: the world has no mass to misplace."""
     per_body = np.array(per_body, dtype=float)
@@ -468,12 +477,7 @@ class Perturbation:
 
     def _delayed(self, measurement: Measurement) -> Measurement:
         self._history.append(measurement)
-        ticks = self.latency_s / self.control_period_s
-        k = int(math.floor(ticks + 1e-9))
-        f = ticks - k if ticks - k > 1e-9 else 0.0
-        newest = len(self._history) - 1
-        a = self._history[max(newest - k, 0)]
-        b = self._history[max(newest - k - 1, 0)]
+        a, b, f = _delayed_pair(self._history, self.latency_s / self.control_period_s)
         values = {name: _blend(getattr(a, name), getattr(b, name), f) for name in _BLENDED}
         values |= {name: _blend(getattr(a, name), getattr(b, name), f, rotation=True) for name in _ROTATIONS}
         return replace(measurement, **values)
@@ -557,12 +561,7 @@ class Perturbation:
         if self.actuation_delay_s <= 0:
             return joints
         self._commands.append(np.array(joints, dtype=float))
-        ticks = self.actuation_delay_s / self.control_period_s
-        k = int(math.floor(ticks + 1e-9))
-        f = ticks - k if ticks - k > 1e-9 else 0.0
-        newest = len(self._commands) - 1
-        a = self._commands[max(newest - k, 0)]
-        b = self._commands[max(newest - k - 1, 0)]
+        a, b, f = _delayed_pair(self._commands, self.actuation_delay_s / self.control_period_s)
         return a if f == 0.0 else (1.0 - f) * a + f * b
 
     def push_active(self, t: float) -> bool:

@@ -6,13 +6,8 @@ draws of the real robot's error model (``simulation.error_model``, common random
 multi-fidelity on (``DEFAULT_FIDELITY``: a vector walks 1 draw, the best third 3, the best ninth all 8),
 and ranks by ``success`` (complete trials first). ``--nominal`` restores the one nominal walk.
 
-Why these numbers (measured; the README's robust-tuning section has the tables):
-
-* K = 8 draws: a gain set that walks 8/8 of the study's draws walked 16-20 of 20 held-out draws on the
-  edge gaits measured; 4 draws let lucky vectors through (4/4 in the study, 9/20 held out).
-* ASHA eta = 3 from 1 draw: rungs 1, 3, 8, i.e. about 2.2 walks per vector when every vector reached its
-  rung's share; at the edge most vectors fall within seconds on their first draw, so a robust tune costs
-  1.3-2.5x a nominal one of the same budget.
+Why these numbers: K = 8 draws and rungs of 1, 3 and 8 keep a robust tune's walks to about 3 per gain
+vector (measured: 240 walks for 80 vectors on ``walk-0.45``). Other K and rungs were not compared. What a robust tune bought there, and what it did not, is in ``docs/robust.md`` ("Measured").
 """
 
 from __future__ import annotations
