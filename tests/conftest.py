@@ -38,6 +38,7 @@ SLOW = {
     "test_ray_safety.py": {"test_a_local_ray_tune_listens_on_loopback_only",
                            "test_a_tune_joins_a_ray_cluster_through_address"},
     "test_render.py": {"test_render_cli_picks_an_offscreen_backend_itself", "test_video_and_gif_are_written"},
+    "test_robust_default.py": {"test_a_robots_imported_gains_start_a_tune_in_the_wide_box"},
     "test_report.py": {"test_report_counts_runs_that_never_walked",
                        "test_report_of_a_real_campaign_has_every_table_number_from_the_store",
                        "test_report_of_a_real_campaign_has_non_empty_images_and_a_linked_report",
