@@ -1,0 +1,15 @@
+gains:
+  w_force: 65.19491529949539
+  w_force_rate_xy: 37.125289470181514
+  w_force_rate_z: 12.961370856317805
+  w_linear_momentum_xy: 44.6007227123254
+  w_linear_momentum_z: 87.86277703245507
+  w_angular_momentum: 55.985248085018284
+  w_contact_position: 69.85129154581071
+  k_zmp: 0.9758549919675612
+  k_com: 3.577388563885895
+  k_foot_linear: 4.109463926332862
+  k_foot_angular: 5.015703496721981
+  k_com_qp: 1.9805101040319908
+  k_torso_height: 3.003574463407475
+  k_torso_angular: 4.59091702004506

@@ -1,0 +1,15 @@
+gains:
+  w_force: 35.95266274679133
+  w_force_rate_xy: 20.663257950942867
+  w_force_rate_z: 48.28997975643084
+  w_linear_momentum_xy: 20.51136207159545
+  w_linear_momentum_z: 100.02394425372316
+  w_angular_momentum: 59.744235408037
+  w_contact_position: 74.18820262098167
+  k_zmp: 0.9261376517084134
+  k_com: 4.0855335429146145
+  k_foot_linear: 3.9969256242285187
+  k_foot_angular: 9.11720616672876
+  k_com_qp: 3.3661203685493915
+  k_torso_height: 3.731405555765521
+  k_torso_angular: 4.783975166504312
