@@ -47,8 +47,10 @@ def _tune(gait: str, budget: int, study: Path, nominal: bool, workers: int, seed
         best = store.best()
         frame = store.evaluations()
     first = frame[frame["success"]]
+    # the gains the tune reports (its best file): with multi-fidelity the best over all K draws, not store.best()
+    best_gains = Gains.load(Path(str(study) + ".best.yaml"), box="wide").to_vector()
     return {"study": str(study), "cpu_s": round(cpu, 1), "wall_s": round(wall, 1), "best_score": best.score,
-            "best_gains": list(best.gains), "first_complete_eval": int(first["eval_id"].min()) if len(first) else None,
+            "best_gains": [float(v) for v in best_gains], "first_complete_eval": int(first["eval_id"].min()) if len(first) else None,
             "stdout": done.stdout.strip().splitlines()[-4:]}
 
 

@@ -49,6 +49,13 @@ def test_tune_scores_the_error_model_and_ends_with_a_stored_verdict(tmp_path):
         verdict = stored_verdict(store)
     assert verdict is not None and verdict.trials == 2 and verdict.perturb == error_model_text()
     assert 0 <= verdict.best_walked <= 2 and verdict.trajectories == ("walk-0.4",)
+    from walktune.gains import Gains
+    from walktune.tuning.study import stored_settings
+    from walktune.validation.verdict import _study_best
+
+    with StudyStore.open(study, readonly=True) as store:  # the verdict judges the gains the tune wrote
+        judged = _study_best(store, stored_settings(store))
+    assert judged == tuple(Gains.load(str(study) + ".best.yaml").to_vector())
     report = _cli("report", str(tmp_path), "--out", str(tmp_path / "report"))
     assert report.exit_code == 0, report.output
     text = (tmp_path / "report" / "report.md").read_text()

@@ -162,15 +162,36 @@ def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: An
 
     with StudyStore.open(path, readonly=True) as store:
         settings = stored_settings(store)
-        best = store.best()
+        best = _study_best(store, settings)
     if best is None or settings.problem != "walk":
         return None
-    verdict = held_out_verdict(settings.evaluation_spec(), Gains.from_vector(best.gains, "wide"), trials=trials,
+    verdict = held_out_verdict(settings.evaluation_spec(), Gains.from_vector(best, "wide"), trials=trials,
                                seed=settings.robust_seed, executor=executor, workers=workers, progress=progress,
                                defaults_cache=defaults_cache)
     with StudyStore.open(path) as store:
         store.record_verdict(verdict.to_dict())
     return verdict
+
+
+def _study_best(store: Any, settings: Any) -> tuple[float, ...] | None:
+    """The gains a study reports as its best: at full fidelity the best stored score; with multi-fidelity the
+    best score over all the trials of the highest rung any vector reached (the first told on a tie), as
+    ``FidelityStudy`` picks it, not the best first-rung score."""
+    from walktune.objectives import get_objective
+    from walktune.simulation.result import combine_results
+    from walktune.tuning.fidelity import FidelitySpec
+
+    records = {r.eval_id: r for r in store.records()}
+    if not records:
+        return None
+    if FidelitySpec.parse(settings.fidelity).is_full:
+        return store.best().gains
+    trials = {e: t for e, t in store.trials().items() if e in records and t}
+    top = max(len(t) for t in trials.values())
+    objective = get_objective(settings.objective)
+    scored = [(objective(combine_results([t.walk() for t in trials[e]])), -records[e].tell_index, e)
+              for e in trials if len(trials[e]) == top]
+    return records[max(scored)[2]].gains
 
 
 def stored_verdict(store: Any) -> Verdict | None:
