@@ -19,7 +19,8 @@ import pytest
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 TUNE = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune"]
-SMALL_TUNE = ["--executor", "ray", "--workers", "1", "--algo", "random", "--budget", "4", "--popsize", "2",
+SMALL_TUNE = ["--executor", "ray", "--workers", "1", "--algo", "random", "--budget", "4", "--popsize", "2", "--nominal",
+              "--verdict-trials", "0",
               "--duration", "2", "--seed", "0"]
 LISTEN = "0A"
 LOOPBACK = {"127.0.0.1", "::1", "::ffff:127.0.0.1"}
