@@ -140,11 +140,16 @@ def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_pa
     folder.mkdir()
     path = huge_study(folder, small, 1_000_000)
     started = time.perf_counter()
-    result = subprocess.run([*WALKTUNE, "report", str(folder)], env=ENV, capture_output=True, text=True, timeout=60)
+    report = subprocess.Popen([*WALKTUNE, "report", str(folder)], env=ENV, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True)
+    stderr = report.stderr.read()
+    # this child's own peak (RUSAGE_CHILDREN would be the largest child this test process ever waited for)
+    _, status, usage = os.wait4(report.pid, 0)
     elapsed = time.perf_counter() - started
-    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 2 and len(lines) == 1 and "a report reads at most 100,000 per study" in lines[0], lines
+    peak_mb = usage.ru_maxrss / 1024
+    lines = stderr.strip().splitlines()
+    assert os.waitstatus_to_exitcode(status) == 2 and len(lines) == 1, lines
+    assert "a report reads at most 100,000 per study" in lines[0], lines
     print(f"{path.stat().st_size / 1e6:.0f} MB study refused in {elapsed:.1f} s, peak {peak_mb:.0f} MB")
     assert elapsed < 10 and peak_mb < 500
 
