@@ -136,6 +136,10 @@ def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_pa
     small = tmp_path / "small.sqlite"
     subprocess.run([*WALKTUNE, "tune", "--problem", "synthetic", "--algo", "random", "--budget", "4", "--executor",
                     "serial", "--study", str(small)], env=ENV, check=True, capture_output=True, timeout=120)
+    # a fresh checkout compiles the numba kernels once (LLVM: several hundred MB) in the first process that loads
+    # them; that is not the report's cost, so one short walk fills the cache first
+    subprocess.run([*WALKTUNE, "evaluate", "default", "--duration", "2"], env=ENV, check=True, capture_output=True,
+                   timeout=300)
     folder = tmp_path / "huge"
     folder.mkdir()
     path = huge_study(folder, small, 1_000_000)
