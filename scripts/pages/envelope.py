@@ -4,6 +4,7 @@ benchmarks/random_gains.py's census, the speed ladder and the shipped gain sets)
 from __future__ import annotations
 
 import csv
+import json
 import sys
 from collections import Counter
 from pathlib import Path
@@ -49,9 +50,16 @@ def _census() -> str:
     return "\n".join(lines)
 
 
+def _held_out(results: dict, name: str) -> str:
+    """The set's held-out verdict and the defaults', walked of 20 (``results``: verdict-shipped's results.json)."""
+    r = results.get(name)
+    return "–" if r is None else f"{r['best_walked']}/{r['trials']} / {r['default_walked']}/{r['trials']}"
+
+
 def build() -> str:
     ladder = _rows(DATA / "ladder.csv")
     tuned = _rows(DATA / "tuned.csv")
+    held_out = json.loads((DOCS / "results" / "verdict-shipped" / "results.json").read_text())
     grid, figures = _grid_summary()
     return "\n".join([
         "# The walking envelope",
@@ -91,8 +99,13 @@ def build() -> str:
         "`walktune evaluate NAME --trajectory T` walks it). Unless said, the command was",
         "`walktune tune --algo cma-ipop --objective g2 --popsize 11 --seed 0 --budget 44` and:",
         "",
-        table(["name", "found by", "walks", "mean torque, tuned / default"],
-              [[f"`{r['name']}`", r["found_by"], r["walks"], r["torque_tuned_default"] or "–"] for r in tuned]),
+        table(["name", "found by", "walks", "mean torque, tuned / default", "held out: set / defaults"],
+              [[f"`{r['name']}`", r["found_by"], r["walks"], r["torque_tuned_default"] or "–", _held_out(held_out, r["name"])]
+               for r in tuned]),
+        "",
+        "Held out: 20 draws of the real robot's error model that no tune used, on the set's rung, with the",
+        "default gains on the same draws (`benchmarks/verdict_shipped.py`, `docs/results/verdict-shipped/`). With",
+        "toe-off the defaults walk every rung under those draws, and no shipped set walks more.",
         "",
         "## The gait grid",
         "",

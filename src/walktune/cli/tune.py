@@ -240,7 +240,7 @@ def tune(
         result.best_gains.save(gains_path)
         typer.echo(f"best gains written to {gains_path}")
         if verdict_trials and problem == "walk":
-            _verdict(result.path, verdict_trials, executor, workers, address)
+            _verdict(result.path, verdict_trials, executor, workers)
     if export:
         from walktune.storage import export_study
 
@@ -248,11 +248,11 @@ def tune(
             typer.echo(f"exported {written}")
 
 
-def _verdict(path: Path, trials: int, executor: str, workers: int | None, address: str | None) -> None:
-    """The held-out verdict (``validation.verdict``): printed, stored in the study, a warning when fragile."""
+def _verdict(path: Path, trials: int, executor: str, workers: int | None) -> None:
+    """The held-out verdict (``validation.verdict``): printed, stored in the study, a warning when fragile. Its
+    2 x trials walks run on this machine's processes (or serially), not on a Ray cluster."""
     from walktune.validation.verdict import judge_study
 
-    del address  # the verdict's 2 x trials walks run on this machine's processes, not on the cluster
     typer.echo(f"held-out verdict: the best and the default gains walk {trials} fresh draws each ...", err=True)
     verdict = judge_study(path, trials=trials, executor="serial" if executor == "serial" else "process",
                           workers=workers)

@@ -326,7 +326,6 @@ class Perturbation:
         u_push_time = streams["push"].uniform(0.0, 1.0)
         n_joints = robot.n_joints
         sense_seed = int(streams["encoder"].integers(0, 2**31 - 1))  # encoder and FT noise share one generator
-        streams["ft"].uniform()  # reserved: keeps the stream consumed the same way whatever the sizes
         u_imu_bias = streams["imu"].uniform(-1.0, 1.0, 3)
         u_actuation = streams["actuation"].uniform(0.0, 1.0)
         u_com = streams["com_offset"].uniform(-1.0, 1.0, (robot.model.nbody, 3))
