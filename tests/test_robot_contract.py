@@ -26,7 +26,10 @@ MODELS = {"ergocub": os.environ.get("WALKTUNE_ERGOCUB_MODEL")
 
 @pytest.fixture(scope="module", params=builtin_profile_names())
 def robot(request):
-    return load_robot(request.param, MODELS.get(request.param))
+    model = MODELS.get(request.param)
+    if model is not None and not Path(model).exists():  # ergoCub is not on PyPI: only a model you supply
+        pytest.skip(f"no {request.param} model at {model}")
+    return load_robot(request.param, model)
 
 
 def test_the_registry_lists_the_shipped_profiles() -> None:
