@@ -147,13 +147,13 @@ def simulate(
     command = getattr(perturbation, "command", None)
     for tick in range(n_ticks):
         t = tick_times[tick]
-        measurement = measure(sensed_robot, data, centroidal)
-        sensed = measurement
+        noisy_data = sensing_data(model, data) if sensing_data is not None else None
+        # the true state (the log keeps it) is measured apart only when the sensors read a noisy copy and a log
+        # is kept: a tuning walk measures once a tick
+        measurement = measure(sensed_robot, data, centroidal) if noisy_data is None or log is not None else None
+        sensed = measurement if noisy_data is None else measure(sensed_robot, noisy_data, centroidal)
         if perturbation is not None:
-            # What the controller reads (noisy encoders and FT sensors, delayed, noisy); the log keeps the true state.
-            noisy_data = sensing_data(model, data) if sensing_data is not None else None
-            if noisy_data is not None:
-                sensed = measure(sensed_robot, noisy_data, centroidal)
+            # What the controller reads: noisy encoders and FT sensors (above), delayed, noisy.
             sensed = perturbation.corrupt(sensed, t)  # type: ignore[attr-defined]
         try:
             joints = controller.update(sensed)

@@ -23,7 +23,7 @@ friction  every geom's friction coefficients (so the floor/sole contact) scaled 
           ``1 + U(-s, s)`` (relative, ``s < 0.9``); nominal floor friction is the profile's 1.0.
 latency   the controller reads the measurement of ``d = U(0, s)`` seconds ago (``s <= 0.5``). The
           stream is delayed by ``d / dt`` control ticks (``dt`` = 10 ms), *linearly interpolated*
-          between the two neighbouring past ticks (rotations blended, then re-orthonormalised),
+          between the two neighbouring past ticks (rotations by their quaternions, normalised),
           so a non-integer delay is honoured. Before the stream has ``d`` s of history the oldest
           sample is held (the robot starts at rest). The clock (``time_s``) is not delayed.
 noise     white Gaussian noise of std ``s`` (in metres, ``s <= 0.1``) added every tick after the
@@ -53,6 +53,7 @@ from __future__ import annotations
 import copy
 import math
 import re
+import threading
 from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -202,12 +203,16 @@ def _push_duration(value: Any) -> float:
 # One drawn perturbation: the simulate() hooks
 # --------------------------------------------------------------------------------------------
 def _rotation_from_vector(w: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(w))
+    """The rotation of angle |w| about w (Rodrigues' formula, through the unit quaternion and MuJoCo's C
+    conversion: a few microseconds, it runs every control tick under IMU or orientation noise)."""
+    x, y, z = float(w[0]), float(w[1]), float(w[2])
+    angle = math.sqrt(x * x + y * y + z * z)
     if angle < 1e-12:
         return np.eye(3)
-    k = w / angle
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
+    s = math.sin(0.5 * angle) / angle
+    out = np.empty(9)
+    mujoco.mju_quat2Mat(out, np.array([math.cos(0.5 * angle), s * x, s * y, s * z]))
+    return out.reshape(3, 3)
 
 
 def _delayed_pair(history: deque, ticks: float) -> tuple[Any, Any, float]:
@@ -226,29 +231,72 @@ def _world_fixed(per_body: np.ndarray) -> np.ndarray:
     return per_body
 
 
-def _orthonormalise(matrix: np.ndarray) -> np.ndarray:
-    u, _, vt = np.linalg.svd(matrix)
-    r = u @ vt
-    if np.linalg.det(r) < 0:
-        u[:, -1] *= -1
-        r = u @ vt
-    return r
+def _blend_rotation(a: np.ndarray, b: np.ndarray, f: float) -> np.ndarray:
+    """The rotation a fraction ``f`` of the way from ``a`` to ``b``: the normalised linear blend of their unit
+    quaternions (nlerp, the short way round). For the 0-10 ms delays here the two are degrees apart, where nlerp
+    and slerp agree to 1e-6 rad; MuJoCo's C conversions keep it to microseconds a tick."""
+    qa, qb = np.empty(4), np.empty(4)
+    mujoco.mju_mat2Quat(qa, np.ascontiguousarray(a, dtype=float).reshape(9))
+    mujoco.mju_mat2Quat(qb, np.ascontiguousarray(b, dtype=float).reshape(9))
+    if qa @ qb < 0.0:
+        qb = -qb
+    q = (1.0 - f) * qa + f * qb
+    q /= math.sqrt(q @ q)
+    out = np.empty(9)
+    mujoco.mju_quat2Mat(out, q)
+    return out.reshape(3, 3)
 
 
 def _blend(a: Any, b: Any, f: float, rotation: bool = False) -> Any:
-    """(1 - f) a + f b; None-aware (the nearer sample wins), rotations re-orthonormalised."""
+    """(1 - f) a + f b; None-aware (the nearer sample wins), rotations blended as rotations."""
     if a is None or b is None:
         return a if f < 0.5 else b
     if f == 0.0:
         return a
-    value = (1.0 - f) * np.asarray(a) + f * np.asarray(b)
     if rotation:
-        return _orthonormalise(value)
+        return _blend_rotation(a, b, f)
+    if isinstance(a, float):
+        return (1.0 - f) * a + f * b
+    value = (1.0 - f) * np.asarray(a) + f * np.asarray(b)
     return float(value) if np.ndim(value) == 0 else value
+
+
+# The plant's model: one copy of the nominal model per robot and thread, reset before each episode. A deep copy
+# of iCub's model takes 22 ms (its collision meshes), as long as 0.5 s of a falling walk; resetting the arrays
+# the errors write takes microseconds.
+_PLANT_FIELDS = ("body_mass", "body_inertia", "body_ipos", "geom_friction", "dof_frictionloss", "dof_damping",
+                 "actuator_gainprm", "actuator_biasprm")
+
+
+class _PlantCache(threading.local):
+    def __init__(self) -> None:
+        self.copies: dict[int, tuple[mujoco.MjModel, mujoco.MjModel]] = {}  # id(nominal) -> (nominal, plant)
+        self.derived_changed: dict[int, bool] = {}  # id(plant) -> its mj_setConst constants are not nominal's
+
+
+_PLANTS = _PlantCache()
+
+
+def _reset_plant(nominal: mujoco.MjModel) -> mujoco.MjModel:
+    """This thread's plant copy of ``nominal`` with every perturbed parameter back to nominal. It stays valid
+    until the next call for the same model in the same thread (an episode runs on one thread, start to end)."""
+    entry = _PLANTS.copies.get(id(nominal))
+    if entry is None or entry[0] is not nominal:
+        plant = copy.deepcopy(nominal)
+        _PLANTS.copies[id(nominal)] = (nominal, plant)
+        return plant
+    plant = entry[1]
+    for name in _PLANT_FIELDS:
+        getattr(plant, name)[:] = getattr(nominal, name)
+    plant.opt.gravity[:] = nominal.opt.gravity
+    if _PLANTS.derived_changed.pop(id(plant), False):
+        mujoco.mj_setConst(plant, mujoco.MjData(plant))
+    return plant
 
 
 _BLENDED = ("com_m", "com_velocity_mps", "angular_momentum", "zmp_m", "foot_forces_n", "torso_height_m")
 _ROTATIONS = ("torso_rotation", "pelvis_rotation")
+_DELAYED = _BLENDED + _ROTATIONS
 
 
 @dataclass
@@ -427,7 +475,7 @@ class Perturbation:
         if not self.changes_model:
             model = robot.model
         else:
-            model = copy.deepcopy(robot.model)
+            model = _reset_plant(robot.model)
             self._apply_model_errors(robot, model)
         self._sense_data = mujoco.MjData(model) if self.encoder_std_rad > 0 or self.ft_std_n > 0 else None
         return model
@@ -439,7 +487,8 @@ class Perturbation:
                 or self.stiffness_scale is not None or self.tilt_rad is not None)
 
     def _apply_model_errors(self, robot: Robot, model: mujoco.MjModel) -> None:
-        """The plant's errors on ``model`` (a copy): what the URDF and the controller's model leave out."""
+        """The plant's errors on ``model`` (a copy): what the URDF and the controller's model leave out. Every
+        array written here is in ``_PLANT_FIELDS`` (reset from the nominal model before each episode)."""
         for name in ("mass_scale", "com_offset_m"):
             value = getattr(self, name)
             if value is not None and value.shape[0] != model.nbody:
@@ -451,6 +500,7 @@ class Perturbation:
             model.body_ipos[:] = model.body_ipos + self.com_offset_m
         if self.mass_scale is not None or self.com_offset_m is not None:
             mujoco.mj_setConst(model, mujoco.MjData(model))
+            _PLANTS.derived_changed[id(model)] = True
         if self.friction_scale != 1.0:
             model.geom_friction[:] = model.geom_friction * self.friction_scale
         dofs = np.asarray(robot.dof_indices)
@@ -477,9 +527,13 @@ class Perturbation:
     def _delayed(self, measurement: Measurement) -> Measurement:
         self._history.append(measurement)
         a, b, f = _delayed_pair(self._history, self.latency_s / self.control_period_s)
-        values = {name: _blend(getattr(a, name), getattr(b, name), f) for name in _BLENDED}
-        values |= {name: _blend(getattr(a, name), getattr(b, name), f, rotation=True) for name in _ROTATIONS}
-        return replace(measurement, **values)
+        if f == 0.0:
+            return measurement.replaced(**{name: getattr(a, name) for name in _DELAYED})
+        fields_a, fields_b = a.__dict__, b.__dict__
+        values = {name: _blend(fields_a[name], fields_b[name], f) for name in _BLENDED}
+        for name in _ROTATIONS:
+            values[name] = _blend(fields_a[name], fields_b[name], f, rotation=True)
+        return measurement.replaced(**values)
 
     def _noisy(self, m: Measurement) -> Measurement:
         rng, s = self._rng, self.noise_std
@@ -501,7 +555,7 @@ class Perturbation:
             values[name] = None if rotation is None else rotation @ _rotation_from_vector(w)
         height_noise = rng.normal(0.0, s)
         values["torso_height_m"] = None if m.torso_height_m is None else m.torso_height_m + height_noise
-        return replace(m, **values)
+        return m.replaced(**values)
 
     def corrupt(self, measurement: Measurement, t: float) -> Measurement:
         """What the controller reads at tick time ``t``: delayed, then noisy."""
@@ -551,7 +605,7 @@ class Perturbation:
         assert rng is not None and self.imu_bias_rad is not None
         error = _rotation_from_vector(self.imu_bias_rad + rng.normal(0.0, self.imu_std_rad, 3))
         values = {name: None if getattr(m, name) is None else error @ getattr(m, name) for name in _ROTATIONS}
-        return replace(m, **values)
+        return m.replaced(**values)
 
     def command(self, joints: np.ndarray, t: float) -> np.ndarray:
         """The joint references the servos receive at ``t``: delayed by the actuation delay (interpolated
