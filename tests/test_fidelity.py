@@ -54,8 +54,12 @@ def test_fidelity_spec_rungs_and_refusals() -> None:
     assert FidelitySpec.parse(" asha : eta = 2 , min = 2 ").rungs(9) == (2, 4, 9)
     assert FidelitySpec.parse("full").rungs(8) == (8,)
     assert str(FidelitySpec.parse("asha:min=1")) == "asha:eta=3,min=1"
+    rotating = FidelitySpec.parse("asha:eta=3,min=1,rotate=1")
+    assert str(rotating) == "asha:eta=3,min=1,rotate=1" and FidelitySpec.parse(str(rotating)) == rotating
+    assert rotating.order(8, 0) == tuple(range(8)) and rotating.order(8, 11) == (3, 4, 5, 6, 7, 0, 1, 2)
+    assert FidelitySpec.parse("asha").order(8, 11) == tuple(range(8))  # without rotate: every vector trial 0 first
     for bad in ["", "hyperband", "asha:", "asha:eta", "asha:eta=1", "asha:eta=x", "asha:min=0", "asha:k=2",
-                "asha:eta=2,eta=3", "full:eta=2", "asha:eta=101"]:
+                "asha:eta=2,eta=3", "full:eta=2", "asha:eta=101", "asha:rotate=2", "full:rotate=1"]:
         with pytest.raises(ConfigurationError):
             FidelitySpec.parse(bad)
     with pytest.raises(ConfigurationError, match="of more trials than its first rung"):
@@ -92,22 +96,28 @@ def _terminal_asha(path: Path, eta: int) -> None:
     """At the end, every vector among the best 1/eta of a rung completed the next rung."""
     with StudyStore.open(path, readonly=True) as store:
         walked = {i: {t.trial: t for t in trials} for i, trials in store.trials().items()}
+        generation = {a.eval_id: a.generation for a in store.asks()}
         settings = store.settings()
-    rungs = FidelitySpec.parse(settings["fidelity"]).rungs(settings["robust_k"])
+    fidelity = FidelitySpec.parse(settings["fidelity"])
+    rungs = fidelity.rungs(settings["robust_k"])
+    order = {i: fidelity.order(settings["robust_k"], generation[i]) for i in walked}
     from walktune.objectives import g2
 
-    for i, vector in walked.items():
-        assert sorted(vector) == list(range(len(vector))) and len(vector) in rungs  # whole rungs, first trials
+    for i, vector in walked.items():  # whole rungs, the first trials of the vector's order
+        assert sorted(vector) == sorted(order[i][: len(vector)]) and len(vector) in rungs
     for r, k in enumerate(rungs[:-1]):
-        at = {i: g2(combine_results([v[j].walk() for j in range(k)])) for i, v in walked.items() if len(v) >= k}
+        at = {i: g2(combine_results([v[j].walk() for j in sorted(order[i][:k])])) for i, v in walked.items()
+              if len(v) >= k}
         top = sorted(at, key=lambda i: (-at[i], i))[: len(at) // eta]
         assert all(len(walked[i]) >= rungs[r + 1] for i in top)
 
 
-@pytest.mark.parametrize("algorithm", ["cma-ipop", "random"])
-def test_resumed_multi_fidelity_study_ends_with_the_same_evaluations(tmp_path: Path, algorithm: str) -> None:
+@pytest.mark.parametrize(("algorithm", "fidelity"), [("cma-ipop", "asha:eta=2"), ("random", "asha:eta=2"),
+                                                    ("cma-ipop", "asha:eta=2,rotate=1")])
+def test_resumed_multi_fidelity_study_ends_with_the_same_evaluations(tmp_path: Path, algorithm: str,
+                                                                     fidelity: str) -> None:
     """Interrupted twice (mid-rung), resumed: the same asks, told scores and episodes as one uninterrupted run."""
-    settings = synthetic(algorithm=algorithm, budget=24, popsize=6, fidelity="asha:eta=2")
+    settings = synthetic(algorithm=algorithm, budget=24, popsize=6, fidelity=fidelity)
     reference = run_study(tmp_path / "reference.sqlite", settings, executor="serial")
     assert reference.status == "finished"
     path = tmp_path / "s.sqlite"

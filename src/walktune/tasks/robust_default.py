@@ -20,7 +20,7 @@ from walktune.simulation.perturbations import PerturbationSpec
 from walktune.tasks.task import Task
 
 DEFAULT_TRIALS = 8
-DEFAULT_FIDELITY = "asha:eta=3,min=1"
+DEFAULT_FIDELITY = "asha:eta=3,min=1,rotate=1"
 DEFAULT_OBJECTIVE = "success"
 ERROR_MODEL_NAME = "real"
 

@@ -89,25 +89,35 @@ class FidelityStudy(StudyCore):
         self._running: set[tuple[int, int]] = set()
         for i in self._candidates:
             trials = self._episodes.get(i, {})
-            level = next(r for r, k in enumerate(self.rungs) if max(trials, default=-1) < k)
+            position = {j: m for m, j in enumerate(self._order(i))}
+            level = next(r for r, k in enumerate(self.rungs) if max(map(position.get, trials), default=-1) < k)
             self._level[i] = level
             if (i in self._evaluations) != (self._completed(i) >= 0):
                 raise StudyError(f"study {str(store.path)!r} is inconsistent: evaluation {i}'s first-rung trials "
                                  "and its told score disagree")
             for r in range(self._completed(i) + 1):
                 self._scores[r][i] = self._score(i, r)
-            self._queue.extend((i, j) for j in range(self.rungs[level]) if j not in trials)  # pending ones too
+            self._queue.extend((i, j) for j in self._rung_trials(i, level) if j not in trials)  # pending ones too
         self._update_best()
 
     # --- the rungs -----------------------------------------------------------------------------
+    def _order(self, i: int) -> tuple[int, ...]:
+        """The order in which vector ``i`` walks the trials (``FidelitySpec.order``: by its generation)."""
+        return self.fidelity.order(self.rungs[-1], self._candidates[i].generation)
+
+    def _rung_trials(self, i: int, r: int) -> list[int]:
+        """The trials of vector ``i``'s rung ``r``, ascending (the first ``rungs[r]`` of its order)."""
+        return sorted(self._order(i)[: self.rungs[r]])
+
     def _completed(self, i: int) -> int:
         """The highest rung whose trials vector ``i`` has all walked (-1: none)."""
         trials = self._episodes.get(i, {})
-        return max((r for r, k in enumerate(self.rungs) if all(j in trials for j in range(k))), default=-1)
+        return max((r for r in range(len(self.rungs)) if all(j in trials for j in self._rung_trials(i, r))),
+                   default=-1)
 
     def _combined(self, i: int, r: int) -> EpisodeResult:
-        """Vector ``i``'s mean walk over its first ``rungs[r]`` trials (as stored)."""
-        return combine_results([self._episodes[i][j].walk() for j in range(self.rungs[r])])
+        """Vector ``i``'s mean walk over the trials of its rung ``r`` (as stored)."""
+        return combine_results([self._episodes[i][j].walk() for j in self._rung_trials(i, r)])
 
     def _score(self, i: int, r: int) -> float:
         return float(self.objective(self._combined(i, r)))
@@ -176,7 +186,7 @@ class FidelityStudy(StudyCore):
             else:
                 first = self.rungs[self._level[i]]
                 self._level[i] += 1
-            self._queue.extend((i, j) for j in range(first, self.rungs[self._level[i]]))
+            self._queue.extend((i, j) for j in self._order(i)[first: self.rungs[self._level[i]]])
         i, j = self._queue.popleft()
         self._running.add((i, j))
         candidate = self._candidates[i]
@@ -207,9 +217,10 @@ class FidelityStudy(StudyCore):
         """The vector's first rung is walked: commit its evaluation and trials at once, tell the optimiser."""
         i = candidate.id
         outcomes = self._first_rung.pop(i)
-        episode = combine_results([outcomes[j].walk for j in range(self.rungs[0])])
+        first = self._rung_trials(i, 0)
+        episode = combine_results([outcomes[j].walk for j in first])
         self._evaluations[i] = self.commit(
-            candidate, episode, [self._episodes[i][j] for j in range(self.rungs[0])], worker=outcomes[0].worker,
+            candidate, episode, [self._episodes[i][j] for j in first], worker=outcomes[first[0]].worker,
             wall_time_s=sum(o.wall_time_s for o in outcomes.values()),
             started_at=min(o.started_at for o in outcomes.values()),
             finished_at=max(o.finished_at for o in outcomes.values()))
@@ -270,7 +281,7 @@ def fidelity_summary(path: str | Path) -> FidelitySummary | None:
         rungs = FidelitySpec.parse(settings.fidelity).rungs(len(settings.trials()))
         walked = {i: {t.trial for t in trials} for i, trials in store.trials().items()}
         n_asked = len(store.asks())
-    counts = tuple(sum(all(j in s for j in range(k)) for s in walked.values()) for k in rungs)
+    counts = tuple(sum(len(s) >= k for s in walked.values()) for k in rungs)  # a rung is a prefix of the order
     return FidelitySummary(rungs, counts, sum(map(len, walked.values())), n_asked * rungs[-1])
 
 

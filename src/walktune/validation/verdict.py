@@ -189,7 +189,8 @@ def _study_best(store: Any, settings: Any) -> tuple[float, ...] | None:
     trials = {e: t for e, t in store.trials().items() if e in records and t}
     top = max(len(t) for t in trials.values())
     objective = get_objective(settings.objective)
-    scored = [(objective(combine_results([t.walk() for t in trials[e]])), -records[e].tell_index, e)
+    scored = [(objective(combine_results([t.walk() for t in sorted(trials[e], key=lambda t: t.trial)])),
+               -records[e].tell_index, e)
               for e in trials if len(trials[e]) == top]
     return records[max(scored)[2]].gains
 
