@@ -2,12 +2,15 @@
 stored rows of a small robust study (``walktune.tune``: the route workers -> study -> file).
 
 ``python benchmarks/bit_identity.py --write`` records the figures (repr precision) in
-``benchmarks/bit_identity.json``; without ``--write`` it walks again and exits 1 on any difference.
+``benchmarks/bit_identity.json`` (``--reference PATH``: another file, e.g. one recorded on this host before a
+change: the last bits of a walk differ between machines); without ``--write`` it walks again and exits 1 on any
+difference.
 ergoCub's model is read from ``WALKTUNE_ERGOCUB_MODEL`` (its walk is skipped, and said so, without it).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import re
@@ -75,12 +78,16 @@ def _study() -> dict[str, str]:
 
 
 def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--write", action="store_true", help="record the figures instead of comparing them")
+    parser.add_argument("--reference", type=Path, default=REFERENCE, help="the reference file (default: %(default)s)")
+    args = parser.parse_args()
     figures = walks()
-    if "--write" in sys.argv:
-        REFERENCE.write_text(json.dumps(figures, indent=1) + "\n")
-        print(f"wrote {len(figures)} walks to {REFERENCE}")
+    if args.write:
+        args.reference.write_text(json.dumps(figures, indent=1) + "\n")
+        print(f"wrote {len(figures)} walks to {args.reference}")
         return 0
-    reference = json.loads(REFERENCE.read_text())
+    reference = json.loads(args.reference.read_text())
     differ = [name for name in figures if figures[name] != reference.get(name)]
     for name in differ:
         print(f"DIFFERS {name}: {figures[name]} != {reference.get(name)}")

@@ -20,14 +20,10 @@ import pytest
 from typer.testing import CliRunner
 
 from walktune.cli.main import app
-from walktune.tuning.campaign import (
-    PAPER_ALGORITHM_OPTIONS,
-    PRESETS,
-    CampaignSettings,
-    read_manifest,
-    run_campaign,
-    run_seed,
-)
+from walktune.storage.manifest import read_manifest
+from walktune.tuning.campaign import run_campaign
+from walktune.tuning.campaign_settings import CampaignSettings, run_seed
+from walktune.tuning.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
 from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, evaluate
 from walktune.gains import Gains
 from walktune.objectives import get_objective

@@ -18,7 +18,8 @@ from walktune.execution.synthetic import SYNTHETIC_OPTIMUM, synthetic_walked_fra
 from walktune.gains import Gains
 from walktune.storage import load_evaluations
 from walktune.storage.study_store import UNIT_COLUMNS
-from walktune.tuning.run import StudySettings, run_study
+from walktune.tuning.run import run_study
+from walktune.tuning.settings import StudySettings
 
 SPEC = EvaluationSpec(problem="synthetic")
 

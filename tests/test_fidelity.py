@@ -17,7 +17,8 @@ from walktune.simulation.result import combine_results
 from walktune.storage import StudyStore
 from walktune.tuning.fidelity import FidelitySpec
 from walktune.tuning.fidelity_study import FidelityStudy, fidelity_summary
-from walktune.tuning.run import StudySettings, run_study
+from walktune.tuning.run import run_study
+from walktune.tuning.settings import StudySettings
 from walktune.tuning.studies import create_study, resume_study, study_class
 from walktune.tuning.study import Study, StudyCore
 

@@ -107,7 +107,8 @@ def test_writes_are_atomic_and_never_go_through_a_link(tmp_path: Path) -> None:
 def test_a_campaign_resumes_next_to_links_planted_at_every_fixed_name_and_writes_nothing_outside(tmp_path: Path) -> None:
     """The old fixed temp name and the error log are planted as links: the run completes, the
     files outside are untouched (the refused names are the fuzz test's cases)."""
-    from walktune.tuning.campaign import CampaignSettings, run_campaign
+    from walktune.tuning.campaign import run_campaign
+    from walktune.tuning.campaign_settings import CampaignSettings
 
     directory = tmp_path / "c"
     progress = {"n": 0}

@@ -3,8 +3,10 @@
 A numba kernel's ``py_func`` is the function as Python runs it (what ``NUMBA_DISABLE_JIT=1`` runs). A
 short pushed walk is walked with every kernel wrapped to keep copies of its first calls' arguments; each
 call is then replayed through ``py_func`` and must give the same return value and the same in-place
-writes. The kernels' formulas themselves are tested against independent numpy references in
-``test_zmp.py`` (ZMP), ``test_whole_body_qp.py`` (the QP assembly) and ``test_planner.py`` (contacts, CoM).
+writes (arrays, and the arrays inside named records). Kernels called only from other kernels (``INNER``) are
+compared the same way on the calls their callers' twins make. The kernels' formulas themselves are tested
+against independent numpy references in ``test_zmp.py`` (ZMP), ``test_whole_body_qp.py`` (the QP assembly),
+``test_planner.py`` (contacts, CoM) and here (the estimator's low-pass and Kalman step).
 """
 
 from __future__ import annotations
@@ -140,8 +142,74 @@ def test_the_compiled_kernel_equals_its_python_twin(recorded, name: str) -> None
             twin = getattr(kernel, "py_func", kernel)(*arguments)
         _assert_same(result, twin, f"{name} return", UNDEFINED.get(name, lambda r: ())(result))
         for i, (expected, got) in enumerate(zip(after, arguments)):
-            if isinstance(expected, np.ndarray):
+            if isinstance(expected, (np.ndarray, tuple)):  # an array, or a named record of arrays
                 _assert_same(expected, got, f"{name} argument {i} written in place")
+
+
+def test_every_inner_kernel_equals_its_python_twin(recorded) -> None:
+    """The kernels only other kernels call: while their callers' twins replay the walk's calls, each inner call
+    runs compiled and as Python on copies of the same arguments, with the same returns and in-place writes."""
+    found = kernels()
+    checked: dict[str, int] = {name: 0 for name in INNER}
+
+    def checking(name, kernel):
+        def call(*args):
+            copies = [_copy(a) for a in args]
+            result = kernel(*args)
+            twin = getattr(kernel, "py_func", kernel)(*copies)
+            _assert_same(result, twin, f"{name} return")
+            for i, (got, expected) in enumerate(zip(copies, args)):
+                if isinstance(expected, (np.ndarray, tuple)):
+                    _assert_same(expected, got, f"{name} argument {i} written in place")
+            checked[name] += 1
+            return result
+        return call
+
+    with python_twins():
+        for name in INNER:
+            module_name, attribute = name.rsplit(".", 1)
+            setattr(importlib.import_module(module_name), attribute, checking(name, found[name]))
+        try:
+            for name in sorted(set(found) - INNER):
+                for before, _, _ in recorded[name]:
+                    getattr(found[name], "py_func", found[name])(*[_copy(a) for a in before])
+        finally:
+            for name in INNER:
+                module_name, attribute = name.rsplit(".", 1)
+                setattr(importlib.import_module(module_name), attribute, found[name])
+    if not numba.config.DISABLE_JIT:
+        assert all(checked.values()), f"inner kernels never called: {[n for n, k in checked.items() if not k]}"
+
+
+def test_the_estimator_step_is_the_kalman_formula() -> None:
+    """``lipm_step`` and ``fuse_commanded`` against the textbook formulas in numpy: prediction x- = A x + (0, 0,
+    shift), correction x = x- + K (z - H x-); a low-pass y += blend (u - y) set by its first input."""
+    from walktune.control.state_estimator import LipmEstimator
+    from walktune.control.state_estimator_kernels import EstimatorState, fuse_commanded, lipm_step
+
+    estimator = LipmEstimator(com_height_m=0.5, gravity_mps2=9.81, dt_s=0.01)
+    constants = estimator._constants
+    rng = np.random.default_rng(3)
+    state = EstimatorState.empty()
+    x = None
+    for tick in range(40):
+        com, zmp, shift = rng.normal(0, 0.05, 2), rng.normal(0, 0.05, 2), rng.normal(0, 0.002, 2)
+        has_zmp = tick % 3 != 0
+        lipm_step(state, constants, *com, has_zmp, *(zmp if has_zmp else (0.0, 0.0)), *shift)
+        if x is None:
+            x = np.vstack([com, np.zeros(2), zmp if has_zmp else com])
+        predicted = constants.transition @ x + np.vstack([np.zeros((2, 2)), shift])
+        innovation = np.vstack([com - predicted[0], (zmp - predicted[2]) if has_zmp else np.zeros(2)])
+        x = predicted + (constants.gains_both if has_zmp else constants.gains_com) @ innovation
+        np.testing.assert_allclose(state.lipm, x, rtol=0, atol=1e-12)
+    lagged = offset = None
+    for _ in range(20):
+        measured, commanded = rng.normal(0, 0.05, 2), rng.normal(0, 0.05, 2)
+        fused = np.array(fuse_commanded(state, constants, *measured, *commanded))
+        lagged = commanded if lagged is None else lagged + constants.lag_blend * (commanded - lagged)
+        offset = measured - lagged if offset is None else offset + constants.offset_blend * (measured - lagged - offset)
+        np.testing.assert_allclose(fused, commanded + offset, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(state.lagged_commanded_com.xy, lagged, rtol=0, atol=1e-15)
 
 
 WALK = """

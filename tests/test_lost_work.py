@@ -11,7 +11,8 @@ import pytest
 
 from walktune.execution.process import ProcessExecutor
 from walktune.storage import StudyStore, load_evaluations
-from walktune.tuning.run import StudySettings, run_study
+from walktune.tuning.run import run_study
+from walktune.tuning.settings import StudySettings
 
 # Random search: its points do not depend on the order of the scores, so the reference run is exact.
 SETTINGS = StudySettings(algorithm="random", budget=14, seed=4, problem="synthetic", synthetic_cost_s=0.8)
@@ -113,7 +114,8 @@ def test_a_point_lost_on_every_attempt_fails_its_study_and_resumes_later(tmp_pat
 
 def test_a_killed_worker_in_a_campaign_costs_no_evaluation(tmp_path: Path) -> None:
     """The campaign runs on the same scheduler: the lost evaluation is re-run in its own study."""
-    from walktune.tuning.campaign import CampaignSettings, run_campaign
+    from walktune.tuning.campaign import run_campaign
+    from walktune.tuning.campaign_settings import CampaignSettings
 
     settings = CampaignSettings.build(algorithms=("random", "de"), objectives=("g1",), runs=1, budget=8, popsize=4,
                                       problem="synthetic", synthetic_cost_s=0.8)

@@ -21,8 +21,10 @@ from walktune.gains import GAIN_NAMES
 from walktune.reports.convergence import quantile_with_inf
 from walktune.reports.report import build_report
 from walktune.reports.tables import BEST_DIGITS, fmt
-from walktune.tuning.campaign import CampaignSettings, run_campaign
-from walktune.tuning.run import StudySettings, run_study
+from walktune.tuning.campaign import run_campaign
+from walktune.tuning.campaign_settings import CampaignSettings
+from walktune.tuning.run import run_study
+from walktune.tuning.settings import StudySettings
 
 runner = CliRunner()
 

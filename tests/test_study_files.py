@@ -24,8 +24,10 @@ from walktune.cli.main import app
 from walktune.errors import StudyError
 from walktune.storage import Lease, StudyStore, load_evaluations
 from walktune.storage.study_store import SCHEMA_VERSION
-from walktune.tuning.campaign import CampaignSettings, run_campaign
-from walktune.tuning.run import StudySettings, run_study
+from walktune.tuning.campaign import run_campaign
+from walktune.tuning.campaign_settings import CampaignSettings
+from walktune.tuning.run import run_study
+from walktune.tuning.settings import StudySettings
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "laptop" / "studies"

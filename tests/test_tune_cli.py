@@ -16,7 +16,8 @@ import pytest
 from walktune.gains import Gains
 from walktune.storage import load_evaluations
 from walktune.storage.study_store import UNIT_COLUMNS
-from walktune.tuning.run import StudySettings, run_study
+from walktune.tuning.run import run_study
+from walktune.tuning.settings import StudySettings
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 LAUNCH = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune"]

@@ -34,7 +34,7 @@ _LAZY = {
     "campaign": ("walktune.tuning.api", "campaign"),
     "validate": ("walktune.validation", "validate"),
     "StudySettings": ("walktune.tuning.settings", "StudySettings"),
-    "CampaignSettings": ("walktune.tuning.campaign", "CampaignSettings"),
+    "CampaignSettings": ("walktune.tuning.campaign_settings", "CampaignSettings"),
 }
 
 

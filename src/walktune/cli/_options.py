@@ -174,7 +174,7 @@ def check_walk(trajectory: str, duration_s: float | None, robot: str, robot_mode
 
 def check_executor(executor: str, workers: int | None, address: str | None) -> None:
     """The executor exists (the engine's own check), its worker count is sane and a Ray address is reachable."""
-    from walktune.tuning.run import check_executor as check_executor_name
+    from walktune.execution import check_executor as check_executor_name
 
     check_executor_name(executor, None)
     check_workers(workers)

@@ -66,7 +66,8 @@ def campaign(
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
 ) -> None:
     """Run the comparison: every algorithm x objective x run as a study, all scheduled over one executor."""
-    from walktune.tuning.campaign import CampaignSettings, run_campaign
+    from walktune.tuning.campaign import run_campaign
+    from walktune.tuning.campaign_settings import CampaignSettings
     from walktune.tuning.settings import apply_task
 
     explicit: dict[str, Any] = {

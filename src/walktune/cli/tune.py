@@ -139,7 +139,8 @@ def tune(
     from walktune.tuning.presets import preset as check_preset
     from walktune.tuning.presets import study_preset
     from walktune.tuning.settings import apply_task
-    from walktune.tuning.run import StudySettings, run_study
+    from walktune.tuning.run import run_study
+    from walktune.tuning.settings import StudySettings
 
     if study_argument is not None and study is not None and study_argument != study:
         raise ConfigurationError(f"two study files given: {study_argument} and --study {study}")

@@ -30,7 +30,13 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from walktune.control.measurement import Measurement
-from walktune.control.state_estimator_kernels import estimate, fuse_commanded, lipm_step
+from walktune.control.state_estimator_kernels import (
+    EstimatorConstants,
+    EstimatorState,
+    estimate,
+    fuse_commanded,
+    lipm_step,
+)
 
 
 @dataclass(frozen=True)
@@ -100,16 +106,18 @@ class LipmEstimator:
         self.transition = _lipm_transition(self.omega_per_s, dt_s)
         # two sensor sets: CoM and ZMP (a foot loaded), CoM only; stationary, per sensor set
         gains, self.posterior_covariance = _stationary_filters(self.settings, round(self.omega_per_s, 9), dt_s)
-        self._offset_blend = dt_s / (self.settings.com_offset_time_s + dt_s)
         lag = self.settings.servo_lag_s if self.settings.servo_lag_s is not None else servo_lag_s
         self.servo_lag_s = float(lag)
-        self._lag_blend = dt_s / (self.servo_lag_s + dt_s)
-        self._gains_both = np.ascontiguousarray(gains["both"], dtype=float)  # (3, 2): CoM and ZMP innovations
-        self._gains_com = np.hstack([gains["com"], np.zeros((3, 1))])
-        # what the compiled stages read and write (``state_estimator_kernels``): the lagged commanded CoM, the
-        # CoM offset (stage 1) and the LIPM state (stage 2), and whether each is set yet
-        self._memory = np.zeros(10)
-        self._flags = np.zeros(3, dtype=np.int64)
+        # what the compiled stages read (``state_estimator_kernels``): the filters, and what they carry between
+        # ticks (the lagged commanded CoM and the CoM offset of stage 1, the LIPM state of stage 2)
+        self._constants = EstimatorConstants(
+            transition=np.ascontiguousarray(self.transition, dtype=float),
+            gains_both=np.ascontiguousarray(gains["both"], dtype=float),
+            gains_com=np.hstack([gains["com"], np.zeros((3, 1))]),
+            lag_blend=dt_s / (self.servo_lag_s + dt_s),
+            offset_blend=dt_s / (self.settings.com_offset_time_s + dt_s),
+        )
+        self._state = EstimatorState.empty()
 
     def reset(self, com_xy_m: np.ndarray, zmp_xy_m: np.ndarray | None = None) -> None:
         state = np.zeros((3, 2))
@@ -124,35 +132,33 @@ class LipmEstimator:
         shift = (0.0, 0.0) if zmp_shift_xy_m is None else (float(zmp_shift_xy_m[0]), float(zmp_shift_xy_m[1]))
         has_zmp = zmp_xy_m is not None
         zmp = (float(zmp_xy_m[0]), float(zmp_xy_m[1])) if has_zmp else (0.0, 0.0)
-        lipm_step(self._memory, self._flags, self.transition, self._gains_both, self._gains_com, float(com_xy_m[0]),
-                  float(com_xy_m[1]), has_zmp, *zmp, *shift)
-        cx, cy, vx, vy, px, py = self._memory[4:].tolist()
+        lipm_step(self._state, self._constants, float(com_xy_m[0]), float(com_xy_m[1]), has_zmp, *zmp, *shift)
+        (cx, cy), (vx, vy), (px, py) = self._state.lipm.tolist()
         return CentroidalEstimate((cx, cy), (vx, vy), (px, py))
 
     @property
     def state(self) -> np.ndarray | None:
         """(3, 2): rows c, c', p; columns x, y."""
-        return self._memory[4:].reshape(3, 2).copy() if self._flags[2] else None
+        return self._state.lipm.copy() if self._state.lipm_is_set[0] else None
 
     @state.setter
     def state(self, value: np.ndarray | None) -> None:
         if value is None:
-            self._flags[2] = 0
+            self._state.lipm_is_set[0] = False
         else:
-            self._memory[4:] = np.asarray(value, dtype=float).reshape(-1)
-            self._flags[2] = 1
+            self._state.lipm[:] = np.asarray(value, dtype=float).reshape(3, 2)
+            self._state.lipm_is_set[0] = True
 
     def fuse_commanded(self, measured_com_xy_m, commanded_com_xy_m) -> tuple[float, float]:  # noqa: ANN001
         """Stage 1: the commanded CoM plus the low-passed offset of the measured one from the lagged commanded one."""
-        return fuse_commanded(self._memory, self._flags, float(measured_com_xy_m[0]), float(measured_com_xy_m[1]),
-                              float(commanded_com_xy_m[0]), float(commanded_com_xy_m[1]), self._lag_blend,
-                              self._offset_blend)
+        return fuse_commanded(self._state, self._constants, float(measured_com_xy_m[0]), float(measured_com_xy_m[1]),
+                              float(commanded_com_xy_m[0]), float(commanded_com_xy_m[1]))
 
     def resync_velocity(self, velocity_xy_mps) -> None:  # noqa: ANN001
         """Take the sensed CoM velocity as the estimate (the step adapter, after a push: the filter's CoM-offset
         stage takes ~0.3 s to let a push through, the floating-base velocity shows it at once)."""
-        if self._flags[2]:
-            self._memory[6], self._memory[7] = float(velocity_xy_mps[0]), float(velocity_xy_mps[1])
+        if self._state.lipm_is_set[0]:
+            self._state.lipm[1] = float(velocity_xy_mps[0]), float(velocity_xy_mps[1])
 
     def update(self, measurement: Measurement, commanded_com_xy_m: np.ndarray | None = None,
                zmp_shift_xy_m: np.ndarray | None = None, anchor_xy_m: tuple[float, float] = (0.0, 0.0)) -> Measurement:
@@ -165,12 +171,11 @@ class LipmEstimator:
         shift_x, shift_y = (0.0, 0.0) if zmp_shift_xy_m is None else (float(zmp_shift_xy_m[0]),
                                                                       float(zmp_shift_xy_m[1]))
         com, velocity, zmp_estimate = estimate(
-            self._memory, self._flags, self.transition, self._gains_both, self._gains_com,
-            np.asarray(measurement.com_m, dtype=float), zmp is not None,
+            self._state, self._constants, np.asarray(measurement.com_m, dtype=float), zmp is not None,
             _NO_ZMP if zmp is None else np.asarray(zmp, dtype=float), float(anchor_xy_m[0]), float(anchor_xy_m[1]),
             commanded_com_xy_m is not None,
             _NO_ZMP if commanded_com_xy_m is None else np.asarray(commanded_com_xy_m, dtype=float),
-            shift_x, shift_y, vz if math.isfinite(vz) else 0.0, self._lag_blend, self._offset_blend)
+            shift_x, shift_y, vz if math.isfinite(vz) else 0.0)
         return measurement.replaced(com_m=com, com_velocity_mps=velocity, zmp_m=zmp_estimate)
 
 

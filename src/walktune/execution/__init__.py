@@ -13,6 +13,14 @@ from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job
 EXECUTORS: tuple[str, ...] = ("process", "serial", "ray")
 
 
+def check_executor(executor: str | Executor, workers: int | None) -> None:
+    """A named executor must exist and a worker count be >= 1 (checked before any file is touched)."""
+    if isinstance(executor, str) and executor not in EXECUTORS:
+        raise ConfigurationError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
+    if workers is not None and workers < 1:
+        raise ConfigurationError(f"workers must be >= 1, got {workers}")
+
+
 def make_executor(name: str, spec: EvaluationSpec, n_workers: int | None = None, address: str | None = None) -> Executor:
     """Build an executor by name (not started: ``start()`` or ``with`` brings the workers up)."""
     if n_workers is not None and n_workers < 1:
@@ -34,4 +42,4 @@ def make_executor(name: str, spec: EvaluationSpec, n_workers: int | None = None,
     raise ConfigurationError(f"unknown executor {name!r}; choose one of {', '.join(EXECUTORS)}")
 
 
-__all__ = ["EXECUTORS", "EvaluationOutcome", "EvaluationSpec", "Executor", "Job", "evaluate", "make_executor"]
+__all__ = ["EXECUTORS", "EvaluationOutcome", "EvaluationSpec", "Executor", "Job", "check_executor", "evaluate", "make_executor"]

@@ -11,9 +11,11 @@ from pathlib import Path
 from typing import Any
 
 from walktune.execution.base import Executor
-from walktune.tuning.campaign import CampaignResult, CampaignSettings, run_campaign
+from walktune.tuning.campaign import CampaignResult, run_campaign
+from walktune.tuning.campaign_settings import CampaignSettings
 from walktune.tuning.presets import study_preset
-from walktune.tuning.run import StudyResult, StudySettings, run_study
+from walktune.tuning.run import StudyResult, run_study
+from walktune.tuning.settings import StudySettings
 
 
 def tune(study: str | Path, *, resume: bool = False, preset: str | None = None,

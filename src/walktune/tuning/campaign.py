@@ -6,8 +6,8 @@ Every (algorithm, objective, run) is an ordinary study - one SQLite file written
     DIR/campaign.json                        the manifest: settings, the list of studies, sessions
     DIR/studies/<algo>-<objective>-run<k>.sqlite
 
-The studies are ``tuning.study.Study`` objects driven by the one ``execution.scheduler``
-loop, as ``tune`` drives one: each study scores outcomes with its own objective, so one executor
+The studies are ``tuning.study.Study`` objects driven by the one driver (``tuning.drive``, over the
+one ``execution.scheduler`` loop), as ``tune`` drives one: each study scores outcomes with its own objective, so one executor
 serves them all (every other part of the walk - robot, model, trajectory, duration, problem - is
 the campaign's, shared). Resume is the study's own: a killed campaign continued with
 ``resume=True`` ends with exactly ``budget`` evaluations per study and none repeated.
@@ -29,35 +29,16 @@ from pathlib import Path
 from typing import Any
 
 from walktune.errors import ConfigurationError, StudyError
-from walktune.execution import make_executor
+from walktune.execution import check_executor, make_executor
 from walktune.execution.base import Executor
-from walktune.tuning.campaign_settings import (
-    DEFAULT_ALGORITHMS,
-    DEFAULT_OBJECTIVES,
-    DEFAULT_PRESET,
-    STUDIES_DIR,
-    CampaignSettings,
-    StudyEntry,
-    run_seed,
-    study_filename,
-)
-from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
+from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS
 from walktune.storage import EvaluationRecord, Lease, StudyStatus
-from walktune.tuning.presets import PAPER_ALGORITHM_OPTIONS, PRESETS
-from walktune.tuning.run import check_executor
+from walktune.storage.manifest import MANIFEST_KIND, MANIFEST_VERSION, confined, manifest_path, read_manifest, write_manifest
+from walktune.tuning.campaign_settings import STUDIES_DIR, CampaignSettings, StudyEntry
+from walktune.tuning.drive import Tally, Watcher, drive
 from walktune.tuning.settings import walktune_version
 from walktune.tuning.studies import create_study, resume_study
 from walktune.tuning.study import StudyCore
-from walktune.storage.manifest import (
-    CAMPAIGN_FILE,
-    MANIFEST_KIND,
-    MANIFEST_VERSION,
-    campaign_wall_time_s,
-    confined,
-    manifest_path,
-    read_manifest,
-    write_manifest,
-)
 
 
 def campaign_settings(directory: str | Path) -> CampaignSettings:
@@ -231,8 +212,15 @@ def run_campaign(
         with _campaign_lease(directory, manifest, pool, resume):
             studies = _open_studies(directory, settings)
             try:
-                return _drive(directory, manifest, settings, studies, pool, on_progress, on_start, should_stop,
-                              poll_s, manifest_every_s, max_attempts)
+                watcher = _KeepSession(directory, manifest, settings, studies, on_progress, on_start, pool,
+                                       manifest_every_s)
+                session = drive(studies, pool, watcher, should_stop=should_stop, poll_s=poll_s,
+                                max_attempts=max_attempts)
+                summaries = [StudySummary(StudyEntry(**e), s.done, s.budget, None if s.best is None else s.best.score,
+                                          s.walked, s.final_status(session.stopped))
+                             for e, s in zip(manifest["studies"], studies)]
+                return CampaignResult(directory, session.status, session.done, session.total,
+                                      session.new_evaluations, session.elapsed_s, summaries)
             finally:
                 for study in studies:
                     study.close()
@@ -257,74 +245,45 @@ def _campaign_lease(directory: Path, manifest: dict[str, Any], pool: Executor, r
         lease.release()
 
 
-def _drive(
-    directory: Path, manifest: dict[str, Any], settings: CampaignSettings, studies: list[StudyCore], pool: Executor,
-    on_progress: Callable[[CampaignProgress], None] | None, on_start: Callable[[CampaignSettings, int], None] | None,
-    should_stop: Callable[[], bool], poll_s: float, manifest_every_s: float, max_attempts: int,
-) -> CampaignResult:
-    started = time.perf_counter()
-    total = sum(s.budget for s in studies)
-    done_at_start = sum(s.done for s in studies)
-    if on_start is not None:
-        on_start(settings, done_at_start)
-    session = _Session(directory, manifest, pool.name, done_at_start)
-    if done_at_start < total:
-        pool.start()
-        session.record["workers"] = pool.n_workers
-        manifest["status"] = str(StudyStatus.RUNNING)
-    session.refresh(done_at_start)
+class _KeepSession(Watcher):
+    """``run_campaign``'s callbacks, and its session record in the manifest, refreshed as the campaign goes."""
 
-    def report(study: StudyCore, record: EvaluationRecord) -> None:
-        done = sum(s.done for s in studies)
-        if on_progress is not None:
-            elapsed = time.perf_counter() - started
-            on_progress(CampaignProgress(
-                done, total, sum(s.finished for s in studies), len(studies), sum(s.walked for s in studies),
-                (done - done_at_start) / elapsed if elapsed > 0 else 0.0, elapsed,
+    def __init__(self, directory: Path, manifest: dict[str, Any], settings: CampaignSettings, studies: list[StudyCore],
+                 on_progress: Callable[[CampaignProgress], None] | None,
+                 on_start: Callable[[CampaignSettings, int], None] | None, pool: Executor, every_s: float) -> None:
+        self.directory, self.manifest, self.settings, self.studies = directory, manifest, settings, studies
+        self.on_progress, self.on_start, self.pool_name, self.every_s = on_progress, on_start, pool.name, every_s
+        self.session: _Session | None = None
+
+    def starting(self, done: int) -> None:
+        if self.on_start is not None:
+            self.on_start(self.settings, done)
+        self.session = _Session(self.directory, self.manifest, self.pool_name, done)
+
+    def running(self, pool: Executor, done: int, total: int) -> None:
+        assert self.session is not None
+        if done < total:
+            self.session.record["workers"] = pool.n_workers
+            self.manifest["status"] = str(StudyStatus.RUNNING)
+        self.session.refresh(done)
+
+    def recorded(self, study: StudyCore, record: EvaluationRecord, tally: Tally) -> None:
+        assert self.session is not None
+        if self.on_progress is not None:
+            studies = self.studies
+            self.on_progress(CampaignProgress(
+                tally.done, tally.total, sum(s.finished for s in studies), len(studies), sum(s.walked for s in studies),
+                tally.evaluations_per_s, tally.elapsed_s,
             ))
-        session.refresh(done, every_s=manifest_every_s)
+        self.session.refresh(tally.done, every_s=self.every_s)
 
-    scheduler = Scheduler(pool, studies, on_record=report, should_stop=should_stop, poll_s=poll_s,
-                          max_attempts=max_attempts)
-    try:
-        stopped = scheduler.run()
-    except BaseException:
-        session.refresh(sum(s.done for s in studies), StudyStatus.INTERRUPTED)
-        raise
-    status = _campaign_status(studies, stopped)
-    done = sum(s.done for s in studies)
-    session.refresh(done, status)
-    summaries = [StudySummary(StudyEntry(**e), s.done, s.budget, None if s.best is None else s.best.score, s.walked,
-                              s.final_status(stopped)) for e, s in zip(manifest["studies"], studies)]
-    return CampaignResult(directory, status, done, total, done - done_at_start, time.perf_counter() - started, summaries)
+    def aborted(self, done: int) -> None:
+        if self.session is not None:
+            self.session.refresh(done, StudyStatus.INTERRUPTED)
+
+    def ended(self, status: StudyStatus, done: int) -> None:
+        assert self.session is not None
+        self.session.refresh(done, status)
 
 
-def _campaign_status(studies: list[Study], stopped: bool) -> StudyStatus:
-    if all(s.finished for s in studies):
-        return StudyStatus.FINISHED
-    if stopped:
-        return StudyStatus.INTERRUPTED
-    return StudyStatus.FAILED
-
-
-__all__ = [
-    "CAMPAIGN_FILE",
-    "STUDIES_DIR",
-    "study_filename",
-    "DEFAULT_ALGORITHMS",
-    "DEFAULT_OBJECTIVES",
-    "DEFAULT_PRESET",
-    "PAPER_ALGORITHM_OPTIONS",
-    "PRESETS",
-    "CampaignProgress",
-    "CampaignResult",
-    "CampaignSettings",
-    "StudyEntry",
-    "StudySummary",
-    "campaign_settings",
-    "campaign_wall_time_s",
-    "manifest_path",
-    "read_manifest",
-    "run_campaign",
-    "run_seed",
-]
+__all__ = ["CampaignProgress", "CampaignResult", "StudySummary", "campaign_settings", "run_campaign"]

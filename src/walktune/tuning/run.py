@@ -1,31 +1,24 @@
-"""``run_study``: one study (created or resumed) driven by the scheduler over one executor.
+"""``run_study``: one study (created or resumed) driven over one executor by ``tuning.drive``.
 
-See ``tuning.study`` for how a study resumes and ``execution.scheduler`` for the loop.
+See ``tuning.study`` for how a study resumes and ``tuning.drive`` / ``execution.scheduler`` for the loop.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from walktune.errors import ConfigurationError
-from walktune.execution import EXECUTORS, make_executor
+from walktune.execution import check_executor, make_executor
 from walktune.execution.base import Executor
-from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS, Scheduler
-from walktune.tuning.settings import (
-    DEFAULT_ALGORITHM,
-    DEFAULT_BUDGET,
-    DEFAULT_OBJECTIVE,
-    StudySettings,
-    walktune_version,
-)
+from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS
 from walktune.gains import Gains
 from walktune.storage import EvaluationRecord, StudyStatus
+from walktune.tuning.settings import StudySettings
+from walktune.tuning.drive import Tally, Watcher, drive
 from walktune.tuning.studies import create_study, resume_study
-from walktune.tuning.study import ReplayDiverged, StudyCore, replay
+from walktune.tuning.study import StudyCore
 
 
 @dataclass(frozen=True)
@@ -53,13 +46,6 @@ class StudyResult:
     @property
     def best_gains(self) -> Gains | None:
         return None if self.best is None else Gains.from_vector(self.best.gains, "wide")  # within its study's box
-
-
-def check_executor(executor: str | Executor, workers: int | None) -> None:
-    if isinstance(executor, str) and executor not in EXECUTORS:
-        raise ConfigurationError(f"unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
-    if workers is not None and workers < 1:
-        raise ConfigurationError(f"workers must be >= 1, got {workers}")
 
 
 def run_study(
@@ -107,7 +93,10 @@ def run_study(
             if study is None:
                 pool.start()  # a setup error (robot, model, trajectory) comes before the file exists
                 study = create_study(path, resolved)
-            return _drive(study, pool, on_progress, on_start, should_stop, poll_s, max_attempts)
+            session = drive([study], pool, _ShowProgress(study, on_progress, on_start), should_stop=should_stop,
+                            poll_s=poll_s, max_attempts=max_attempts)
+            return StudyResult(study.path, session.status, session.done, study.budget, study.best,
+                               session.new_evaluations, session.elapsed_s, session.lost_attempts)
         finally:
             if owned:
                 pool.close()
@@ -116,35 +105,20 @@ def run_study(
             study.close()
 
 
-def _drive(
-    study: StudyCore, pool: Executor, on_progress: Callable[[Progress], None] | None,
-    on_start: Callable[[StudySettings, int], None] | None, should_stop: Callable[[], bool], poll_s: float,
-    max_attempts: int,
-) -> StudyResult:
-    started = time.perf_counter()
-    done_at_start = study.done
-    lost_at_start = len(study.store.lost_attempts())
-    if on_start is not None:
-        on_start(study.settings, study.done)
-    if not study.finished:
-        pool.start()
-    loop_started = time.perf_counter()  # the rate leaves out replay and worker start-up
+class _ShowProgress(Watcher):
+    """``run_study``'s callbacks: the study's settings at the start, a ``Progress`` after each evaluation."""
 
-    def report(study: StudyCore, record: EvaluationRecord) -> None:
-        if on_progress is not None:
-            elapsed = time.perf_counter() - loop_started
-            rate = (study.done - done_at_start) / elapsed if elapsed > 0 else 0.0
-            on_progress(Progress(study.done, study.budget, study.best, rate, elapsed))
+    def __init__(self, study: StudyCore, on_progress: Callable[[Progress], None] | None,
+                 on_start: Callable[[StudySettings, int], None] | None) -> None:
+        self.study, self.on_progress, self.on_start = study, on_progress, on_start
 
-    stopped = Scheduler(pool, [study], on_record=report, should_stop=should_stop, poll_s=poll_s,
-                        max_attempts=max_attempts).run()
-    status = study.final_status(stopped)
-    lost = len(study.store.lost_attempts()) - lost_at_start
-    return StudyResult(study.path, status, study.done, study.budget, study.best, study.done - done_at_start,
-                       time.perf_counter() - started, lost)
+    def starting(self, done: int) -> None:
+        if self.on_start is not None:
+            self.on_start(self.study.settings, done)
+
+    def recorded(self, study: StudyCore, record: EvaluationRecord, tally: Tally) -> None:
+        if self.on_progress is not None:
+            self.on_progress(Progress(tally.done, tally.total, study.best, tally.evaluations_per_s, tally.elapsed_s))
 
 
-__all__ = [
-    "DEFAULT_ALGORITHM", "DEFAULT_BUDGET", "DEFAULT_OBJECTIVE", "Progress", "ReplayDiverged", "StudyResult",
-    "StudySettings", "check_executor", "replay", "run_study", "walktune_version",
-]
+__all__ = ["Progress", "StudyResult", "run_study"]
