@@ -35,7 +35,7 @@ from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS
 from walktune.storage import EvaluationRecord, Lease, StudyStatus
 from walktune.storage.manifest import MANIFEST_KIND, MANIFEST_VERSION, confined, manifest_path, read_manifest, write_manifest
 from walktune.tuning.campaign_settings import STUDIES_DIR, CampaignSettings, StudyEntry
-from walktune.tuning.drive import Tally, Watcher, drive
+from walktune.tuning.drive import Session, Tally, Watcher, drive
 from walktune.tuning.settings import walktune_version
 from walktune.tuning.studies import create_study, resume_study
 from walktune.tuning.study import StudyCore
@@ -216,17 +216,20 @@ def run_campaign(
                                        manifest_every_s)
                 session = drive(studies, pool, watcher, should_stop=should_stop, poll_s=poll_s,
                                 max_attempts=max_attempts)
-                summaries = [StudySummary(StudyEntry(**e), s.done, s.budget, None if s.best is None else s.best.score,
-                                          s.walked, s.final_status(session.stopped))
-                             for e, s in zip(manifest["studies"], studies)]
-                return CampaignResult(directory, session.status, session.done, session.total,
-                                      session.new_evaluations, session.elapsed_s, summaries)
+                return _result(directory, manifest, studies, session)
             finally:
                 for study in studies:
                     study.close()
     finally:
         if owned:
             pool.close()
+
+
+def _result(directory: Path, manifest: dict[str, Any], studies: list[StudyCore], session: Session) -> CampaignResult:
+    summaries = [StudySummary(StudyEntry(**e), s.done, s.budget, None if s.best is None else s.best.score, s.walked,
+                              s.final_status(session.stopped)) for e, s in zip(manifest["studies"], studies)]
+    return CampaignResult(directory, session.status, session.done, session.total, session.new_evaluations,
+                          session.elapsed_s, summaries)
 
 
 @contextlib.contextmanager
