@@ -32,7 +32,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []
     for robot_name, fmt, serial in CASES:
-        robot = wt.load_robot(robot_name, model_path=args.ergocub_model if robot_name == "ergocub" else None)
+        robot = wt.load_robot(robot_name, robot_model=args.ergocub_model if robot_name == "ergocub" else None)
         report = import_gains([FIXTURES / fmt / serial], fmt)
         for trajectory in ("forward", "walk-0.2"):
             for rates in ("default", "robot"):

@@ -91,7 +91,7 @@ _SETTINGS: ControllerSettings | None = None  # None: the robot's defaults
 
 def _init_worker(robot: str, robot_model: str | None, toe_off_rad: float | None = None) -> None:
     global _ROBOT, _SETTINGS
-    _ROBOT = load_robot(robot, model_path=robot_model)
+    _ROBOT = load_robot(robot, robot_model=robot_model)
     if toe_off_rad is not None:
         _SETTINGS = replace(ControllerSettings.for_robot(_ROBOT), toe_off_rad=toe_off_rad)
 

@@ -55,9 +55,9 @@ def main() -> None:
         cases += [("icub", f"random:{seed}", rung) for rung in ("forward", "walk-0.25") for seed in range(args.census)]
     for robot_name, gains_name, rung in cases:
         if robot_name not in robots:
-            robots[robot_name] = wt.load_robot(robot_name, model_path=args.ergocub_model if robot_name == "ergocub" else None)
-            wt.simulate(robots[robot_name], wt.Gains.default(), "forward", duration=2.5)  # load the kernels
-            wt.simulate(robots[robot_name], wt.Gains.default(), "forward", duration=2.5, rates="robot")
+            robots[robot_name] = wt.load_robot(robot_name, robot_model=args.ergocub_model if robot_name == "ergocub" else None)
+            wt.simulate(robots[robot_name], wt.Gains.default(), "forward", duration_s=2.5)  # load the kernels
+            wt.simulate(robots[robot_name], wt.Gains.default(), "forward", duration_s=2.5, rates="robot")
         _, gains = wt.gains.resolve_gains(gains_name)
         row = {"robot": robot_name, "gains": gains_name, "rung": rung,
                "default": walk(robots[robot_name], gains, rung, "default"),

@@ -352,7 +352,7 @@ def test_default_rates_are_the_old_settings_and_robot_rates_keep_the_costs_meani
     with pytest.raises(ConfigurationError, match="unknown rates"):
         ControllerSettings.for_robot(robot, "fast")
     # a short walk at the robot's rates: 500 Hz control ticks, the robot stands and steps
-    result = wt.simulate(robot, Gains.default(), "forward", duration=2.5, rates="robot")
+    result = wt.simulate(robot, Gains.default(), "forward", duration_s=2.5, rates="robot")
     assert result.success and result.walked_time_s == 2.5
 
 

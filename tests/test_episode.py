@@ -11,7 +11,7 @@ from walktune.simulation.result import Failure
 
 
 def test_default_gains_walk_a_short_forward_trajectory(icub):
-    result = simulate(icub, Gains.default(), "forward", duration=6.0, log_signals=True)
+    result = simulate(icub, Gains.default(), "forward", duration_s=6.0, log_signals=True)
     assert result.success, result.failure_detail
     assert result.walked_time_s == 6.0
     signals = result.signals
@@ -37,7 +37,7 @@ def test_default_gains_walk_a_short_forward_trajectory(icub):
 
 
 def test_standing_still_is_quiet(icub):
-    result = simulate(icub, Gains.default(), "standing", duration=3.0)
+    result = simulate(icub, Gains.default(), "standing", duration_s=3.0)
     assert result.success and result.distance_m < 0.005
 
 
@@ -55,15 +55,15 @@ def test_a_gait_beyond_the_robot_falls_and_says_why(icub):
 
 def test_fall_criteria_are_applied(icub):
     strict = FallCriteria(min_base_height_fraction=0.9999)  # the base sags a millimetre under load
-    result = simulate(icub, Gains.default(), "standing", duration=2.0, criteria=strict)
+    result = simulate(icub, Gains.default(), "standing", duration_s=2.0, criteria=strict)
     assert result.failure is Failure.BASE_TOO_LOW and result.walked_time_s < 0.5
 
 
 def test_gains_change_the_walk(icub):
     spec = load_trajectory("forward")
-    a = simulate(icub, Gains.default(), spec, duration=4.0)
+    a = simulate(icub, Gains.default(), spec, duration_s=4.0)
     other = Gains.from_dict(Gains.default().to_dict() | {"k_com": 3.5, "w_force": 140.0})
-    b = simulate(icub, other, spec, duration=4.0)
+    b = simulate(icub, other, spec, duration_s=4.0)
     assert a.mean_torque_norm_nm != b.mean_torque_norm_nm
 
 
@@ -71,7 +71,7 @@ def test_bad_duration_is_refused(icub):
     from walktune.errors import ConfigurationError
 
     with pytest.raises(ConfigurationError, match="duration"):
-        simulate(icub, Gains.default(), "forward", duration=-1.0)
+        simulate(icub, Gains.default(), "forward", duration_s=-1.0)
 
 
 def test_a_diverging_state_is_a_nan_failure_even_after_mujocos_reset(icub):

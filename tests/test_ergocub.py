@@ -147,14 +147,14 @@ def test_a_urdf_outside_its_package_folder_needs_rru_additional_paths(tmp_path, 
 
 @needs_model
 def test_stands_still(ergocub):
-    result = simulate(ergocub, Gains.default(), "standing", duration=3.0)
+    result = simulate(ergocub, Gains.default(), "standing", duration_s=3.0)
     assert result.success, result.failure_detail
     assert result.distance_m < 0.005
 
 
 @needs_model
 def test_default_gains_walk_a_short_forward_trajectory(ergocub):
-    result = simulate(ergocub, Gains.default(), "forward", duration=6.0, log_signals=True)
+    result = simulate(ergocub, Gains.default(), "forward", duration_s=6.0, log_signals=True)
     assert result.success, result.failure_detail
     s = result.signals
     t, fz = s["time_s"], s["foot_forces_n"][:, [2, 5]]

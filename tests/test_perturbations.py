@@ -175,14 +175,14 @@ def test_bad_push_durations_are_refused(icub, duration):
 
 def test_a_push_changes_the_trajectory_and_a_nominal_perturbation_changes_nothing(icub):
     gains = Gains.default()
-    nominal = simulate(icub, gains, "standing", duration=2.5, log_signals=True)
-    same = simulate(icub, gains, "standing", duration=2.5, log_signals=True,
+    nominal = simulate(icub, gains, "standing", duration_s=2.5, log_signals=True)
+    same = simulate(icub, gains, "standing", duration_s=2.5, log_signals=True,
                     perturbation=Perturbation.draw("none", icub, "standing", 2.5, 0))
     assert same.mean_torque_norm_nm == nominal.mean_torque_norm_nm
     np.testing.assert_array_equal(same.signals["qpos"], nominal.signals["qpos"])
     push = Perturbation(spec=PerturbationSpec(push=40), seed=0, push_force_n=np.array([0.0, 40.0, 0.0]),
                         push_start_s=1.0, push_body="chest")
-    pushed = simulate(icub, gains, "standing", duration=2.5, log_signals=True, perturbation=push)
+    pushed = simulate(icub, gains, "standing", duration_s=2.5, log_signals=True, perturbation=push)
     before = slice(0, 99)
     np.testing.assert_array_equal(pushed.signals["base_m"][before], nominal.signals["base_m"][before])
     sway = np.abs(pushed.signals["com_m"][:, 1] - nominal.signals["com_m"][:, 1]).max()

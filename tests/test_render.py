@@ -13,7 +13,7 @@ from walktune.rendering import frame_times, render_signals
 
 @pytest.fixture(scope="module")
 def walk(icub):
-    return simulate(icub, Gains.default(), "curved", duration=1.2, log_signals=True)
+    return simulate(icub, Gains.default(), "curved", duration_s=1.2, log_signals=True)
 
 
 def test_video_and_gif_are_written(icub, walk, tmp_path):
@@ -44,7 +44,7 @@ def test_still_has_the_robot_in_it(icub, walk, tmp_path):
 
 
 def test_normal_evaluations_log_nothing_to_render(icub):
-    result = simulate(icub, Gains.default(), "standing", duration=0.1)
+    result = simulate(icub, Gains.default(), "standing", duration_s=0.1)
     assert result.signals is None  # rendering replays a logged run; the hot path records nothing
 
 

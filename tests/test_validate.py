@@ -31,7 +31,7 @@ def test_every_trajectory_is_feasible_and_the_controller_walks_it(icub, name):
     # 4 s: the first double support, the first swing, the second double support, the second swing.
     # walk-0.4 is the `fast` task's rung, which the default gains do not walk (they fall at 3.5 s).
     gains = Gains.named("icub-walk-0.3") if name == "walk-0.4" else Gains.default()
-    result = simulate(icub, gains, spec, duration=4.0, log_signals=True)
+    result = simulate(icub, gains, spec, duration_s=4.0, log_signals=True)
     assert result.success, result.failure_detail
     signals = result.signals
     if spec.steps:

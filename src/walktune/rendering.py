@@ -82,13 +82,13 @@ class RenderInfo:
                 "height": self.height, "video_duration_s": self.duration_s, "bytes": self.bytes, "speed": self.speed}
 
 
-def render_model(robot: Any, model_path: str | Path | None = None, width: int = 640, height: int = 360):  # noqa: ANN201
+def render_model(robot: Any, robot_model: str | Path | None = None, width: int = 640, height: int = 360):  # noqa: ANN201
     """The robot with its visual meshes, a checkered floor and no shadows (a new MjModel)."""
     import mujoco
 
     from walktune.robot.builder import build_spec
 
-    spec = build_spec(robot.profile, model_path, visual=True)
+    spec = build_spec(robot.profile, robot_model, visual=True)
     spec.add_texture(name="walktune_grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
                      rgb1=[0.82, 0.84, 0.86], rgb2=[0.64, 0.67, 0.70])
@@ -187,7 +187,7 @@ def _add_arrow(scene: Any, at: np.ndarray, force: np.ndarray) -> None:
 
 def render_signals(robot: Any, signals: dict[str, np.ndarray], out: str | Path, *, fps: int = 30,
                    width: int = 640, height: int = 360, time_s: float | None = None,
-                   camera: Camera | None = None, model_path: str | Path | None = None,
+                   camera: Camera | None = None, robot_model: str | Path | None = None,
                    perturbation: Any = None, speed: float = 1.0) -> RenderInfo:
     """Replay logged ``signals`` (they need ``qpos``) into ``out``: ``.mp4``/``.gif`` the whole walk,
     ``.png`` the still at ``time_s`` (default: the middle of the walk). ``speed``: playback speed
@@ -210,7 +210,7 @@ def render_signals(robot: Any, signals: dict[str, np.ndarray], out: str | Path, 
     qpos = np.asarray(signals["qpos"])
     walked_s = len(qpos) * LOG_PERIOD_S
     com_xy = np.asarray(signals["com_m"])[:, :2]
-    model = render_model(robot, model_path, width, height)
+    model = render_model(robot, robot_model, width, height)
     out.parent.mkdir(parents=True, exist_ok=True)
     import imageio.v2 as imageio
 
@@ -238,13 +238,13 @@ def render_signals(robot: Any, signals: dict[str, np.ndarray], out: str | Path, 
     return RenderInfo(out, count, fps, width, height, count / fps, out.stat().st_size, float(speed))
 
 
-def render_walk(robot: Any, gains: Any, out: str | Path, trajectory: Any = "forward", duration: float | None = None,
-                *, perturbation: Any = None, model_path: str | Path | None = None, **kwargs: Any) -> tuple[RenderInfo, Any]:
+def render_walk(robot: Any, gains: Any, out: str | Path, trajectory: Any = "forward", duration_s: float | None = None,
+                *, perturbation: Any = None, robot_model: str | Path | None = None, **kwargs: Any) -> tuple[RenderInfo, Any]:
     """Simulate the walk (an ordinary ``simulate`` with its signals logged), then render it."""
     from walktune.simulation.episode import simulate
 
-    result = simulate(robot, gains, trajectory, duration, log_signals=True, perturbation=perturbation)
-    info = render_signals(robot, result.signals or {}, out, model_path=model_path, perturbation=perturbation, **kwargs)
+    result = simulate(robot, gains, trajectory, duration_s, log_signals=True, perturbation=perturbation)
+    info = render_signals(robot, result.signals or {}, out, robot_model=robot_model, perturbation=perturbation, **kwargs)
     return info, result
 
 

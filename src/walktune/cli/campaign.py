@@ -96,8 +96,10 @@ def campaign(
             check_walk(trajectory, walk.duration_s, walk.robot, walk.robot_model, walk.problem)
         requested = None
     check_executor(executor, workers, address)
-    if not 0 <= verdict_trials <= 1000:
-        raise ConfigurationError(f"--verdict-trials must be in [0, 1000], got {verdict_trials}")
+    from walktune.validation.verdict import MAX_VERDICT_TRIALS
+
+    if not 0 <= verdict_trials <= MAX_VERDICT_TRIALS:
+        raise ConfigurationError(f"--verdict-trials must be in [0, {MAX_VERDICT_TRIALS}], got {verdict_trials}")
     check_output_folder(out, "--out")
 
     flag = _StopFlag().install()

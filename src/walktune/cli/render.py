@@ -76,7 +76,7 @@ def render(
     perturbation = None
     if not spec.is_nominal:
         perturbation = Perturbation.draw(spec, model, traj, duration, trial_seed(seed, trial))
-    info, result = render_walk(model, gains, out, traj, duration, perturbation=perturbation, model_path=robot_model,
+    info, result = render_walk(model, gains, out, traj, duration, perturbation=perturbation, robot_model=robot_model,
                                fps=fps, width=width, height=height, time_s=at_time, speed=speed)
     summary = info.to_dict() | {"gains": label, "trajectory": traj.name, "robot": model.name,
                                 "perturbation": perturbation.describe() if perturbation else None,

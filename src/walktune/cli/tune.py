@@ -181,8 +181,10 @@ def tune(
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
 
     check_executor(executor, workers, address)
-    if not 0 <= verdict_trials <= 1000:
-        raise ConfigurationError(f"--verdict-trials must be in [0, 1000], got {verdict_trials}")
+    from walktune.validation.verdict import MAX_VERDICT_TRIALS
+
+    if not 0 <= verdict_trials <= MAX_VERDICT_TRIALS:
+        raise ConfigurationError(f"--verdict-trials must be in [0, {MAX_VERDICT_TRIALS}], got {verdict_trials}")
     if resume:
         if path is None:
             raise ConfigurationError("--resume needs the study file: walktune tune --resume STUDY")

@@ -36,9 +36,7 @@ from walktune.cli._options import (
 )
 from walktune.cli.app import app, fail, handles_errors
 from walktune.errors import ConfigurationError
-
-MAX_TRIALS = 10_000
-
+from walktune.validation.plan import MAX_VALIDATION_TRIALS
 
 def parse_zoom(text: str) -> tuple[float, float]:
     try:
@@ -51,7 +49,7 @@ def parse_zoom(text: str) -> tuple[float, float]:
 
 
 def _check_counts(trials: int, seed: int, workers: int) -> None:
-    check_count("--trials", trials, 1, MAX_TRIALS)
+    check_count("--trials", trials, 1, MAX_VALIDATION_TRIALS)
     check_seed(seed)
     check_workers(workers)
 
@@ -198,7 +196,7 @@ def plot_tracking_command(
     from walktune import load_robot, load_trajectory
     from walktune.validation import collect_runs
 
-    check_count("--trials", trials, 0, MAX_TRIALS)
+    check_count("--trials", trials, 0, MAX_VALIDATION_TRIALS)
     check_seed(seed)
     spec = parse_perturb(perturb)
     if trials and spec.is_nominal:

@@ -23,6 +23,7 @@ from walktune.execution.synthetic import SyntheticProblem
 from walktune.gains import Gains
 from walktune.planning.trajectory import MAX_DURATION_S
 from walktune.simulation.result import EpisodeResult, combine_results
+from walktune.tasks.task import MAX_TRIALS
 
 PROBLEMS = ("walk", "synthetic")
 # The robust objective's default perturbations: the errors a real robot brings, mild enough that the
@@ -92,8 +93,8 @@ class EvaluationSpec:
             raise ConfigurationError(f"the gain box must be paper or wide, got {self.gains_box!r}")
         if not isinstance(self.log_signals, bool):
             raise ConfigurationError(f"log_signals must be true or false, got {self.log_signals!r}")
-        if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or self.robust_k < 0:
-            raise ConfigurationError(f"--robust K must be an integer >= 0, got {self.robust_k!r}")
+        if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or not 0 <= self.robust_k <= MAX_TRIALS:
+            raise ConfigurationError(f"--robust K must be an integer in [0, {MAX_TRIALS}], got {self.robust_k!r}")
         if isinstance(self.robust_seed, bool) or not isinstance(self.robust_seed, int) or not 0 <= self.robust_seed < 2**32:
             raise ConfigurationError(f"the perturbation seed must be an integer in [0, 2**32), got {self.robust_seed!r}")
         if not isinstance(self.extra_trajectories, tuple) or not all(isinstance(t, str) for t in self.extra_trajectories):
@@ -188,7 +189,7 @@ class EvaluationContext:
             import walktune  # noqa: PLC0415 - the simulator is heavy and may not be installed yet
             from walktune.planning import load_trajectory
 
-            self.robot = walktune.load_robot(spec.robot, model_path=spec.robot_model)
+            self.robot = walktune.load_robot(spec.robot, robot_model=spec.robot_model)
             self.trajectories = {name: load_trajectory(name) for name in spec.trajectories}
             self.trajectory = self.trajectories[spec.trajectory]
             self._simulate = walktune.simulate
@@ -204,7 +205,7 @@ class EvaluationContext:
             return self.walk_trials(gains, perturbation.index, perturbation.index + 1)[0]
         if perturbation is None and (len(self.trials) > 1 or self.trials[0].seed is not None):
             return combine_results(self.walk_trials(gains))
-        return self._simulate(self.robot, gains, trajectory=self.trajectory, duration=self.spec.duration_s,
+        return self._simulate(self.robot, gains, trajectory=self.trajectory, duration_s=self.spec.duration_s,
                               log_signals=self.spec.log_signals, perturbation=perturbation, rates=self.spec.rates)
 
     def walk_trials(self, gains: Gains, start: int = 0, stop: int | None = None) -> list[EpisodeResult]:

@@ -83,7 +83,7 @@ def simulate(
     robot: Robot,
     gains: Gains,
     trajectory: TrajectorySpec | str = "forward",
-    duration: float | None = None,
+    duration_s: float | None = None,
     *,
     log_signals: bool = False,
     settings: ControllerSettings | None = None,
@@ -91,14 +91,14 @@ def simulate(
     perturbation: object | None = None,
     rates: str = "default",
 ) -> EpisodeResult:
-    """Walk ``trajectory`` for ``duration`` s of simulated time (default: the trajectory's own). ``rates``:
+    """Walk ``trajectory`` for ``duration_s`` s of simulated time (default: the trajectory's own). ``rates``:
     ``default`` (10 ms control, 100 ms MPC) or ``robot`` (the profile's, ``ControllerSettings.for_robot``);
     explicit ``settings`` win."""
     wall_start = time.perf_counter()
     spec = load_trajectory(trajectory) if isinstance(trajectory, str) else trajectory
-    duration_s = spec.duration_s if duration is None else float(duration)
+    duration_s = spec.duration_s if duration_s is None else float(duration_s)
     if not np.isfinite(duration_s) or duration_s <= 0 or duration_s > 600:
-        raise ConfigurationError(f"duration must be in (0, 600] s, got {duration}")
+        raise ConfigurationError(f"duration must be in (0, 600] s, got {duration_s}")
     if not isinstance(gains, Gains):
         raise ConfigurationError("gains must be a walktune.Gains")
     settings = settings or ControllerSettings.for_robot(robot, rates)

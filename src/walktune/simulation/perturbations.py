@@ -596,21 +596,21 @@ def trial_seed(seed: int, trial: int, stream: int = VALIDATION_STREAM) -> int:
     return int(np.random.SeedSequence(entropy).generate_state(1)[0])
 
 
-def perturbed_episode(robot: Robot, gains: Any, trajectory: Any, duration: float | None,
+def perturbed_episode(robot: Robot, gains: Any, trajectory: Any, duration_s: float | None,
                       perturbation: Perturbation | None, *, log_signals: bool = False,
                       settings: Any = None, criteria: Any = None) -> EpisodeResult:
     from walktune.simulation.episode import simulate
 
-    return simulate(robot, gains, trajectory, duration, log_signals=log_signals, settings=settings,
+    return simulate(robot, gains, trajectory, duration_s, log_signals=log_signals, settings=settings,
                     criteria=criteria, perturbation=perturbation)
 
 
-def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", duration: float | None = None,
+def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", duration_s: float | None = None,
                    spec: PerturbationSpec | str = DEFAULT_SPEC_TEXT, k: int = 4, seed: int = 0, *,
                    settings: Any = None, criteria: Any = None) -> EpisodeResult:
     """The robust objective's episode: K episodes under perturbations drawn from ``spec``.
 
-    Trial j uses ``Perturbation.draw(spec, robot, trajectory, duration, trial_seed(seed, j,
+    Trial j uses ``Perturbation.draw(spec, robot, trajectory, duration_s, trial_seed(seed, j,
     ROBUST_STREAM))``, so the result is deterministic given ``seed``, every gain set scored with the
     same seed meets the same K perturbations (common random numbers: keep the seed fixed within a
     study), and none of them is one that ``validate`` draws (a different stream).
@@ -629,8 +629,8 @@ def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", durati
     traj = trajectory if isinstance(trajectory, TrajectorySpec) else load_trajectory(trajectory)
     results = []
     for j in range(int(k)):
-        perturbation = Perturbation.draw(spec, robot, traj, duration, trial_seed(seed, j, ROBUST_STREAM))
-        results.append(perturbed_episode(robot, gains, traj, duration, perturbation, settings=settings,
+        perturbation = Perturbation.draw(spec, robot, traj, duration_s, trial_seed(seed, j, ROBUST_STREAM))
+        results.append(perturbed_episode(robot, gains, traj, duration_s, perturbation, settings=settings,
                                          criteria=criteria))
     return combine_results(results)
 

@@ -98,7 +98,7 @@ def run_walks(spec: EvaluationSpec, walks: Sequence[Walk], executor: str | Execu
     return [fixed.results[i] for i in range(len(walks))]
 
 
-def validate(robot: str, gains: Gains, trajectory: str = "curved", duration: float | None = None,
+def validate(robot: str, gains: Gains, trajectory: str = "curved", duration_s: float | None = None,
              spec: PerturbationSpec | str = DEFAULT_SPEC_TEXT, trials: int = 10, seed: int = 0, *,
              robot_model: str | None = None, per_kind: bool = True, nominal: bool = True,
              executor: str | Executor = "serial", workers: int | None = None, log_signals: bool = False,
@@ -111,8 +111,8 @@ def validate(robot: str, gains: Gains, trajectory: str = "curved", duration: flo
     controller's (``default`` or ``robot``); gains outside Table I (``Gains(box="wide")``) are walked as given.
     """
     spec = PerturbationSpec.parse(spec)
-    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration, log_signals, rates, gains.box)
-    plan = validation_plan(spec, context.robot, context.trajectory, duration, trials, seed, per_kind=per_kind,
+    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration_s, log_signals, rates, gains.box)
+    plan = validation_plan(spec, context.robot, context.trajectory, duration_s, trials, seed, per_kind=per_kind,
                            nominal=nominal)
     done: list[int] = []
 
@@ -128,13 +128,13 @@ def validate(robot: str, gains: Gains, trajectory: str = "curved", duration: flo
     return ValidationReport(spec, int(trials), int(seed), context.trajectory.name, walk_spec.duration_s, trials_run)
 
 
-def walk_spec_and_context(robot: str, robot_model: str | None, trajectory: str, duration: float | None,
+def walk_spec_and_context(robot: str, robot_model: str | None, trajectory: str, duration_s: float | None,
                log_signals: bool, rates: str = "default", gains_box: str = "paper") -> tuple[EvaluationSpec, Any]:
     """The workers' spec, and this process's context of it (the robot and trajectory perturbations
     are drawn for)."""
     from walktune.planning import load_trajectory
 
-    duration_s = load_trajectory(trajectory).duration_s if duration is None else float(duration)
+    duration_s = load_trajectory(trajectory).duration_s if duration_s is None else float(duration_s)
     spec = EvaluationSpec(robot=robot, robot_model=robot_model, trajectory=trajectory, duration_s=duration_s,
                           log_signals=log_signals, rates=rates, gains_box=gains_box)
     return spec, worker_context(spec)
@@ -151,13 +151,13 @@ class Run:
 
 
 def collect_runs(robot: str, gain_sets: Sequence[tuple[str, Gains]], trajectory: str = "curved",
-                 duration: float | None = None, spec: Any = None, trials: int = 0, seed: int = 0,
+                 duration_s: float | None = None, spec: Any = None, trials: int = 0, seed: int = 0,
                  nominal: bool = True, *, robot_model: str | None = None,
                  executor: str | Executor = "serial", workers: int | None = None) -> list[Run]:
     """For each (label, gains): the nominal run (if ``nominal``) and ``trials`` runs under
     perturbations drawn from ``spec`` (trial j seeded ``trial_seed(seed, j)``, as ``validate``)."""
     spec = PerturbationSpec.parse(spec)
-    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration, True)
+    walk_spec, context = walk_spec_and_context(robot, robot_model, trajectory, duration_s, True)
     labels: list[str] = []
     walks: list[Walk] = []
     for label, gains in gain_sets:
@@ -167,7 +167,7 @@ def collect_runs(robot: str, gain_sets: Sequence[tuple[str, Gains]], trajectory:
             walks.append((vector, None))
         for j in range(trials if not spec.is_nominal else 0):
             labels.append(f"{label} #{j}")
-            walks.append((vector, Perturbation.draw(spec, context.robot, context.trajectory, duration, trial_seed(seed, j))))
+            walks.append((vector, Perturbation.draw(spec, context.robot, context.trajectory, duration_s, trial_seed(seed, j))))
     results = run_walks(walk_spec, walks, executor, workers, label="tracking runs")
     return [Run(label, r.success, r.walked_time_s, r.signals or {}) for label, r in zip(labels, results)]
 
