@@ -225,6 +225,28 @@ def test_a_schema_3_study_resumes_into_schema_4_keeping_its_rows(tmp_path: Path)
     db.close()
 
 
+def test_a_study_of_the_current_schema_opens_and_resumes_to_the_points_of_an_uninterrupted_run(tmp_path: Path) -> None:
+    """The schema this version writes: an interrupted study opens read-only, then resumes (through the one
+    driver) to exactly its budget with the points and scores of a study that never stopped."""
+    settings = StudySettings(algorithm="cmaes", budget=10, popsize=4, seed=5, problem="synthetic")
+    whole = tmp_path / "whole.sqlite"
+    run_study(whole, settings, executor="serial")
+    path = tmp_path / "s.sqlite"
+    on_progress, stop = _stop_after(5)
+    assert run_study(path, settings, executor="serial", on_progress=on_progress, should_stop=stop).status == "interrupted"
+    with sqlite3.connect(path) as db:
+        assert db.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone() == (str(SCHEMA_VERSION),)
+    db.close()
+    with StudyStore.open(path, readonly=True) as store:
+        assert len(store.records()) == 5
+    result = run_study(path, resume=True, executor="serial")
+    assert (result.status, result.done, result.new_evaluations) == ("finished", 10, 5)
+    with StudyStore.open(path, readonly=True) as store, StudyStore.open(whole, readonly=True) as reference:
+        resumed, uninterrupted = store.records(), reference.records()
+    assert [(r.eval_id, r.gains, r.score) for r in resumed] == [
+        (r.eval_id, r.gains, r.score) for r in uninterrupted]
+
+
 # --- one writer per study ------------------------------------------------------------------------
 def test_a_lease_names_its_holder_and_dies_with_it(tmp_path: Path) -> None:
     study = tmp_path / "s.sqlite"
