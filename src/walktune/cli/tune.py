@@ -139,7 +139,8 @@ def tune(
     from walktune.tuning.presets import preset as check_preset
     from walktune.tuning.presets import study_preset
     from walktune.tuning.settings import apply_task
-    from walktune.tuning.run import StudySettings, run_study
+    from walktune.tuning.run import run_study
+    from walktune.tuning.settings import StudySettings
 
     if study_argument is not None and study is not None and study_argument != study:
         raise ConfigurationError(f"two study files given: {study_argument} and --study {study}")
@@ -180,8 +181,10 @@ def tune(
         explicit["problem"], explicit["synthetic_cost_s"] = problem, synthetic_cost
 
     check_executor(executor, workers, address)
-    if not 0 <= verdict_trials <= 1000:
-        raise ConfigurationError(f"--verdict-trials must be in [0, 1000], got {verdict_trials}")
+    from walktune.validation.verdict import MAX_VERDICT_TRIALS
+
+    if not 0 <= verdict_trials <= MAX_VERDICT_TRIALS:
+        raise ConfigurationError(f"--verdict-trials must be in [0, {MAX_VERDICT_TRIALS}], got {verdict_trials}")
     if resume:
         if path is None:
             raise ConfigurationError("--resume needs the study file: walktune tune --resume STUDY")
