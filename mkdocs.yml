@@ -39,6 +39,7 @@ exclude_docs: |
   results/fidelity*/*.md
   validation/README.md
   results/robust-by-default/*.md
+  results/robust-by-default-budget80/*.md
   results/verdict-shipped/*.md
 validation:
   nav:

@@ -1,0 +1,15 @@
+gains:
+  w_force: 61.14869131642237
+  w_force_rate_xy: 23.974304669044265
+  w_force_rate_z: 45.458957891833506
+  w_linear_momentum_xy: 36.19016140316505
+  w_linear_momentum_z: 111.82401627791805
+  w_angular_momentum: 51.64071830663653
+  w_contact_position: 89.96336618299284
+  k_zmp: 0.9502691828528691
+  k_com: 3.7774445072190455
+  k_foot_linear: 3.595378362643804
+  k_foot_angular: 4.22527416639126
+  k_com_qp: 3.6330310824886154
+  k_torso_height: 3.902813775522603
+  k_torso_angular: 3.9705301594084212

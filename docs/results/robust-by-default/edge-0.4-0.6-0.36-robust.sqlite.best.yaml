@@ -1,0 +1,15 @@
+gains:
+  w_force: 74.35775685322602
+  w_force_rate_xy: 38.59050254299069
+  w_force_rate_z: 15.459985975400784
+  w_linear_momentum_xy: 40.27797424430584
+  w_linear_momentum_z: 94.67763830037902
+  w_angular_momentum: 21.265036270167933
+  w_contact_position: 97.66193578359824
+  k_zmp: 0.9529940098796865
+  k_com: 3.7314387240606504
+  k_foot_linear: 4.379634370954934
+  k_foot_angular: 1.8655866811830557
+  k_com_qp: 1.869219941542238
+  k_torso_height: 3.962267914447227
+  k_torso_angular: 3.9185473006935467
