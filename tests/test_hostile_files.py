@@ -136,16 +136,16 @@ def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_pa
     small = tmp_path / "small.sqlite"
     subprocess.run([*WALKTUNE, "tune", "--problem", "synthetic", "--algo", "random", "--budget", "4", "--executor",
                     "serial", "--study", str(small)], env=ENV, check=True, capture_output=True, timeout=120)
-    # a fresh checkout compiles the numba kernels once (LLVM: several hundred MB) in the first process that loads
-    # them; that is not the report's cost, so one short walk fills the cache first
-    subprocess.run([*WALKTUNE, "evaluate", "default", "--duration", "2"], env=ENV, check=True, capture_output=True,
-                   timeout=300)
     folder = tmp_path / "huge"
     folder.mkdir()
     path = huge_study(folder, small, 1_000_000)
     started = time.perf_counter()
-    report = subprocess.Popen([*WALKTUNE, "report", str(folder)], env=ENV, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.PIPE, text=True)
+    # an empty numba cache: a report must not import the controller's kernels (a process that finds no usable
+    # cache compiles them with LLVM, ~700 MB; that was the report's peak in the parallel suite)
+    numba_cache = tmp_path / "numba-cache"
+    numba_cache.mkdir()
+    report = subprocess.Popen([*WALKTUNE, "report", str(folder)], env={**ENV, "NUMBA_CACHE_DIR": str(numba_cache)},
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     stderr = report.stderr.read()
     # this child's own peak (RUSAGE_CHILDREN would be the largest child this test process ever waited for)
     _, status, usage = os.wait4(report.pid, 0)
@@ -155,9 +155,8 @@ def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_pa
     assert os.waitstatus_to_exitcode(status) == 2 and len(lines) == 1, lines
     assert "a report reads at most 100,000 per study" in lines[0], lines
     print(f"{path.stat().st_size / 1e6:.0f} MB study refused in {elapsed:.1f} s, peak {peak_mb:.0f} MB")
-    assert elapsed < 10
-    if peak_mb >= 500:  # issue 21, open: alone the report peaks at 230-330 MB; in the full parallel suite 670-700 MB
-        pytest.xfail(f"report peaked at {peak_mb:.0f} MB (limit 500 MB): known, under investigation (issue 21)")
+    assert elapsed < 10 and peak_mb < 500
+    assert not any(numba_cache.iterdir()), "the report compiled numba kernels"
 
 
 # --- a full disk -------------------------------------------------------------------------------
