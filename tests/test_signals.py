@@ -91,3 +91,40 @@ def test_a_population_or_budget_that_would_exhaust_memory_is_refused_at_once(tmp
         assert run.returncode == 2, run.stderr
         assert len(run.stderr.strip().splitlines()) == 1 and ("at most" in run.stderr or "[2, 10,000]" in run.stderr)
         assert time.monotonic() - started < 20 and not study.exists()
+
+
+def _python_start_up_s() -> float:
+    """The slowest of three bare interpreter start-ups now (``python -c pass``, site included): a
+    signal within it lands before any walktune code runs (Python's own behaviour, out of reach)."""
+    slowest = 0.0
+    for _ in range(3):
+        started = time.monotonic()
+        subprocess.run([sys.executable, "-c", "pass"], check=True)
+        slowest = max(slowest, time.monotonic() - started)
+    return slowest
+
+
+def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
+    """The command's imports take a second or more; a Ctrl-C at any point of them is
+    ``walktune: interrupted`` and exit 130, never a traceback (issue 21: a 27-35-line one). Before
+    Python has started (delay 0) the default action ends it (killed by SIGINT, which a shell also
+    reports as 130, and nothing printed); within Python's own start-up, Python's handling is
+    accepted (see docs/safety.md); later than twice that, only walktune's one line is."""
+    script = Path(sys.executable).with_name("walktune")
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "walktune"]
+    window_s = 2 * _python_start_up_s()
+    for delay_s in (0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5):
+        process = subprocess.Popen([*command, "evaluate", "default", "--duration", "2"], env=env(),
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay_s)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=60)
+        ours = process.returncode == 130 and err == "walktune: interrupted\n"
+        before_python = process.returncode == -signal.SIGINT and err == ""
+        if delay_s == 0:
+            assert ours or before_python, (delay_s, process.returncode, err)
+        elif delay_s > window_s:
+            assert ours, (f"SIGINT after {delay_s * 1000:.0f} ms (Python starts in {window_s * 500:.0f} ms)",
+                          process.returncode, err)
+        else:
+            assert "Traceback" not in err or "walktune/cli" not in err, err  # not walktune's own imports

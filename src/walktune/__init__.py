@@ -6,11 +6,12 @@ perturbations) for the product, imported on first use (they bring the executors 
 Data flows one way: trajectory -> controller -> simulator -> episode result -> objective -> optimiser.
 """
 
-from __future__ import annotations
-
-from typing import TYPE_CHECKING
-
 from walktune.errors import WalktuneError
+
+# not `from typing import TYPE_CHECKING`: typing (with re) is 6 ms of the command's start-up that a
+# Ctrl-C would turn into a traceback, before the entry point installs its handlers; type checkers
+# read a local TYPE_CHECKING constant the same way
+TYPE_CHECKING = False
 
 if TYPE_CHECKING:
     from walktune import objectives

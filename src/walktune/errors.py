@@ -1,7 +1,5 @@
 """Exception hierarchy: every error walktune raises on purpose derives from WalktuneError."""
 
-from __future__ import annotations
-
 
 class WalktuneError(Exception):
     """Root of walktune's own errors; the CLI turns these into one line and exit code 2."""

@@ -17,13 +17,18 @@ def _interrupted(signum: int, frame: object) -> None:
 def main() -> None:
     """The ``walktune`` command. Its first instruction installs the signal handlers: a Ctrl-C or a
     SIGTERM from here on is one line and exit 128 + the signal, even while the libraries load
-    (importing the commands takes a second or more), never a traceback."""
-    import signal
+    (importing the commands takes a second or more), never a traceback.
+
+    ``_signal`` is the interpreter's built-in module: the ``signal`` module wraps it in enums and
+    importing ``enum`` is milliseconds more of start-up in which a Ctrl-C is Python's traceback (the
+    package ``walktune`` and this module import nothing but ``walktune.errors`` for the same reason)."""
+    import _signal
+
+    for signum in (_signal.SIGINT, _signal.SIGTERM):
+        if _signal.getsignal(signum) != _signal.SIG_IGN:  # nohup and friends keep theirs
+            _signal.signal(signum, _interrupted)
     import sys
 
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        if signal.getsignal(signum) is not signal.SIG_IGN:  # nohup and friends keep theirs
-            signal.signal(signum, _interrupted)
     try:
         from walktune.cli.main import app
 
