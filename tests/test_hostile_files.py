@@ -67,6 +67,21 @@ def test_an_alias_bomb_is_refused_at_once_and_a_shared_value_is_previewed_bounde
     assert preview("\x1b]0;title\x07") == "'\\x1b]0;title\\x07'" and preview(10**5000).startswith("<an integer")
 
 
+@pytest.mark.parametrize("text", ["[" * 3000, "{" * 3000, "a: " + "[{" * 1500, "- " * 3000 + "x",
+                                  "".join(" " * i + "a:\n" for i in range(1000))])
+def test_deep_nesting_is_refused_in_one_line_before_pyyaml_recurses(text: str) -> None:
+    """3,000 open brackets cost PyYAML 0.4 s of recursion (seconds under load) to end in a
+    RecursionError; the text is checked first. Block nesting stops at the same depth."""
+    started = time.process_time()
+    with pytest.raises(WalktuneError, match="nested deeper than 64 levels") as caught:
+        parse_yaml(text, "t", WalktuneError)
+    assert time.process_time() - started < 0.1 and "\n" not in str(caught.value)
+    value, levels = parse_yaml("a: " + "[" * 63 + "]" * 63, "t", WalktuneError)["a"], 1  # 64 levels: read
+    while value:
+        value, levels = value[0], levels + 1
+    assert levels == 63
+
+
 def test_json_duplicate_keys_are_refused() -> None:
     with pytest.raises(WalktuneError, match="duplicate key 'k_zmp'"):
         parse_json('{"k_zmp": 0.6, "k_zmp": 0.9}', "t", WalktuneError)

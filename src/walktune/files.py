@@ -15,7 +15,8 @@ resolve inside that folder (a received campaign's ``report/`` that links elsewhe
 YAML is read by ``parse_yaml``: YAML 1.2 core types only (``1:40``, ``0x1``, ``0o7``, ``yes``,
 ``1_000`` stay text, so a number field refuses them; ``010`` is ten; ``1e308`` is a float), no
 duplicate keys, no anchors or aliases (a 700-byte "billion laughs" is refused at once, before any
-value is expanded), no tags that build objects. Error messages quote values with ``preview``:
+value is expanded), no tags that build objects, nesting at most ``MAX_NESTING`` levels (checked on
+the text before parsing: 3,000 ``[`` took PyYAML 0.4 s of recursion to refuse). Error messages quote values with ``preview``:
 bounded, control characters escaped, never a full ``repr`` of a nested value.
 Every failure is the caller's error class with one readable line.
 """
@@ -33,6 +34,7 @@ from walktune.errors import WalktuneError
 
 MAX_TEXT_BYTES = 1 << 20
 PREVIEW_CHARS = 80
+MAX_NESTING = 64  # levels of lists and mappings in a YAML file (ours have at most 4)
 _CONTROL = re.compile(r"[\x00-\x1f\x7f-\x9f\u2028\u2029\u200e\u200f\u202a-\u202e\u2066-\u2069]")
 
 
@@ -250,12 +252,20 @@ def _strict_loader() -> type:
     class StrictLoader(yaml.SafeLoader):
         yaml_implicit_resolvers: dict = {}
 
+        depth = 0  # of the node being composed (block nesting: "- - - ..."; flow nesting is checked before)
+
         def compose_node(self, parent: Any, index: Any) -> Any:
             event = self.peek_event()
             if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
                 raise ComposerError(None, None, "anchors and aliases (&name, *name) are not accepted",
                                     event.start_mark)
-            return super().compose_node(parent, index)
+            if self.depth >= MAX_NESTING:
+                raise ComposerError(None, None, f"nested deeper than {MAX_NESTING} levels", event.start_mark)
+            self.depth += 1
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self.depth -= 1
 
         def construct_mapping(self, node: Any, deep: bool = False) -> Any:
             if isinstance(node, yaml.MappingNode):
@@ -310,6 +320,7 @@ _LOADER: list[type] = []
 def parse_yaml(text: str, origin: str, error: type[WalktuneError]) -> Any:
     """Plain data from YAML text (see the module docstring: YAML 1.2 core, no aliases, no duplicate
     keys), errors as one line."""
+    _check_flow_nesting(text, origin, error)
     import yaml
 
     if not _LOADER:
@@ -318,6 +329,24 @@ def parse_yaml(text: str, origin: str, error: type[WalktuneError]) -> Any:
         return yaml.load(text, Loader=_LOADER[0])  # noqa: S506 - a SafeLoader subclass
     except (yaml.YAMLError, RecursionError) as exc:
         raise error(f"{origin} is not valid YAML: {escape(' '.join(str(exc).split()))[:400]}") from None
+
+
+def _check_flow_nesting(text: str, origin: str, error: type[WalktuneError]) -> None:
+    """Refuse more than ``MAX_NESTING`` open ``[``/``{`` before PyYAML sees them: its scanner and
+    composer recurse per level, so 3,000 of them cost 0.4 s (seconds under load) to end in a
+    RecursionError. Brackets are counted everywhere, in quoted text too: a wrong refusal would need
+    64 unclosed brackets in a string, and no file of ours has one."""
+    brackets = _NOT_BRACKETS.sub("", text)
+    if len(brackets) <= MAX_NESTING:
+        return
+    depth = 0
+    for char in brackets:
+        depth = depth + 1 if char in "[{" else max(depth - 1, 0)
+        if depth > MAX_NESTING:
+            raise error(f"{origin} is not valid YAML: nested deeper than {MAX_NESTING} levels of [ and {{")
+
+
+_NOT_BRACKETS = re.compile(r"[^\[\]{}]+")
 
 
 def parse_json(text: str, origin: str, error: type[WalktuneError]) -> Any:
@@ -338,5 +367,5 @@ def parse_json(text: str, origin: str, error: type[WalktuneError]) -> Any:
         raise error(f"{origin} is not valid JSON: {escape(str(exc))[:400]}") from None
 
 
-__all__ = ["MAX_TEXT_BYTES", "check_writable_target", "escape", "parse_json", "parse_yaml", "preview", "read_bytes",
+__all__ = ["MAX_NESTING", "MAX_TEXT_BYTES", "check_writable_target", "escape", "parse_json", "parse_yaml", "preview", "read_bytes",
            "read_text_file", "regular_file", "regular_files_below", "write_file"]
