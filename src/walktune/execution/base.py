@@ -29,6 +29,11 @@ class WorkerSetupError(WalktuneError, RuntimeError):
     """A worker could not build its evaluation context (robot model, trajectory...)."""
 
 
+class WorkersLost(WalktuneError, RuntimeError):
+    """The executor's workers are gone with the machine that held them (a Ray cluster's head died):
+    the run is interrupted, not failed; every finished evaluation is saved and it resumes."""
+
+
 def build_worker_context(spec: EvaluationSpec) -> tuple[EvaluationContext | None, WalktuneError | None]:
     """Build this worker's context; a failure is returned (to be sent to the driver), not raised."""
     try:

@@ -22,11 +22,13 @@ from walktune.execution.base import (
     SETUP_TIMEOUT_S,
     Executor,
     WorkerSetupError,
+    WorkersLost,
     build_worker_context,
     environment,
     single_thread_env,
 )
 from walktune.execution.evaluation import EvaluationOutcome, EvaluationSpec, Job
+from walktune.execution.ray_head import HeadWatch, reachable
 
 
 def import_ray() -> Any:
@@ -104,9 +106,9 @@ def start_local_ray(ray: Any, n_cpus: int) -> None:
         )
 
 
-def check_address(address: str) -> str | None:
-    """The host of a ``HOST:PORT`` address (None for ``auto`` and ``ray://``), checked reachable
-    (``ray://`` too, on its client port): Ray itself retries an unreachable address for minutes."""
+def check_address(address: str) -> tuple[str, int] | None:
+    """The head's ``(host, port)`` of ``HOST:PORT`` or ``ray://HOST:PORT`` (its client port there),
+    checked reachable: Ray itself retries an unreachable address for minutes. None for ``auto``."""
     if address == "auto":
         return None
     client = address.startswith("ray://")  # Ray Client: its server's port, 10001 unless given
@@ -121,25 +123,35 @@ def check_address(address: str) -> str | None:
         socket.create_connection((host, int(port)), timeout=_CONNECT_TIMEOUT_S).close()
     except OSError as exc:
         raise ConfigurationError(f"cannot reach a Ray cluster at --address {address!r}: {exc.strerror or exc}") from None
-    return None if client else host
+    return host, int(port)
 
 
-def join_ray(ray: Any, address: str) -> None:
+def join_ray(ray: Any, address: str) -> HeadWatch:
     """Connect to a running cluster (``auto``, ``HOST:PORT`` or ``ray://HOST:PORT``).
 
     A cluster on this machine's loopback address (``ray start --head --node-ip-address 127.0.0.1``,
     with RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0) is joined in Ray's single-machine mode, else Ray
     would rewrite 127.0.0.1 into the machine's routable IP, where that cluster does not listen.
+
+    Returns the started watch on the cluster's head (``ray_head``): a head that dies from here on,
+    while connecting included, is one line within seconds, not Ray's after 60 s.
     """
-    host = check_address(address)
-    local = host in ("localhost", "::1", LOOPBACK)
+    head = check_address(address)
+    local = head is not None and head[0] in ("localhost", "::1", LOOPBACK) and not address.startswith("ray://")
+    watch = HeadWatch(address, head).start() if head is not None else None
     try:
         with _single_machine(ray) if local else contextlib.nullcontext():
             ray.init(address=address, runtime_env={"env_vars": single_thread_env()},
                      log_to_driver=False, configure_logging=False)
     except (ConnectionError, RuntimeError, ValueError) as exc:
+        if watch is not None:
+            watch.stop()
         message = " ".join(str(exc).split())[:300]
         raise ConfigurationError(f"cannot join the Ray cluster at --address {address!r}: {message}") from None
+    if watch is None:  # auto: the head is known once joined
+        host, _, port = ray.get_runtime_context().gcs_address.rpartition(":")
+        watch = HeadWatch(address, (host, int(port))).start()
+    return watch
 
 
 class RayExecutor(Executor):
@@ -156,12 +168,14 @@ class RayExecutor(Executor):
         self._actors: list[Any] = []
         self._idle: list[Any] = []
         self._running: dict[Any, tuple[Any, Job]] = {}  # ObjectRef -> (actor, job)
+        self._watch: HeadWatch | None = None  # the head of a cluster joined with --address
+        self._stalled: list[Job] = []  # jobs whose actor died with the head
 
     def _start(self) -> None:
         ray = import_ray()
         if not ray.is_initialized():
             if self.address:
-                join_ray(ray, self.address)
+                self._watch = join_ray(ray, self.address)
             else:
                 start_local_ray(ray, self.n_workers or os.cpu_count() or 1)
             self._owns_ray = True
@@ -186,21 +200,26 @@ class RayExecutor(Executor):
             self._close()
             raise errors[0]
         self._idle = list(self._actors)
+        if self._watch is not None:
+            self._watch.connecting = False  # from here on a lost head is WorkersLost, raised by wait()
 
     def _close(self) -> None:
         ray = import_ray()
+        if self._watch is not None:
+            self._watch.stop()
+            self._watch = None
         for actor in self._actors:
             try:
                 ray.kill(actor)
             except Exception:  # noqa: BLE001 - already gone
                 pass
-        self._actors, self._idle, self._running = [], [], {}
+        self._actors, self._idle, self._running, self._stalled = [], [], {}, []
         if self._owns_ray:
             ray.shutdown()
             self._owns_ray = False
 
     def _n_running(self) -> int:
-        return len(self._running)
+        return len(self._running) + len(self._stalled)
 
     def _dispatch(self) -> None:
         while self._queue and self._idle:
@@ -209,6 +228,10 @@ class RayExecutor(Executor):
             self._running[actor.run.remote(job)] = (actor, job)
 
     def wait(self, timeout: float | None = None) -> list[EvaluationOutcome]:
+        if self._watch is not None:
+            if self._stalled:  # the finished outcomes went out first; the stalled jobs are asked again on resume
+                raise WorkersLost(self._watch.message)
+            self._watch.check()
         if not self._running:
             return []
         ray = import_ray()
@@ -223,6 +246,9 @@ class RayExecutor(Executor):
                 outcomes.append(ray.get(ref))
                 self._idle.append(actor)
             except ray.exceptions.RayActorError as exc:
+                if self._watch is not None and not reachable(self._watch.head):
+                    self._stalled.append(job)  # died with the head: no replacement would start
+                    continue
                 outcomes.append(EvaluationOutcome.lost(job.eval_id, "ray-actor", "worker_lost", str(exc)[:500]))
                 index = self._actors.index(actor)
                 self._actors[index] = self._actor_cls.remote(self.spec)

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from walktune.errors import StudyError, WalktuneError
-from walktune.execution.base import Executor
+from walktune.execution.base import Executor, WorkersLost
 from walktune.execution.evaluation import EvaluationOutcome, Job
 from walktune.files import write_file
 from walktune.storage import StudyStatus
@@ -112,8 +112,8 @@ class Scheduler:
         except KeyboardInterrupt:
             self._close_all(stopped=True, best_effort=True)
             raise
-        except BaseException as exc:  # a full disk ends the run as interrupted (resumable), not failed
-            self._close_all(stopped=isinstance(exc, (OSError, sqlite3.OperationalError)), best_effort=True)
+        except BaseException as exc:  # a full disk or lost workers end the run as interrupted (resumable), not failed
+            self._close_all(stopped=isinstance(exc, (OSError, sqlite3.OperationalError, WorkersLost)), best_effort=True)
             raise
         self._close_all(stopped=stopped)
         return stopped
