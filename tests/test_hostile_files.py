@@ -249,4 +249,5 @@ def test_no_worker_outlives_its_driver_by_more_than_2_s(tmp_path: Path, signum: 
     for worker in workers:  # leave nothing behind, whatever the outcome
         if _alive(worker):
             os.kill(worker, signal.SIGKILL)
+    print(f"{signal.Signals(signum).name}: the last of {len(workers)} workers ended {lasted:.2f} s after its driver")
     assert lasted <= 2.0, f"a worker outlived its driver by {lasted:.1f} s after {signal.Signals(signum).name}"
