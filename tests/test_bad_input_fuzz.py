@@ -20,9 +20,11 @@ import io
 import json
 import os
 import re
+import resource
 import shutil
 import signal
 import sqlite3
+import time
 import traceback
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -653,22 +655,35 @@ def _stat(folder: Path) -> list[tuple[str, int, float]]:
                   if p.is_file())
 
 
+MAX_CASE_S = 10.0
+MAX_PEAK_MB = 500.0  # the test process's own peak bounds every in-process case's
+
+
 def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
-    """The failures among ``cases``: anything but exit 2 with one line, or a file written."""
+    """The failures among ``cases``: anything but exit 2 with one line within 10 s, or a file
+    written; and the process past 500 MB at any time (its peak bounds each case's)."""
     before = _stat(fixtures.root)
     failures = []
     for argv in cases:
+        started = time.monotonic()
         outcome = run_cli(argv)
+        elapsed = time.monotonic() - started
         lines = outcome.stderr.strip().splitlines()
         ok = (outcome.code == 2 and len(lines) == 1 and lines[0].startswith("walktune: error: ")
-              and "Traceback" not in outcome.stderr and not CONTROL.search(outcome.stderr + outcome.stdout))
+              and "Traceback" not in outcome.stderr and not CONTROL.search(outcome.stderr + outcome.stdout)
+              and elapsed < MAX_CASE_S)
         written = _tree(fixtures.outputs)
         for name in written:
             target = fixtures.outputs / name
             shutil.rmtree(target) if target.is_dir() else target.unlink(missing_ok=True)
         if not ok or written:
-            failures.append(f"{argv}: code {outcome.code}, wrote {written}, stderr {outcome.stderr.strip()[-600:]!r}")
+            failures.append(f"{argv}: code {outcome.code} after {elapsed:.1f} s, wrote {written}, "
+                            f"stderr {outcome.stderr.strip()[-600:]!r}")
     assert not Path("/tmp/walktune-pwned").exists(), "a YAML tag ran a command"
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"test process peak {peak_mb:.0f} MB")
+    if peak_mb >= MAX_PEAK_MB:
+        failures.append(f"the test process peaked at {peak_mb:.0f} MB (at most {MAX_PEAK_MB:.0f} MB)")
     changed = sorted(set(_stat(fixtures.root)) ^ set(before))
     failures += [f"changed or created {name}" for name, *_ in changed if not name.endswith(("-wal", "-shm"))]
     return failures

@@ -195,6 +195,13 @@ class StudyStore:
         self._lease = lease
 
     # --- opening -----------------------------------------------------------------------------
+    @staticmethod
+    def check_new(path: Path) -> None:
+        """Refuse a path that holds something already (checked again under the lease by ``create``;
+        callers check it first too, before workers load a robot for nothing)."""
+        if path.exists():
+            raise StudyError(f"study {str(path)!r} already exists; resume it with --resume or choose another --study")
+
     @classmethod
     def create(cls, path: str | Path, settings: Mapping[str, Any], walktune_version: str) -> StudyStore:
         """Create a new study file; refuses to overwrite one that exists."""
@@ -202,8 +209,7 @@ class StudyStore:
         path.parent.mkdir(parents=True, exist_ok=True)
         lease = Lease.acquire(path)
         try:
-            if path.exists():
-                raise StudyError(f"study {str(path)!r} already exists; resume it with --resume or choose another --study")
+            cls.check_new(path)
             db = cls._connect(path, readonly=False)
             cls._writer_pragmas(db)
             cls._write_schema(db, settings, walktune_version)

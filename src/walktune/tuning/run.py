@@ -23,7 +23,7 @@ from walktune.tuning.settings import (
     walktune_version,
 )
 from walktune.gains import Gains
-from walktune.storage import EvaluationRecord, StudyStatus
+from walktune.storage import EvaluationRecord, StudyStatus, StudyStore
 from walktune.tuning.studies import create_study, resume_study
 from walktune.tuning.study import ReplayDiverged, StudyCore, replay
 
@@ -105,6 +105,7 @@ def run_study(
         pool = make_executor(executor, resolved.evaluation_spec(), workers, address) if owned else executor
         try:
             if study is None:
+                StudyStore.check_new(path)  # before the workers load a robot (1.9 s and 470 MB for nothing)
                 pool.start()  # a setup error (robot, model, trajectory) comes before the file exists
                 study = create_study(path, resolved)
             return _drive(study, pool, on_progress, on_start, should_stop, poll_s, max_attempts)
