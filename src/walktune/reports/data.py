@@ -116,7 +116,7 @@ class CampaignData:
                       key=lambda s: (s.run, s.seed, str(s.path)))
 
 
-MAX_REPORT_EVALUATIONS = 100_000  # per study: a report of it takes about 1 min and 1 GB
+MAX_REPORT_EVALUATIONS = 100_000  # per study: a report of one takes 12-13 s and 640 MB (measured, issue 21)
 MAX_REPORT_TOTAL = 400_000  # per report
 
 
@@ -149,9 +149,11 @@ def load_study(path: Path, run: int | None = None) -> StudyData:
     from walktune.validation.verdict import stored_verdict
 
     with StudyStore.open(path, readonly=True) as store:
-        store.check()
+        records = store.records()
+        store.check(records)
         row = store.study_row()
-        frame = store.evaluations()
+        frame = store.evaluations(records)
+        del records
         trials = store.trials()
         settings = stored_settings(store)
         task = settings.task

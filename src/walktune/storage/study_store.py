@@ -471,11 +471,13 @@ class StudyStore:
         """(eval_id, score) of every finished evaluation, in the order they were told."""
         return [(r.eval_id, r.score) for r in self.records()]
 
-    def evaluations(self) -> Any:
-        """Every finished evaluation as a pandas DataFrame, one row each, in eval id order (checked)."""
+    def evaluations(self, records: list[EvaluationRecord] | None = None) -> Any:
+        """Every finished evaluation as a pandas DataFrame, one row each, in eval id order (checked);
+        ``records``: the evaluations if already read (a report reads them once: 100,000 of them are
+        hundreds of MB as objects)."""
         import pandas as pd
 
-        records = self.records()
+        records = self.records() if records is None else records
         frame = pd.DataFrame([r.row() for r in records], columns=list(EVALUATION_COLUMNS))
         frame["success"] = frame["success"].astype(bool)
         for name in ("eval_id", "tell_index", "generation"):
