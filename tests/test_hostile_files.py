@@ -144,6 +144,30 @@ def test_a_campaign_resumes_next_to_links_planted_at_every_fixed_name_and_writes
 
 
 # --- a study beyond the limits -----------------------------------------------------------------
+# A child's ru_maxrss (os.wait4) starts at its parent's peak: exec keeps the high-water mark of the
+# memory it replaces, and subprocess's child is the test process until it execs (the report "peaked"
+# at 670-700 MB in the parallel suite, the size of a pytest worker). A small forked wrapper measures
+# the command alone.
+_PEAK_WRAPPER = """
+import os, sys
+pid = os.fork()
+if pid == 0:
+    os.execv(sys.argv[2], sys.argv[2:])
+_, status, usage = os.wait4(pid, 0)
+with open(sys.argv[1], "w") as out:
+    out.write(str(usage.ru_maxrss))
+code = os.waitstatus_to_exitcode(status)
+sys.exit(code if code >= 0 else 128 - code)
+"""
+
+
+def own_peak(command: list[str], env: dict[str, str], record: Path) -> tuple[int, str, float]:
+    """``command``'s exit code, stderr and its own peak resident memory in MB (see above)."""
+    run = subprocess.run([sys.executable, "-c", _PEAK_WRAPPER, str(record), *command], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=120)
+    return run.returncode, run.stderr, int(record.read_text()) / 1024
+
+
 @pytest.mark.slow
 def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_path: Path) -> None:
     from test_bad_input_fuzz import huge_study  # the fuzz test's generator
@@ -154,20 +178,16 @@ def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_pa
     folder = tmp_path / "huge"
     folder.mkdir()
     path = huge_study(folder, small, 1_000_000)
-    started = time.perf_counter()
     # an empty numba cache: a report must not import the controller's kernels (a process that finds no usable
-    # cache compiles them with LLVM, ~700 MB; that was the report's peak in the parallel suite)
+    # cache compiles them with LLVM)
     numba_cache = tmp_path / "numba-cache"
     numba_cache.mkdir()
-    report = subprocess.Popen([*WALKTUNE, "report", str(folder)], env={**ENV, "NUMBA_CACHE_DIR": str(numba_cache)},
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    stderr = report.stderr.read()
-    # this child's own peak (RUSAGE_CHILDREN would be the largest child this test process ever waited for)
-    _, status, usage = os.wait4(report.pid, 0)
+    started = time.perf_counter()
+    code, stderr, peak_mb = own_peak([*WALKTUNE, "report", str(folder)], {**ENV, "NUMBA_CACHE_DIR": str(numba_cache)},
+                                     tmp_path / "peak")
     elapsed = time.perf_counter() - started
-    peak_mb = usage.ru_maxrss / 1024
     lines = stderr.strip().splitlines()
-    assert os.waitstatus_to_exitcode(status) == 2 and len(lines) == 1, lines
+    assert code == 2 and len(lines) == 1, lines
     assert "a report reads at most 100,000 per study" in lines[0], lines
     print(f"{path.stat().st_size / 1e6:.0f} MB study refused in {elapsed:.1f} s, peak {peak_mb:.0f} MB")
     assert elapsed < 10 and peak_mb < 500
