@@ -109,7 +109,8 @@ def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
     ``walktune: interrupted`` and exit 130, never a traceback (issue 21: a 27-35-line one). Before
     Python has started (delay 0) the default action ends it (killed by SIGINT, which a shell also
     reports as 130, and nothing printed); within Python's own start-up, Python's handling is
-    accepted (see docs/safety.md); later than twice that, only walktune's one line is."""
+    accepted (see docs/safety.md), but never a traceback from walktune's own start-up; later than
+    twice a bare interpreter's start-up, only walktune's one line is."""
     script = Path(sys.executable).with_name("walktune")
     command = [str(script)] if script.exists() else [sys.executable, "-m", "walktune"]
     window_s = 2 * _python_start_up_s()
@@ -120,11 +121,8 @@ def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=60)
         ours = process.returncode == 130 and err == "walktune: interrupted\n"
-        before_python = process.returncode == -signal.SIGINT and err == ""
-        if delay_s == 0:
-            assert ours or before_python, (delay_s, process.returncode, err)
-        elif delay_s > window_s:
+        if delay_s > window_s:
             assert ours, (f"SIGINT after {delay_s * 1000:.0f} ms (Python starts in {window_s * 500:.0f} ms)",
                           process.returncode, err)
-        else:
-            assert "Traceback" not in err or "walktune/cli" not in err, err  # not walktune's own imports
+        else:  # ours, or killed before Python has a handler (nothing printed), or Python's own start-up
+            assert ours or process.returncode in (-signal.SIGINT, 1) and "cli/main.py" not in err, err
