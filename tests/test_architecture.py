@@ -133,3 +133,27 @@ def test_the_cycle_finder_sees_a_circle_through_three_modules_and_a_lazy_import(
     assert cycles(graph) == [["a", "b", "c"]]
     assert cycles({"a": {"b"}, "b": set()}) == []
     assert "walktune.cli.tune" in import_graph()["walktune.cli.main"]  # the commands, registered by import
+
+
+HEAVY = ("mujoco", "numba", "llvmlite", "scipy", "pandas", "matplotlib", "ray")
+
+
+def _loaded_by(module: str) -> list[str]:
+    import os
+    import subprocess
+    import sys
+
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    code = f"import sys, {module}; print(' '.join(m for m in {HEAVY!r} if m in sys.modules))"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (src, os.environ.get("PYTHONPATH")) if p)}
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          check=True).stdout.split()
+
+
+def test_the_command_line_and_the_report_load_no_engine_on_import():
+    """Every command's options are registered without MuJoCo, numba or pandas: a refusal, --help or a
+    report pays only for what it uses (a report that refused a study peaked at 309 MB when the
+    storage layer loaded the controller's kernels; a module-level constant of validation.plan in
+    cli/validate.py did the same for every command)."""
+    assert _loaded_by("walktune.cli.main") == []
+    assert set(_loaded_by("walktune.reports.report")) <= {"pandas"}  # its tables; matplotlib on first figure

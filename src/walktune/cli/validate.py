@@ -36,7 +36,6 @@ from walktune.cli._options import (
 )
 from walktune.cli.app import app, fail, handles_errors
 from walktune.errors import ConfigurationError
-from walktune.validation.plan import MAX_VALIDATION_TRIALS
 
 def parse_zoom(text: str) -> tuple[float, float]:
     try:
@@ -48,8 +47,16 @@ def parse_zoom(text: str) -> tuple[float, float]:
     return start, stop
 
 
+def _max_trials() -> int:
+    """validation.plan's bound, imported when a command runs: it brings the robot, the planner and its
+    numba kernels, which every other command (a report, a refused file) must not load."""
+    from walktune.validation.plan import MAX_VALIDATION_TRIALS
+
+    return MAX_VALIDATION_TRIALS
+
+
 def _check_counts(trials: int, seed: int, workers: int) -> None:
-    check_count("--trials", trials, 1, MAX_VALIDATION_TRIALS)
+    check_count("--trials", trials, 1, _max_trials())
     check_seed(seed)
     check_workers(workers)
 
@@ -196,7 +203,7 @@ def plot_tracking_command(
     from walktune import load_robot, load_trajectory
     from walktune.validation import collect_runs
 
-    check_count("--trials", trials, 0, MAX_VALIDATION_TRIALS)
+    check_count("--trials", trials, 0, _max_trials())
     check_seed(seed)
     spec = parse_perturb(perturb)
     if trials and spec.is_nominal:
