@@ -67,6 +67,21 @@ def test_an_alias_bomb_is_refused_at_once_and_a_shared_value_is_previewed_bounde
     assert preview("\x1b]0;title\x07") == "'\\x1b]0;title\\x07'" and preview(10**5000).startswith("<an integer")
 
 
+@pytest.mark.parametrize("text", ["[" * 3000, "{" * 3000, "a: " + "[{" * 1500, "- " * 3000 + "x",
+                                  "".join(" " * i + "a:\n" for i in range(1000))])
+def test_deep_nesting_is_refused_in_one_line_before_pyyaml_recurses(text: str) -> None:
+    """3,000 open brackets cost PyYAML 0.4 s of recursion (seconds under load) to end in a
+    RecursionError; the text is checked first. Block nesting stops at the same depth."""
+    started = time.process_time()
+    with pytest.raises(WalktuneError, match="nested deeper than 64 levels") as caught:
+        parse_yaml(text, "t", WalktuneError)
+    assert time.process_time() - started < 0.1 and "\n" not in str(caught.value)
+    value, levels = parse_yaml("a: " + "[" * 63 + "]" * 63, "t", WalktuneError)["a"], 1  # 64 levels: read
+    while value:
+        value, levels = value[0], levels + 1
+    assert levels == 63
+
+
 def test_json_duplicate_keys_are_refused() -> None:
     with pytest.raises(WalktuneError, match="duplicate key 'k_zmp'"):
         parse_json('{"k_zmp": 0.6, "k_zmp": 0.9}', "t", WalktuneError)
@@ -130,6 +145,30 @@ def test_a_campaign_resumes_next_to_links_planted_at_every_fixed_name_and_writes
 
 
 # --- a study beyond the limits -----------------------------------------------------------------
+# A child's ru_maxrss (os.wait4) starts at its parent's peak: exec keeps the high-water mark of the
+# memory it replaces, and subprocess's child is the test process until it execs (the report "peaked"
+# at 670-700 MB in the parallel suite, the size of a pytest worker). A small forked wrapper measures
+# the command alone.
+_PEAK_WRAPPER = """
+import os, sys
+pid = os.fork()
+if pid == 0:
+    os.execv(sys.argv[2], sys.argv[2:])
+_, status, usage = os.wait4(pid, 0)
+with open(sys.argv[1], "w") as out:
+    out.write(str(usage.ru_maxrss))
+code = os.waitstatus_to_exitcode(status)
+sys.exit(code if code >= 0 else 128 - code)
+"""
+
+
+def own_peak(command: list[str], env: dict[str, str], record: Path) -> tuple[int, str, float]:
+    """``command``'s exit code, stderr and its own peak resident memory in MB (see above)."""
+    run = subprocess.run([sys.executable, "-c", _PEAK_WRAPPER, str(record), *command], env=env,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=120)
+    return run.returncode, run.stderr, int(record.read_text()) / 1024
+
+
 @pytest.mark.slow
 def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_path: Path) -> None:
     from test_bad_input_fuzz import huge_study  # the fuzz test's generator
@@ -137,28 +176,23 @@ def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_pa
     small = tmp_path / "small.sqlite"
     subprocess.run([*WALKTUNE, "tune", "--problem", "synthetic", "--algo", "random", "--budget", "4", "--executor",
                     "serial", "--study", str(small)], env=ENV, check=True, capture_output=True, timeout=120)
-    # a fresh checkout compiles the numba kernels once (LLVM: several hundred MB) in the first process that loads
-    # them; that is not the report's cost, so one short walk fills the cache first
-    subprocess.run([*WALKTUNE, "evaluate", "default", "--duration", "2"], env=ENV, check=True, capture_output=True,
-                   timeout=300)
     folder = tmp_path / "huge"
     folder.mkdir()
     path = huge_study(folder, small, 1_000_000)
+    # an empty numba cache: a report must not import the controller's kernels (a process that finds no usable
+    # cache compiles them with LLVM)
+    numba_cache = tmp_path / "numba-cache"
+    numba_cache.mkdir()
     started = time.perf_counter()
-    report = subprocess.Popen([*WALKTUNE, "report", str(folder)], env=ENV, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.PIPE, text=True)
-    stderr = report.stderr.read()
-    # this child's own peak (RUSAGE_CHILDREN would be the largest child this test process ever waited for)
-    _, status, usage = os.wait4(report.pid, 0)
+    code, stderr, peak_mb = own_peak([*WALKTUNE, "report", str(folder)], {**ENV, "NUMBA_CACHE_DIR": str(numba_cache)},
+                                     tmp_path / "peak")
     elapsed = time.perf_counter() - started
-    peak_mb = usage.ru_maxrss / 1024
     lines = stderr.strip().splitlines()
-    assert os.waitstatus_to_exitcode(status) == 2 and len(lines) == 1, lines
+    assert code == 2 and len(lines) == 1, lines
     assert "a report reads at most 100,000 per study" in lines[0], lines
     print(f"{path.stat().st_size / 1e6:.0f} MB study refused in {elapsed:.1f} s, peak {peak_mb:.0f} MB")
-    assert elapsed < 10
-    if peak_mb >= 500:  # issue 21, open: alone the report peaks at 230-330 MB; in the full parallel suite 670-700 MB
-        pytest.xfail(f"report peaked at {peak_mb:.0f} MB (limit 500 MB): known, under investigation (issue 21)")
+    assert elapsed < 10 and peak_mb < 500
+    assert not any(numba_cache.iterdir()), "the report compiled numba kernels"
 
 
 # --- a full disk -------------------------------------------------------------------------------
@@ -236,4 +270,5 @@ def test_no_worker_outlives_its_driver_by_more_than_2_s(tmp_path: Path, signum: 
     for worker in workers:  # leave nothing behind, whatever the outcome
         if _alive(worker):
             os.kill(worker, signal.SIGKILL)
+    print(f"{signal.Signals(signum).name}: the last of {len(workers)} workers ended {lasted:.2f} s after its driver")
     assert lasted <= 2.0, f"a worker outlived its driver by {lasted:.1f} s after {signal.Signals(signum).name}"

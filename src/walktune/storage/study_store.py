@@ -195,6 +195,13 @@ class StudyStore:
         self._lease = lease
 
     # --- opening -----------------------------------------------------------------------------
+    @staticmethod
+    def check_new(path: Path) -> None:
+        """Refuse a path that holds something already (checked again under the lease by ``create``;
+        callers check it first too, before workers load a robot for nothing)."""
+        if path.exists():
+            raise StudyError(f"study {str(path)!r} already exists; resume it with --resume or choose another --study")
+
     @classmethod
     def create(cls, path: str | Path, settings: Mapping[str, Any], walktune_version: str) -> StudyStore:
         """Create a new study file; refuses to overwrite one that exists."""
@@ -202,8 +209,7 @@ class StudyStore:
         path.parent.mkdir(parents=True, exist_ok=True)
         lease = Lease.acquire(path)
         try:
-            if path.exists():
-                raise StudyError(f"study {str(path)!r} already exists; resume it with --resume or choose another --study")
+            cls.check_new(path)
             db = cls._connect(path, readonly=False)
             cls._writer_pragmas(db)
             cls._write_schema(db, settings, walktune_version)
@@ -465,11 +471,13 @@ class StudyStore:
         """(eval_id, score) of every finished evaluation, in the order they were told."""
         return [(r.eval_id, r.score) for r in self.records()]
 
-    def evaluations(self) -> Any:
-        """Every finished evaluation as a pandas DataFrame, one row each, in eval id order (checked)."""
+    def evaluations(self, records: list[EvaluationRecord] | None = None) -> Any:
+        """Every finished evaluation as a pandas DataFrame, one row each, in eval id order (checked);
+        ``records``: the evaluations if already read (a report reads them once: 100,000 of them are
+        hundreds of MB as objects)."""
         import pandas as pd
 
-        records = self.records()
+        records = self.records() if records is None else records
         frame = pd.DataFrame([r.row() for r in records], columns=list(EVALUATION_COLUMNS))
         frame["success"] = frame["success"].astype(bool)
         for name in ("eval_id", "tell_index", "generation"):

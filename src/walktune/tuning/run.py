@@ -14,7 +14,7 @@ from walktune.execution import check_executor, make_executor
 from walktune.execution.base import Executor
 from walktune.execution.scheduler import DEFAULT_MAX_ATTEMPTS
 from walktune.gains import Gains
-from walktune.storage import EvaluationRecord, StudyStatus
+from walktune.storage import EvaluationRecord, StudyStatus, StudyStore
 from walktune.tuning.settings import StudySettings
 from walktune.tuning.drive import Tally, Watcher, drive
 from walktune.tuning.studies import create_study, resume_study
@@ -91,6 +91,7 @@ def run_study(
         pool = make_executor(executor, resolved.evaluation_spec(), workers, address) if owned else executor
         try:
             if study is None:
+                StudyStore.check_new(path)  # before the workers load a robot (1.9 s and 470 MB for nothing)
                 pool.start()  # a setup error (robot, model, trajectory) comes before the file exists
                 study = create_study(path, resolved)
             session = drive([study], pool, _ShowProgress(study, on_progress, on_start), should_stop=should_stop,
