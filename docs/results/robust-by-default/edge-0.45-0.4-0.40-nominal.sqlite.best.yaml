@@ -1,0 +1,15 @@
+gains:
+  w_force: 80.81530944220101
+  w_force_rate_xy: 50.2873621206071
+  w_force_rate_z: 10.27180542348164
+  w_linear_momentum_xy: 36.374469928083826
+  w_linear_momentum_z: 90.49571216381989
+  w_angular_momentum: 77.98439676821584
+  w_contact_position: 100.12334923978628
+  k_zmp: 0.9499985462696208
+  k_com: 3.612903054041559
+  k_foot_linear: 4.495886455763353
+  k_foot_angular: 5.418938245167886
+  k_com_qp: 1.5402016380322632
+  k_torso_height: 3.2218746830562015
+  k_torso_angular: 7.361648997698903

@@ -1,0 +1,15 @@
+gains:
+  w_force: 114.81428093060059
+  w_force_rate_xy: 44.82599656899306
+  w_force_rate_z: 29.19615941566208
+  w_linear_momentum_xy: 30.328881403811593
+  w_linear_momentum_z: 98.63818973136569
+  w_angular_momentum: 55.593341293110846
+  w_contact_position: 144.96875000596688
+  k_zmp: 0.95958020105317
+  k_com: 3.8412478736801345
+  k_foot_linear: 3.6820488413233234
+  k_foot_angular: 2.893929986116361
+  k_com_qp: 2.3350213742843065
+  k_torso_height: 2.989288502206586
+  k_torso_angular: 5.596911151931972

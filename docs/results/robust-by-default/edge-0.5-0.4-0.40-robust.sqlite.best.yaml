@@ -1,0 +1,15 @@
+gains:
+  w_force: 63.26504811308226
+  w_force_rate_xy: 73.32512008708827
+  w_force_rate_z: 29.399657566305113
+  w_linear_momentum_xy: 31.377874144393388
+  w_linear_momentum_z: 109.83538474730919
+  w_angular_momentum: 25.118014946166124
+  w_contact_position: 96.93748899758963
+  k_zmp: 0.9336468954155381
+  k_com: 4.631037041121921
+  k_foot_linear: 4.244551330245161
+  k_foot_angular: 6.271426475925715
+  k_com_qp: 1.1011329255532891
+  k_torso_height: 4.076404841250277
+  k_torso_angular: 8.035513762555082
