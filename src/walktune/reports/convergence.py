@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from walktune.reports.data import CampaignData, StudyData
+from walktune.reports.study_summary import Curve
 
 OBJECTIVE_LABELS = {"g1": "$G_1$", "g2": "$G_2$"}
 ALGORITHM_LABELS = {"ga": "GA", "cmaes": "CMA-ES", "de": "DE", "es": "ES", "random": "Random",
@@ -30,9 +31,9 @@ def objective_label(name: str) -> str:
 
 
 # --- data --------------------------------------------------------------------------------------
-def convergence_curves(data: CampaignData, objective: str) -> dict[str, list[tuple[StudyData, np.ndarray]]]:
-    """algorithm -> [(study, best score after 1..n finished evaluations)] for one objective."""
-    return {a: [(s, s.best_so_far) for s in data.group(a, objective)] for a in data.algorithms
+def convergence_curves(data: CampaignData, objective: str) -> dict[str, list[tuple[StudyData, Curve]]]:
+    """algorithm -> [(study, its curves after 1..n finished evaluations)] for one objective."""
+    return {a: [(s, s.curve) for s in data.group(a, objective)] for a in data.algorithms
             if data.group(a, objective)}
 
 
@@ -101,19 +102,23 @@ def first_walk_stats(data: CampaignData) -> list[FirstWalkStats]:
     return out
 
 
-def median_curve(curves: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Median, 25th and 75th percentile of best-so-far curves at each evaluation count (runs that
-    have fewer evaluations drop out of the statistic past their end)."""
-    n = max((c.size for c in curves), default=0)
-    stack = np.full((len(curves), n), np.nan)
-    for i, curve in enumerate(curves):
-        stack[i, : curve.size] = curve
+def kept_index(curves: list[Curve]) -> np.ndarray:
+    """Every evaluation (0-based) any of ``curves`` keeps: where each of their step curves changes."""
+    return np.unique(np.concatenate([c.index for c in curves])) if curves else np.empty(0, np.int64)
+
+
+def median_curve(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Evaluations (1-based) and the median, 25th and 75th percentile of the best-so-far curves there
+    (runs that have fewer evaluations drop out of the statistic past their end); exact as a step
+    curve, since every run's changes are among the evaluations kept."""
+    index = kept_index(curves)
+    stack = np.array([c.sample(c.best_score, index, past_end=np.nan) for c in curves]).reshape(len(curves), index.size)
     with np.errstate(all="ignore"):
         import warnings
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
-            return (np.nanmedian(stack, axis=0), np.nanpercentile(stack, 25, axis=0),
+            return (index + 1, np.nanmedian(stack, axis=0), np.nanpercentile(stack, 25, axis=0),
                     np.nanpercentile(stack, 75, axis=0))
 
 
@@ -167,9 +172,9 @@ def _run_colours(n: int) -> list[Any]:
     return [cmap(i % cmap.N) for i in range(n)]
 
 
-def walking_range(runs: list[tuple[StudyData, np.ndarray]]) -> tuple[float, float] | None:
+def walking_range(runs: list[tuple[StudyData, Curve]]) -> tuple[float, float] | None:
     """Lowest and highest best-so-far value after the runs' first full walks (None: no spread)."""
-    segments = [c[s.first_walk - 1:] for s, c in runs if s.first_walk is not None]
+    segments = [c.best_score[c.position(s.first_walk):] for s, c in runs if s.first_walk is not None]
     if not segments:
         return None
     lo, hi = min(float(c.min()) for c in segments), max(float(c.max()) for c in segments)
@@ -189,22 +194,23 @@ def plot_fig4(data: CampaignData, objective: str, stem: Path) -> list[Path]:
     zoom = walking_range([r for runs in curves.values() for r in runs])
     rows = 2 if zoom else 1
     fig, axes = plt.subplots(rows, n, figsize=(3.1 * n + 0.6, 3.0 * rows + 0.7), sharey="row", squeeze=False)
-    positive = [c[c > 0] for runs in curves.values() for _, c in runs if (c > 0).any()]
+    positive = [c.best_score[c.best_score > 0] for runs in curves.values() for _, c in runs if (c.best_score > 0).any()]
     ymin = min((float(c.min()) for c in positive), default=1e-3)
     ymax = max((float(c.max()) for c in positive), default=1.0)
     for k, (algorithm, runs) in enumerate(curves.items()):
         ax = axes[0][k]
         colours = _run_colours(len(runs))
         budget = max(s.budget for s, _ in runs)
-        for (study, curve), colour in zip(runs, colours):
-            x = np.arange(1, curve.size + 1)
+        for (study, kept), colour in zip(runs, colours):
+            x, curve = kept.x, kept.best_score
             ax.step(x, curve, where="post", color=colour, lw=1.3, label=f"run {study.run}")
             walk = study.first_walk
             if walk is not None:
-                ax.plot([walk], [curve[walk - 1]], "o", ms=3.5, color=colour, zorder=3)
+                at = kept.position(walk)
+                ax.plot([walk], [curve[at]], "o", ms=3.5, color=colour, zorder=3)
                 if zoom:
-                    axes[1][k].step(x[walk - 1:], curve[walk - 1:], where="post", color=colour, lw=1.3)
-                    axes[1][k].plot([walk], [curve[walk - 1]], "o", ms=3.5, color=colour, zorder=3)
+                    axes[1][k].step(x[at:], curve[at:], where="post", color=colour, lw=1.3)
+                    axes[1][k].plot([walk], [curve[at]], "o", ms=3.5, color=colour, zorder=3)
         ax.set_xlim(0, budget)
         log_axis(ax, decades=np.log10(ymax / ymin))
         ax.set_ylim(ymin / 1.6, ymax * 1.6)
@@ -237,8 +243,7 @@ def plot_median_convergence(data: CampaignData, stem: Path) -> list[Path]:
     cmap = plt.get_cmap("tab10")
     for ax, objective in zip(axes[0], objectives):
         for k, (algorithm, runs) in enumerate(convergence_curves(data, objective).items()):
-            med, q1, q3 = median_curve([c for _, c in runs])
-            x = np.arange(1, med.size + 1)
+            x, med, q1, q3 = median_curve([c for _, c in runs])
             colour = cmap(data.algorithms.index(algorithm) % 10)
             ax.step(x, med, where="post", color=colour, lw=1.6, label=f"{algorithm_label(algorithm)} ({len(runs)} runs)")
             ax.fill_between(x, q1, q3, step="post", color=colour, alpha=0.15, lw=0)
@@ -284,6 +289,7 @@ __all__ = [
     "algorithm_label",
     "convergence_curves",
     "first_walk_stats",
+    "kept_index",
     "median_curve",
     "objective_label",
     "plot_fig4",

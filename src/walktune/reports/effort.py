@@ -23,6 +23,7 @@ from walktune.reports.convergence import (
     _pyplot,
     algorithm_label,
     convergence_curves,
+    kept_index,
     objective_label,
     quantile_with_inf,
     save_figure,
@@ -35,13 +36,14 @@ GRID_POINTS = 200
 
 
 def cpu_seconds(study: StudyData) -> np.ndarray:
-    """CPU-seconds the run had spent when each evaluation finished (completion order)."""
-    return np.cumsum(study.evaluations["wall_time_s"].to_numpy(dtype=float))
+    """CPU-seconds the run had spent when each kept evaluation finished (``study.curve.index``:
+    every evaluation of a study of up to ``study_summary.CURVE_POINTS``)."""
+    return study.curve.cpu_s
 
 
 def best_share_so_far(study: StudyData) -> np.ndarray:
-    """Best share of trials walked after 1, 2, ... finished evaluations."""
-    return np.maximum.accumulate(study.evaluations["trial_share"].to_numpy(dtype=float))
+    """Best share of trials walked after each kept evaluation (``study.curve.index``)."""
+    return study.curve.best_share
 
 
 def _first(mask: np.ndarray) -> int | None:
@@ -58,13 +60,11 @@ def effort_table(data: CampaignData) -> pd.DataFrame:
         target = TARGET_FRACTION * best if best > 0 else float("nan")
         for algorithm, runs in convergence_curves(data, objective).items():
             to_walk, to_target, evals_to_target = [], [], []
-            for study, curve in runs:
-                cpu = cpu_seconds(study)
-                walk = _first(study.evaluations["success"].to_numpy(dtype=bool))
-                hit = _first(curve >= target) if np.isfinite(target) else None
-                to_walk.append(np.inf if walk is None else float(cpu[walk]))
-                to_target.append(np.inf if hit is None else float(cpu[hit]))
-                evals_to_target.append(np.inf if hit is None else float(hit + 1))
+            for study, curve in runs:  # the first evaluation reaching the target changes the curve: it is kept
+                hit = _first(curve.best_score >= target) if np.isfinite(target) else None
+                to_walk.append(np.inf if study.cpu_s_first_walk is None else study.cpu_s_first_walk)
+                to_target.append(np.inf if hit is None else float(curve.cpu_s[hit]))
+                evals_to_target.append(np.inf if hit is None else float(curve.index[hit] + 1))
             rows.append({
                 "objective": objective, "algorithm": algorithm, "runs": len(runs), "target_score": target,
                 "cpu_s_first_walk_median": quantile_with_inf(to_walk, 0.5),
@@ -109,10 +109,10 @@ def plot_success_curves(data: CampaignData, stem: Path) -> list[Path]:
         for algorithm, runs in curves.items():
             colour = cmap(data.algorithms.index(algorithm) % 10)
             label = f"{algorithm_label(algorithm)} ({len(runs)} runs)"
-            n = max(s.n_done for s, _ in runs)
-            by_eval = np.array([np.pad(best_share_so_far(s), (0, n - s.n_done), mode="edge") for s, _ in runs])
-            by_cpu = np.array([_on_grid(cpu_seconds(s), best_share_so_far(s), grid) for s, _ in runs])
-            for ax, x, stack in ((row[0], np.arange(1, n + 1), by_eval), (row[1], grid, by_cpu)):
+            index = kept_index([c for _, c in runs])  # a run past its end keeps its last value
+            by_eval = np.array([c.sample(c.best_share, index) for _, c in runs])
+            by_cpu = np.array([_on_grid(c.cpu_s, c.best_share, grid) for _, c in runs])
+            for ax, x, stack in ((row[0], index + 1, by_eval), (row[1], grid, by_cpu)):
                 q1, med, q3 = np.percentile(stack, [25, 50, 75], axis=0)
                 ax.step(x, med, where="post", color=colour, lw=1.6, label=label)
                 ax.fill_between(x, q1, q3, step="post", color=colour, alpha=0.15, lw=0)

@@ -172,12 +172,11 @@ def _settings_lines(rd: ReportData) -> list[str]:
         if s.get("load_average_mean") is not None:
             lines.append(f"- 1-min load average during the campaign: mean {s['load_average_mean']:.2f}, "
                          f"max {s['load_average_max']:.2f} (sampled every 30 s)")
-    walls = np.concatenate([st.evaluations["wall_time_s"].to_numpy(dtype=float) for st in studies])
-    full = np.concatenate([st.evaluations.loc[st.evaluations["success"], "wall_time_s"].to_numpy(dtype=float)
-                           for st in studies])
-    if walls.size:
-        lines.append(f"- wall time per evaluation: mean {walls.mean():.2f} s"
-                     + (f", full walks {full.mean():.2f} s" if full.size else ""))
+    walks = sum(st.full_walks for st in studies)
+    if done:
+        lines.append(f"- wall time per evaluation: mean {sum(st.wall_time_sum_s for st in studies) / done:.2f} s"
+                     + (f", full walks {sum(st.full_walk_wall_time_sum_s for st in studies) / walks:.2f} s"
+                        if walks else ""))
     return lines
 
 

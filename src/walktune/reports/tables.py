@@ -22,6 +22,7 @@ import pandas as pd
 from walktune.gains import GAIN_NAMES
 from walktune.reports.convergence import algorithm_label, first_walk_stats, objective_label, quantile_with_inf
 from walktune.reports.data import CampaignData
+from walktune.reports.walks import TORQUE
 
 # std over runs uses ddof = 1 (the sample standard deviation); with one run it is undefined (nan).
 STD_DDOF = 1
@@ -63,7 +64,6 @@ def runs_table(data: CampaignData) -> pd.DataFrame:
     for study in sorted(data.studies, key=lambda s: (data.objectives.index(s.objective),
                                                       data.algorithms.index(s.algorithm), s.run)):
         best = study.best_row
-        frame = study.evaluations
         rows.append({
             "objective": study.objective, "algorithm": study.algorithm, "run": study.run, "seed": study.seed,
             "study": str(study.path.relative_to(data.directory)), "budget": study.budget,
@@ -74,8 +74,8 @@ def runs_table(data: CampaignData) -> pd.DataFrame:
             "best_success": None if best is None else bool(best["success"]),
             "best_mean_torque_norm_nm": None if best is None else float(best["mean_torque_norm_nm"]),
             "first_walk": study.first_walk,
-            "full_walks": int(frame["success"].sum()),
-            "mean_eval_wall_time_s": float(frame["wall_time_s"].mean()) if len(frame) else float("nan"),
+            "full_walks": study.full_walks,
+            "mean_eval_wall_time_s": study.mean_eval_wall_time_s,
             "verdict_trials": None if study.verdict is None else study.verdict.trials,
             "verdict_best_walked": None if study.verdict is None else study.verdict.best_walked,
             "verdict_default_walked": None if study.verdict is None else study.verdict.default_walked,
@@ -176,23 +176,28 @@ def gain_focus_table(spread: pd.DataFrame, gains: tuple[str, ...] = ("w_force", 
 
 def gain_torque_table(data: CampaignData) -> pd.DataFrame:
     """Spearman rank correlation of each gain (normalised) with the mean joint-torque norm, over every
-    full walk of the folder (all algorithms and objectives): which gains a low-torque walk needs."""
+    full walk of the folder (all algorithms and objectives): which gains a low-torque walk needs.
+    The walks are read from ``data.walks`` two columns at a time (millions in a paper-scale folder)."""
     from scipy import stats
 
-    frames = [s.evaluations.loc[s.evaluations["success"]].assign(
-        **{f"_n_{g}": (s.evaluations.loc[s.evaluations["success"], g] - s.lower[i]) / (s.upper[i] - s.lower[i])
-           for i, g in enumerate(GAIN_NAMES)}) for s in data.studies]
-    walks = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    n = int(data.walks.count)
+    torque = data.walks.column(TORQUE) if n >= 3 else np.empty(0)
+    varies = n >= 3 and _distinct(torque) > 1
     rows = []
     for gain in GAIN_NAMES:
-        n = int(len(walks))
-        if n >= 3 and walks["mean_torque_norm_nm"].nunique() > 1 and walks[f"_n_{gain}"].nunique() > 1:
-            result = stats.spearmanr(walks[f"_n_{gain}"], walks["mean_torque_norm_nm"])
+        values = data.walks.column(f"_n_{gain}") if varies else np.empty(0)
+        if varies and _distinct(values) > 1:
+            result = stats.spearmanr(values, torque)
             rho, pvalue = float(result[0]), float(result[1])
         else:
             rho, pvalue = float("nan"), float("nan")
         rows.append({"gain": gain, "full_walks": n, "spearman_rho": rho, "p_value": pvalue})
     return pd.DataFrame(rows)
+
+
+def _distinct(values: np.ndarray) -> int:
+    """Distinct values, NaN not counted (``pandas.Series.nunique``)."""
+    return int(np.unique(values[~np.isnan(values)]).size)
 
 
 def gain_torque_markdown(table: pd.DataFrame) -> str:

@@ -34,6 +34,7 @@ pickled optimiser state that is never read).
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import os
@@ -41,7 +42,7 @@ import re
 import sqlite3
 import stat
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -327,7 +328,7 @@ class StudyStore:
             self._db.execute("DROP TABLE IF EXISTS snapshots")
             self._db.execute(_LOST_TABLE)
             self._db.execute(_TRIALS_TABLE)
-            if not self._has_tracking():
+            if not self.has_tracking():
                 self._db.execute(f"ALTER TABLE evaluations ADD COLUMN {_TRACKING} REAL")
             self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
@@ -366,12 +367,26 @@ class StudyStore:
     # --- reading, checked ----------------------------------------------------------------------
     def _read(self, sql: str, convert: Callable[[list[tuple]], T]) -> T:
         """Run a query and convert its rows; an SQLite error or a broken value is a StudyError."""
-        try:
+        with self.checked():
             return convert(self._db.execute(sql).fetchall())
+
+    @contextlib.contextmanager
+    def checked(self) -> Iterator[None]:
+        """Reading and converting rows inside: an SQLite error or a broken value becomes a StudyError."""
+        try:
+            yield
         except sqlite3.Error as exc:
             raise StudyError(f"cannot read study {str(self.path)!r}: {exc}") from None
         except (RecordError, ValueError, TypeError, KeyError, IndexError, RecursionError) as exc:
             raise StudyError(f"study {str(self.path)!r} holds an invalid value: {exc}") from None
+
+    def chunks(self, sql: str, rows: int) -> Iterator[list[tuple]]:
+        """A query's rows, ``rows`` at a time (a report reads a study of 10^6 rows without holding them);
+        the caller converts each chunk inside ``checked()``."""
+        with self.checked():
+            cursor = self._db.execute(sql)
+            while chunk := cursor.fetchmany(rows):
+                yield chunk
 
     def settings(self) -> dict[str, Any]:
         """The study's full settings, as stored (a JSON object; its meaning is checked by the engine)."""
@@ -444,12 +459,12 @@ class StudyStore:
                     raise RecordError(f"tell indexes must be 0, 1, 2, ...; {expected} is missing or repeated")
             return records
 
-        old = not self._has_tracking()
+        old = not self.has_tracking()
         columns = [f"NULL AS {c}" if old and c == _TRACKING else c for c in EVALUATION_COLUMNS]
         return self._read(f"SELECT {', '.join(columns)} FROM evaluations WHERE tell_index >= {int(since)} "
                           "ORDER BY tell_index", convert)
 
-    def _has_tracking(self) -> bool:
+    def has_tracking(self) -> bool:
         """Whether ``evaluations`` has the column schema 4 added (a read-only older file has not)."""
         return self._read("PRAGMA table_info(evaluations)", lambda rows: any(r[1] == _TRACKING for r in rows))
 
@@ -488,13 +503,13 @@ class StudyStore:
         """The best finished evaluation (highest score; the earliest told on ties), or None."""
         return best_of(self.records())
 
-    def _has_table(self, name: str) -> bool:
+    def has_table(self, name: str) -> bool:
         return name in self._read("SELECT name FROM sqlite_master WHERE type = 'table'", lambda rows: {r[0] for r in rows})
 
     def trials(self, from_eval_id: int | None = None) -> dict[int, tuple[TrialRecord, ...]]:
         """eval_id -> its trials in trial order (none in files before schema 3, nor for lost work);
         ``from_eval_id``: only the trials of evaluations from that id on."""
-        if not self._has_table("trials"):
+        if not self.has_table("trials"):
             return {}
 
         def convert(rows: list[tuple]) -> dict[int, tuple[TrialRecord, ...]]:
@@ -509,7 +524,7 @@ class StudyStore:
 
     def lost_attempts(self) -> list[LostAttempt]:
         """Every lost attempt (worker died), in the order they happened; none in schema-1 files."""
-        if not self._has_table("lost_attempts"):
+        if not self.has_table("lost_attempts"):
             return []
         return self._read(
             "SELECT eval_id, attempt, worker, detail, lost_at, final FROM lost_attempts ORDER BY lost_at, eval_id, attempt",
