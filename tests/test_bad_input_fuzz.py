@@ -566,7 +566,6 @@ def stored_file_cases(f: Fixtures) -> Iterator[list[str]]:
     for path in f.campaigns:
         yield ["campaign", "--resume", "--executor", "serial", "--out", str(path)]
     yield from f.links
-    yield ["report", str(f.huge)]  # beyond the report's documented row limit: refused before reading a row
 
 
 def model_files() -> Iterator[tuple[str, bytes]]:
@@ -626,11 +625,8 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
         shutil.copyfile(path, folder / "study.sqlite")
     outputs = root / "outputs"
     outputs.mkdir()
-    from walktune.reports.data import MAX_REPORT_EVALUATIONS
-
-    huge = root / "huge"
+    huge = root / "huge"  # a legal study past the old per-study limit: reported (streamed) in test_hostile_files
     huge.mkdir()
-    huge_study(huge, valid_study, MAX_REPORT_EVALUATIONS + 1)
     return Fixtures(
         root=root, outputs=outputs,
         gains=write_all(root / "gains", gains_files()),

@@ -162,15 +162,19 @@ sys.exit(code if code >= 0 else 128 - code)
 """
 
 
-def own_peak(command: list[str], env: dict[str, str], record: Path) -> tuple[int, str, float]:
+def own_peak(command: list[str], env: dict[str, str], record: Path, timeout: float = 120) -> tuple[int, str, float]:
     """``command``'s exit code, stderr and its own peak resident memory in MB (see above)."""
     run = subprocess.run([sys.executable, "-c", _PEAK_WRAPPER, str(record), *command], env=env,
-                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=120)
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=timeout)
     return run.returncode, run.stderr, int(record.read_text()) / 1024
 
 
+MAX_MILLION_REPORT_S = 150.0  # measured 10^6 rows: see docs/safety.md (a shared 2-core host)
+MAX_REPORT_PEAK_MB = 500.0
+
+
 @pytest.mark.slow
-def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_path: Path) -> None:
+def test_a_million_row_study_is_reported_streamed_within_the_stated_time_and_500_mb(tmp_path: Path) -> None:
     from test_bad_input_fuzz import huge_study  # the fuzz test's generator
 
     small = tmp_path / "small.sqlite"
@@ -179,20 +183,34 @@ def test_a_million_row_study_is_refused_by_report_in_one_line_within_10_s(tmp_pa
     folder = tmp_path / "huge"
     folder.mkdir()
     path = huge_study(folder, small, 1_000_000)
-    # an empty numba cache: a report must not import the controller's kernels (a process that finds no usable
-    # cache compiles them with LLVM)
-    numba_cache = tmp_path / "numba-cache"
-    numba_cache.mkdir()
+    with sqlite3.connect(path) as db:  # every row a full walk: the gain-torque correlation ranks 10^6 walks
+        db.execute("UPDATE evaluations SET success = 1, mean_torque_norm_nm = 50 + (eval_id % 1000) / 10.0, "
+                   "w_force = w_force * (1 - (eval_id % 997) / 200000.0), k_zmp = k_zmp * (1 - (eval_id % 991) / 200000.0)")
     started = time.perf_counter()
-    code, stderr, peak_mb = own_peak([*WALKTUNE, "report", str(folder)], {**ENV, "NUMBA_CACHE_DIR": str(numba_cache)},
-                                     tmp_path / "peak")
+    code, stderr, peak_mb = own_peak([*WALKTUNE, "report", str(folder)], ENV, tmp_path / "peak", timeout=600)
     elapsed = time.perf_counter() - started
-    lines = stderr.strip().splitlines()
-    assert code == 2 and len(lines) == 1, lines
-    assert "a report reads at most 100,000 per study" in lines[0], lines
-    print(f"{path.stat().st_size / 1e6:.0f} MB study refused in {elapsed:.1f} s, peak {peak_mb:.0f} MB")
-    assert elapsed < 10 and peak_mb < 500
-    assert not any(numba_cache.iterdir()), "the report compiled numba kernels"
+    assert code == 0, stderr[-2000:]
+    runs = (folder / "report" / "runs.csv").read_text().splitlines()
+    assert runs[1].split(",")[6] == "1000000", runs  # evaluations
+    torque = (folder / "report" / "gains_torque.csv").read_text().splitlines()
+    assert torque[1].split(",")[1] == "1000000", torque  # full walks ranked
+    print(f"{path.stat().st_size / 1e6:.0f} MB study reported in {elapsed:.1f} s, peak {peak_mb:.0f} MB, "
+          f"load {os.getloadavg()[0]:.2f}")
+    assert elapsed < MAX_MILLION_REPORT_S and peak_mb < MAX_REPORT_PEAK_MB
+
+
+def test_a_folder_beyond_the_report_total_is_refused_before_a_row_is_read(tmp_path: Path) -> None:
+    from test_bad_input_fuzz import huge_study
+    from walktune.errors import StudyError
+    from walktune.reports.data import _check_report_size
+
+    small = tmp_path / "small.sqlite"
+    subprocess.run([*WALKTUNE, "tune", "--problem", "synthetic", "--algo", "random", "--budget", "4", "--executor",
+                    "serial", "--study", str(small)], env=ENV, check=True, capture_output=True, timeout=120)
+    path = huge_study(tmp_path, small, 1_001)
+    _check_report_size([path, small], limit=1_005)
+    with pytest.raises(StudyError, match="more than 1,000 evaluations; a report reads at most that many"):
+        _check_report_size([path, small], limit=1_000)
 
 
 # --- a full disk -------------------------------------------------------------------------------

@@ -71,14 +71,14 @@ def _study_files(directory: Path) -> list[Path]:
     return regular_files_below(directory, "*.sqlite")
 
 
-def _check_report_size(paths: list[Path]) -> None:
+def _check_report_size(paths: list[Path], limit: int = MAX_REPORT_TOTAL) -> None:
     """Refuse, before reading any row, a folder larger than a report reads."""
     total = 0
     for path in paths:
         with StudyStore.open(path, readonly=True) as store:
             total += store.count()
-        if total > MAX_REPORT_TOTAL:
-            raise StudyError(f"the studies of this folder hold more than {MAX_REPORT_TOTAL:,} evaluations; a report "
+        if total > limit:
+            raise StudyError(f"the studies of this folder hold more than {limit:,} evaluations; a report "
                              "reads at most that many (report a smaller folder)")
 
 
