@@ -61,7 +61,7 @@ class CampaignData:
 # so the store's own limit (``study_store.MAX_ROWS``) bounds a study; the folder's total bounds the
 # full walks the gain-torque correlation ranks together (two float64 columns of them at a time, with
 # their ranks). Measured figures: docs/safety.md.
-MAX_REPORT_TOTAL = 5_000_000  # evaluations per report: twice the paper's campaign (80 studies x 30,000)
+MAX_REPORT_TOTAL = 2_500_000  # evaluations per report: the paper's campaign (80 studies x 30,000 = 2.4 M) fits
 
 
 def _study_files(directory: Path) -> list[Path]:
