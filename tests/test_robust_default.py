@@ -136,3 +136,29 @@ def test_a_robots_imported_gains_start_a_tune_in_the_wide_box(tmp_path):
         assert store.settings()["gains_box"] == "wide"
     assert _cli("tune", "--resume", str(study), "--budget", "2", "--executor", "serial").exit_code == 0
     assert _cli("tune", *args[2:], "--budget", "2", "--study", str(tmp_path / "paper.sqlite")).exit_code == 2
+
+
+EDGE_GAIT = "benchmarks/walks/edge-0.5-0.2-0.40.yaml"  # 0.40 m strides; the defaults fall at 8.5 s in the nominal walk
+
+
+def test_a_small_robust_tune_beats_a_nominal_one_on_held_out_draws(tmp_path):
+    """At the envelope's edge a nominal tune's best is a knife's edge: 40 gain vectors each, the same start (the
+    default gains) and the same 10 held-out draws of the error model; the robust tune's best walks more of them.
+    Measured at budget 40 (process executor, one worker): robust 5/10, nominal 1/10, defaults 3/10; at budget 150,
+    14/20, 3/20 and 7/20 (docs/robust.md, "Measured")."""
+    from pathlib import Path
+
+    gait = str(Path(__file__).resolve().parents[1] / EDGE_GAIT)
+    verdicts = {}
+    for mode in ("robust", "nominal"):
+        study = tmp_path / f"{mode}.sqlite"
+        args = ["tune", "--trajectory", gait, "--budget", "40", "--executor", "serial", "--verdict-trials", "10",
+                "--study", str(study), *(["--nominal"] if mode == "nominal" else [])]
+        result = _cli(*args)
+        assert result.exit_code == 0, result.output
+        with StudyStore.open(study, readonly=True) as store:
+            verdicts[mode] = stored_verdict(store)
+    robust, nominal = verdicts["robust"], verdicts["nominal"]
+    assert robust.perturb == nominal.perturb == error_model_text() and robust.seed == nominal.seed  # the same draws
+    assert robust.default_walked == nominal.default_walked  # the defaults on those draws, twice
+    assert robust.best_walked > nominal.best_walked, (robust, nominal)

@@ -3,11 +3,15 @@
 A nominal tune at the envelope's edge finds gains that walk the simulator's one deterministic walk and
 fall under 5 % mass error or 10 ms of latency. So ``tune`` scores every gain vector on ``DEFAULT_TRIALS``
 draws of the real robot's error model (``simulation.error_model``, common random numbers), with
-multi-fidelity on (``DEFAULT_FIDELITY``: a vector walks 1 draw, the best third 3, the best ninth all 8),
-and ranks by ``success`` (complete trials first). ``--nominal`` restores the one nominal walk.
+multi-fidelity on (``DEFAULT_FIDELITY``: a vector walks 1 draw, the best third 3, the best ninth all 8; the draw
+order turns with the generation, ``FidelitySpec.rotate``), and ranks by ``success`` (complete trials first).
+``--nominal`` restores the one nominal walk.
 
-Why these numbers: K = 8 draws and rungs of 1, 3 and 8 keep a robust tune's walks to about 3 per gain
-vector (measured: 240 walks for 80 vectors on ``walk-0.45``). Other K and rungs were not compared. What a robust tune bought there, and what it did not, is in ``docs/robust.md`` ("Measured").
+Why these numbers (``docs/robust.md``, "Measured", budget 150 on six long-stride gaits): K = 8 and rungs of 1, 3
+and 8 cost 3.3-3.9 walks per vector; K = 16 with rungs 1, 4, 16 gave a study estimate that matched the held-out
+one (9/16 against 11/20) where K = 8 can flatter (5/8 in the study, 2/20 held out), at 1.6x the walks, so K = 8
+stays the default and the held-out verdict corrects the estimate. ``rotate`` because the optimiser is told
+first-rung scores only: without it every vector's first rung is draw 0 and the search tunes for that draw.
 """
 
 from __future__ import annotations

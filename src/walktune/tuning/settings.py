@@ -53,7 +53,7 @@ class StudySettings(EvaluationSpec):
     upper: tuple[float, ...] = tuple(UPPER_BOUNDS)
     options: dict[str, Any] = field(default_factory=dict)
     task: dict[str, Any] | None = None
-    fidelity: str = "full"  # full, or asha[:eta=E,min=M] over the robust_k trials (tuning.fidelity)
+    fidelity: str = "full"  # full, or asha[:eta=E,min=M,rotate=R] over the robust_k trials (tuning.fidelity)
 
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize.
