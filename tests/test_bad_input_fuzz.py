@@ -20,7 +20,6 @@ import io
 import json
 import os
 import re
-import resource
 import shutil
 import signal
 import sqlite3
@@ -652,7 +651,19 @@ def _stat(folder: Path) -> list[tuple[str, int, float]]:
 
 
 MAX_CASE_S = 10.0
-MAX_PEAK_MB = 500.0  # the test process's own peak bounds every in-process case's
+MAX_PEAK_MB = 500.0  # the test process's own peak over the cases bounds every in-process case's
+
+
+def _reset_peak_rss() -> None:
+    """Restart the process's high-water mark of resident memory (Linux: ``clear_refs`` 5) at its current size: a
+    pytest worker that ran other tests first keeps their peak in ``ru_maxrss``, which no case here caused."""
+    Path("/proc/self/clear_refs").write_text("5")
+
+
+def _peak_rss_mb() -> float:
+    """The resident-memory high-water mark since ``_reset_peak_rss`` (``VmHWM``)."""
+    status = Path("/proc/self/status").read_text()
+    return int(re.search(r"VmHWM:\s+(\d+) kB", status).group(1)) / 1024
 
 
 def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
@@ -660,6 +671,7 @@ def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
     written; and the process past 500 MB at any time (its peak bounds each case's)."""
     before = _stat(fixtures.root)
     failures = []
+    _reset_peak_rss()
     for argv in cases:
         started = time.monotonic()
         outcome = run_cli(argv)
@@ -676,8 +688,8 @@ def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
             failures.append(f"{argv}: code {outcome.code} after {elapsed:.1f} s, wrote {written}, "
                             f"stderr {outcome.stderr.strip()[-600:]!r}")
     assert not Path("/tmp/walktune-pwned").exists(), "a YAML tag ran a command"
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"test process peak {peak_mb:.0f} MB")
+    peak_mb = _peak_rss_mb()
+    print(f"test process peak over the cases {peak_mb:.0f} MB")
     if peak_mb >= MAX_PEAK_MB:
         failures.append(f"the test process peaked at {peak_mb:.0f} MB (at most {MAX_PEAK_MB:.0f} MB)")
     changed = sorted(set(_stat(fixtures.root)) ^ set(before))
