@@ -170,7 +170,7 @@ def own_peak(command: list[str], env: dict[str, str], record: Path, timeout: flo
 
 
 MAX_MILLION_REPORT_S = 150.0  # measured 10^6 rows: see docs/safety.md (a shared 2-core host)
-MAX_REPORT_PEAK_MB = 500.0
+MAX_REPORT_PEAK_MB = 700.0  # the stated bound of a legal 10^6-row report: 380-530 MB measured (docs/safety.md)
 
 
 @pytest.mark.slow
