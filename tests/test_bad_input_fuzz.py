@@ -654,6 +654,9 @@ def _stat(folder: Path) -> list[tuple[str, int, float]]:
 
 MAX_CASE_S = 10.0
 MAX_PEAK_MB = 500.0  # the test process's own peak over the cases bounds every in-process case's
+# What the cases may add to the process they run in: a pytest worker that ran other tests first starts the cases
+# hundreds of MB up (memory Python keeps), which no case caused; alone, the cases start at about 170 MB (peak 303 MB).
+MAX_GROWTH_MB = MAX_PEAK_MB - 170.0
 
 
 def warm_kernel_cache() -> None:
@@ -674,8 +677,12 @@ def _reset_peak_rss() -> None:
 
 def _peak_rss_mb() -> float:
     """The resident-memory high-water mark since ``_reset_peak_rss`` (``VmHWM``)."""
+    return _status_mb("VmHWM")
+
+
+def _status_mb(field: str) -> float:
     status = Path("/proc/self/status").read_text()
-    return int(re.search(r"VmHWM:\s+(\d+) kB", status).group(1)) / 1024
+    return int(re.search(rf"{field}:\s+(\d+) kB", status).group(1)) / 1024
 
 
 def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
@@ -685,6 +692,7 @@ def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
     failures = []
     warm_kernel_cache()
     _reset_peak_rss()
+    start_mb = _status_mb("VmRSS")
     for argv in cases:
         started = time.monotonic()
         outcome = run_cli(argv)
@@ -702,9 +710,10 @@ def run_cases(fixtures: Fixtures, cases: list[list[str]]) -> list[str]:
                             f"stderr {outcome.stderr.strip()[-600:]!r}")
     assert not Path("/tmp/walktune-pwned").exists(), "a YAML tag ran a command"
     peak_mb = _peak_rss_mb()
-    print(f"test process peak over the cases {peak_mb:.0f} MB")
-    if peak_mb >= MAX_PEAK_MB:
-        failures.append(f"the test process peaked at {peak_mb:.0f} MB over the cases (at most {MAX_PEAK_MB:.0f} MB)")
+    print(f"test process: {start_mb:.0f} MB before the cases, peak over them {peak_mb:.0f} MB")
+    if peak_mb >= max(MAX_PEAK_MB, start_mb + MAX_GROWTH_MB):
+        failures.append(f"the test process peaked at {peak_mb:.0f} MB over the cases, from {start_mb:.0f} MB "
+                        f"(at most {MAX_PEAK_MB:.0f} MB, or {MAX_GROWTH_MB:.0f} MB more than before them)")
     changed = sorted(set(_stat(fixtures.root)) ^ set(before))
     failures += [f"changed or created {name}" for name, *_ in changed if not name.endswith(("-wal", "-shm"))]
     return failures
