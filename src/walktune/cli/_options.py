@@ -49,7 +49,7 @@ FidelityOption = Annotated[Optional[str], typer.Option(
     "--fidelity", help="full, or asha[:eta=E,min=M,rotate=R]: walk --robust's K trials rung by rung, promoting "
                        "the best 1/eta of each rung (asynchronous successive halving); rotate=1 turns each vector's "
                        "trial order with its generation \\[default: full; a robust tune without --robust: "
-                       "asha:eta=3,min=1,rotate=1].")]
+                       "asha:eta=4,min=1,rotate=1].")]
 
 
 def load_task_option(task: str | None) -> Any:

@@ -10,7 +10,7 @@ geometric rung dropped where K is less than twice it (K = 10, eta = 3: 1, 3, 10 
 
 ``FidelitySpec.parse("asha:eta=3,min=2")``; ``full`` (the default) walks all K at once.
 
-``rotate=1`` (``asha:eta=3,min=1,rotate=1``, the robust default) turns the trial order of a vector of generation
+``rotate=1`` (``asha:eta=4,min=1,rotate=1``, the robust default) turns the trial order of a vector of generation
 g by g: it walks trials g, g+1, ... (mod K). Without it every vector's first rung is trial 0, and the optimiser,
 told first-rung scores only, tunes for that one draw. With it the vectors of one generation still share their
 draws (an optimiser ranks within a generation, so common random numbers hold where they matter) while the
