@@ -60,7 +60,7 @@ def test_fidelity_spec_rungs_and_refusals() -> None:
     assert rotating.order(8, 0) == tuple(range(8)) and rotating.order(8, 11) == (3, 4, 5, 6, 7, 0, 1, 2)
     assert FidelitySpec.parse("asha").order(8, 11) == tuple(range(8))  # without rotate: every vector trial 0 first
     for bad in ["", "hyperband", "asha:", "asha:eta", "asha:eta=1", "asha:eta=x", "asha:min=0", "asha:k=2",
-                "asha:eta=2,eta=3", "full:eta=2", "asha:eta=101", "asha:rotate=2", "full:rotate=1"]:
+                "asha:eta=2,eta=3", "full:eta=2", "asha:eta=101", "asha:rotate=2", "full:rotate=1", "asha:end=2"]:
         with pytest.raises(ConfigurationError):
             FidelitySpec.parse(bad)
     with pytest.raises(ConfigurationError, match="of more trials than its first rung"):
@@ -114,7 +114,8 @@ def _terminal_asha(path: Path, eta: int) -> None:
 
 
 @pytest.mark.parametrize(("algorithm", "fidelity"), [("cma-ipop", "asha:eta=2"), ("random", "asha:eta=2"),
-                                                    ("cma-ipop", "asha:eta=2,rotate=1")])
+                                                    ("cma-ipop", "asha:eta=2,rotate=1"),
+                                                    ("cma-ipop", "asha:eta=2,rotate=1,end=1")])
 def test_resumed_multi_fidelity_study_ends_with_the_same_evaluations(tmp_path: Path, algorithm: str,
                                                                      fidelity: str) -> None:
     """Interrupted twice (mid-rung), resumed: the same asks, told scores and episodes as one uninterrupted run."""
@@ -149,6 +150,15 @@ def test_asynchronous_promotion_on_two_workers(tmp_path: Path, executor: str) ->
         assert len({r.worker for r in store.records()}) == 2
     _terminal_asha(tmp_path / "p.sqlite", 3)
     assert result.best.eval_id in {t[0] for t in stored(tmp_path / "p.sqlite")[2] if t[1] == K - 1}
+
+
+def test_promotions_at_the_end_halve_synchronously(tmp_path: Path) -> None:
+    """``end=1``: no vector climbs before the last ask, then each rung's best 1/eta of all its vectors do: 24, 12, 6
+    and 3 vectors on rungs of 1, 2, 4 and 8 trials, 60 episodes, and the best is the best of the top rung."""
+    run_study(tmp_path / "end.sqlite", synthetic(budget=24, popsize=6, fidelity="asha:eta=2,end=1"), executor="serial")
+    summary = fidelity_summary(tmp_path / "end.sqlite")
+    assert summary.rungs == (1, 2, 4, 8) and summary.vectors_per_rung == (24, 12, 6, 3) and summary.episodes == 60
+    _terminal_asha(tmp_path / "end.sqlite", 2)  # (asynchronous promotion climbs more: 24, 15, 8, 4 or so)
 
 
 def test_a_study_file_with_a_foreign_episode_is_refused(tmp_path: Path) -> None:

@@ -46,10 +46,11 @@ TaskOption = Annotated[Optional[str], typer.Option(
 RobustPerturbOption = Annotated[Optional[str], typer.Option(
     "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb.")]
 FidelityOption = Annotated[Optional[str], typer.Option(
-    "--fidelity", help="full, or asha[:eta=E,min=M,rotate=R]: walk --robust's K trials rung by rung, promoting "
-                       "the best 1/eta of each rung (asynchronous successive halving); rotate=1 turns each vector's "
-                       "trial order with its generation \\[default: full; a robust tune without --robust: "
-                       "asha:eta=4,min=1,rotate=1].")]
+    "--fidelity", help="full, or asha[:eta=E,min=M,rotate=R,end=N]: walk --robust's K trials rung by rung, "
+                       "promoting the best 1/eta of each rung (asynchronous successive halving); rotate=1 turns each "
+                       "vector's trial order with its generation; end=1 promotes only after the last ask "
+                       "\\[default: full; a robust tune without --robust: "
+                       "asha:eta=4,min=1,rotate=1,end=1].")]
 
 
 def load_task_option(task: str | None) -> Any:

@@ -3,12 +3,14 @@
 A nominal tune at the envelope's edge finds gains that walk the simulator's one deterministic walk and
 fall under 5 % mass error or 10 ms of latency. So ``tune`` scores every gain vector on ``DEFAULT_TRIALS``
 draws of the real robot's error model (``simulation.error_model``, common random numbers), with
-multi-fidelity on (``DEFAULT_FIDELITY``: a vector walks 1 draw, the best quarter 4, the best sixteenth all 8; the
-draw order turns with the generation, ``FidelitySpec.rotate``), and ranks by ``success`` (complete trials first).
+multi-fidelity on (``DEFAULT_FIDELITY``: a vector walks 1 draw; after the last ask the best quarter walk 4 and the
+best sixteenth all 8, ``FidelitySpec.end``; the draw order turns with the generation, ``FidelitySpec.rotate``), and
+ranks by ``success`` (complete trials first).
 ``--nominal`` restores the one nominal walk.
 
 Why these numbers (``docs/robust.md``, "Measured", budget 150 on long-stride gaits): eta = 4 found the same
-held-out results as eta = 3 on two gaits with 20-37 % fewer walks (408 and 374 against 500 and 591). K = 16 with
+held-out results as eta = 3 on two gaits with 20-37 % fewer walks (408 and 374 against 500 and 591), and ``end=1``
+the same again with 297 each (2.4x and 3.5x a nominal tune's CPU-seconds). K = 16 with
 rungs 1, 4, 16 gave a study estimate that matched the held-out one (9/16 against 11/20) where K = 8 can flatter
 (5/8 in the study, 2/20 held out), at 1.6x the walks, so K = 8 stays the default and the held-out verdict corrects
 the estimate. ``rotate`` because the optimiser is told first-rung scores only: without it every vector's first rung
@@ -25,7 +27,7 @@ from walktune.simulation.perturbations import PerturbationSpec
 from walktune.tasks.task import Task
 
 DEFAULT_TRIALS = 8
-DEFAULT_FIDELITY = "asha:eta=4,min=1,rotate=1"
+DEFAULT_FIDELITY = "asha:eta=4,min=1,rotate=1,end=1"
 DEFAULT_OBJECTIVE = "success"
 ERROR_MODEL_NAME = "real"
 

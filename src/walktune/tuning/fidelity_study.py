@@ -123,8 +123,25 @@ class FidelityStudy(StudyCore):
         return float(self.objective(self._combined(i, r)))
 
     def _promotion(self) -> int | None:
-        """The vector ASHA promotes next, or None (highest rung first; the best 1/eta of each rung)."""
+        """The vector ASHA promotes next, or None (highest rung first; the best 1/eta of each rung). With ``end=1``
+        none before the last ask, then the lowest rung's first, once its vectors have all been walked (synchronous
+        halving: each rung's best 1/eta of all its vectors)."""
+        if self.fidelity.end:
+            return self._promotion_at_end()
         for r in range(len(self.rungs) - 2, -1, -1):
+            scores = self._scores[r]
+            top = sorted(scores, key=lambda i: (-scores[i], i))[: len(scores) // self.fidelity.eta]
+            for i in top:
+                if self._level[i] == r:
+                    return i
+        return None
+
+    def _promotion_at_end(self) -> int | None:
+        if self._can_ask_new() or self.optimiser.n_asked < self.budget:
+            return None
+        for r in range(len(self.rungs) - 1):
+            if any(level == r and i not in self._scores[r] for i, level in self._level.items()):
+                return None  # rung r is still being walked: its best are not known yet
             scores = self._scores[r]
             top = sorted(scores, key=lambda i: (-scores[i], i))[: len(scores) // self.fidelity.eta]
             for i in top:
