@@ -126,28 +126,23 @@ class FidelityStudy(StudyCore):
         """The vector ASHA promotes next, or None (highest rung first; the best 1/eta of each rung). With ``end=1``
         none before the last ask, then the lowest rung's first, once its vectors have all been walked (synchronous
         halving: each rung's best 1/eta of all its vectors)."""
-        if self.fidelity.end:
-            return self._promotion_at_end()
-        for r in range(len(self.rungs) - 2, -1, -1):
-            scores = self._scores[r]
-            top = sorted(scores, key=lambda i: (-scores[i], i))[: len(scores) // self.fidelity.eta]
-            for i in top:
-                if self._level[i] == r:
-                    return i
-        return None
-
-    def _promotion_at_end(self) -> int | None:
+        if not self.fidelity.end:
+            return next((i for r in range(len(self.rungs) - 2, -1, -1) if (i := self._unpromoted_best(r)) is not None),
+                        None)
         if self._can_ask_new() or self.optimiser.n_asked < self.budget:
             return None
         for r in range(len(self.rungs) - 1):
             if any(level == r and i not in self._scores[r] for i, level in self._level.items()):
                 return None  # rung r is still being walked: its best are not known yet
-            scores = self._scores[r]
-            top = sorted(scores, key=lambda i: (-scores[i], i))[: len(scores) // self.fidelity.eta]
-            for i in top:
-                if self._level[i] == r:
-                    return i
+            if (i := self._unpromoted_best(r)) is not None:
+                return i
         return None
+
+    def _unpromoted_best(self, r: int) -> int | None:
+        """The first of rung ``r``'s best 1/eta (by score, then id) that is not yet promoted above it."""
+        scores = self._scores[r]
+        top = sorted(scores, key=lambda i: (-scores[i], i))[: len(scores) // self.fidelity.eta]
+        return next((i for i in top if self._level[i] == r), None)
 
     def _update_best(self) -> None:
         reached = [r for r, scores in enumerate(self._scores) if scores]
