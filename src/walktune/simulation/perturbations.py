@@ -55,7 +55,7 @@ import math
 import re
 import threading
 from collections import deque
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import mujoco
@@ -271,10 +271,10 @@ _PLANT_FIELDS = ("body_mass", "body_inertia", "body_ipos", "geom_friction", "dof
 class _PlantCache(threading.local):
     def __init__(self) -> None:
         self.copies: dict[int, tuple[mujoco.MjModel, mujoco.MjModel]] = {}  # id(nominal) -> (nominal, plant)
-        self.derived_changed: dict[int, bool] = {}  # id(plant) -> its mj_setConst constants are not nominal's
 
 
 _PLANTS = _PlantCache()
+_MASS_FIELDS = ("body_mass", "body_inertia", "body_ipos")  # what mj_setConst's derived constants follow
 
 
 def _reset_plant(nominal: mujoco.MjModel) -> mujoco.MjModel:
@@ -286,10 +286,11 @@ def _reset_plant(nominal: mujoco.MjModel) -> mujoco.MjModel:
         _PLANTS.copies[id(nominal)] = (nominal, plant)
         return plant
     plant = entry[1]
+    masses_changed = any(not np.array_equal(getattr(plant, name), getattr(nominal, name)) for name in _MASS_FIELDS)
     for name in _PLANT_FIELDS:
         getattr(plant, name)[:] = getattr(nominal, name)
     plant.opt.gravity[:] = nominal.opt.gravity
-    if _PLANTS.derived_changed.pop(id(plant), False):
+    if masses_changed:  # the last episode's mass or CoM errors left their derived constants: recompute them
         mujoco.mj_setConst(plant, mujoco.MjData(plant))
     return plant
 
@@ -500,7 +501,6 @@ class Perturbation:
             model.body_ipos[:] = model.body_ipos + self.com_offset_m
         if self.mass_scale is not None or self.com_offset_m is not None:
             mujoco.mj_setConst(model, mujoco.MjData(model))
-            _PLANTS.derived_changed[id(model)] = True
         if self.friction_scale != 1.0:
             model.geom_friction[:] = model.geom_friction * self.friction_scale
         dofs = np.asarray(robot.dof_indices)

@@ -129,7 +129,7 @@ class FidelityStudy(StudyCore):
         if not self.fidelity.end:
             return next((i for r in range(len(self.rungs) - 2, -1, -1) if (i := self._unpromoted_best(r)) is not None),
                         None)
-        if self._can_ask_new() or self.optimiser.n_asked < self.budget:
+        if self.optimiser.n_asked < self.budget:
             return None
         for r in range(len(self.rungs) - 1):
             if any(level == r and i not in self._scores[r] for i, level in self._level.items()):
