@@ -27,7 +27,7 @@ REFERENCE = Path(__file__).with_name("bit_identity.json")
 FIELDS = ("walked_time_s", "mean_torque_norm_nm", "com_tracking_rms_m", "distance_m", "failure")
 PUSHED = (("icub-walk-0.2", "push=150", 3), ("icub-walk-0.3", "push=150,mass=0.1,latency=0.02", 7))
 STUDY = {"algorithm": "random", "budget": 3, "seed": 1, "trajectory": "walk-0.2", "duration_s": 2.5,
-         "objective": "success", "robust_k": 2, "robust_perturb": "push=150,mass=0.1"}
+         "objective": "success", "trials": 2, "trials_perturb": "push=150,mass=0.1"}
 
 
 def _robot(name: str) -> walktune.Robot:

@@ -51,7 +51,7 @@ def run(label: str, path: Path, settings: StudySettings, workers: int) -> dict:
     recorded job: wall seconds, episodes so far, the best score at all n trials so far, its vector)."""
     for stale in path.parent.glob(path.name + "*"):
         stale.unlink()
-    n_trials = len(settings.trials())
+    n_trials = len(settings.trial_plan())
     cpu = children_cpu_s()
     executor = make_executor("process", settings.evaluation_spec(), workers)
     executor.start()
@@ -112,7 +112,7 @@ def run_interleaved(studies: dict[str, tuple[Path, StudySettings]], workers: int
         executor.close()
     out = {}
     for label, study in opened.items():
-        n = len(studies[label][1].trials())
+        n = len(studies[label][1].trial_plan())
         episodes = study.episodes if isinstance(study, FidelityStudy) else study.done * n
         out[label] = {"worker_s": spent[label], "episodes": episodes, "best": study.best.score,
                       "best_eval": study.best.eval_id}
@@ -126,7 +126,7 @@ def bootstrap_noise(settings: StudySettings, gains: Gains, stored_score: float, 
     score: the 15.9th percentile of its bootstrap over the K trials, a sound bound also when the score
     jumps between "every trial walked" and "one fell")."""
     context = EvaluationContext(settings.evaluation_spec())
-    episodes = [context.episode(gains, RobustTrial(j)) for j in range(settings.robust_k)]
+    episodes = [context.episode(gains, RobustTrial(j)) for j in range(settings.trials)]
     score = get_objective(settings.objective)
     rebuilt = float(score(combine_results(episodes)))
     if not np.isclose(rebuilt, stored_score, rtol=1e-9, atol=0):
@@ -202,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
 def table(args: argparse.Namespace, task: Task, base: StudySettings, fidelities: dict[str, Path], costs: dict) -> str:
     with StudyStore.open(args.out / "full.sqlite", readonly=True) as store:
         best = store.best()
-    n = len(base.trials())
+    n = len(base.trial_plan())
     rebuilt, noisy = bootstrap_noise(base, Gains.from_vector(best.gains), best.score)
     labels = ["full", *fidelities]
     exact = {label: first_reach(costs[label]["curve"], best.score * (1 - 1e-12)) for label in labels}

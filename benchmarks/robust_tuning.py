@@ -60,7 +60,7 @@ def _verdict(gait: str, gains: dict[str, list[float]], trials: int, workers: int
     from walktune.tasks.robust_default import error_model_text
     from walktune.validation.verdict import held_out_verdict
 
-    spec = EvaluationSpec(trajectory=gait, duration_s=20.0, robust_k=8, robust_perturb=error_model_text())
+    spec = EvaluationSpec(trajectory=gait, duration_s=20.0, trials=8, trials_perturb=error_model_text())
     out = {}
     cache: dict = {}
     for name, vector in gains.items():

@@ -252,7 +252,7 @@ def broken_fidelity_studies(folder: Path) -> list[Path]:
     """A multi-fidelity study whose stored episodes (``trials``) are broken one way each (read on resume;
     ``report`` reads them too, to score each vector on all K trials)."""
     valid = folder / "valid-fidelity.sqlite"
-    make_study(valid, "--robust", "4", "--fidelity", "asha:eta=2")
+    make_study(valid, "--trials", "4", "--fidelity", "asha:eta=2")
     edits = {
         "trials-beyond-k": "UPDATE trials SET trial = 7 WHERE trial = 3",
         "trials-first-rung-missing": "DELETE FROM trials WHERE trial = 0 AND eval_id = 0",
@@ -486,18 +486,19 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         *[["--algo", "ga", "--option", v] for v in ["mutation_percent=abc", "elitism=-3", "elitism=1.5"]],
         ["--preset", "fast"], ["--preset", ""],
         ["--out", str(out)], ["--out", UNWRITABLE + ".yaml"],
-        ["--robust", "-1"], ["--robust", "abc"], ["--robust", "2", "--robust-perturb", ""],
-        ["--robust", "2", "--robust-perturb", "mass=abc"], ["--robust", "2", "--robust-perturb", "bogus=1"],
+        ["--trials", "-1"], ["--trials", "abc"], ["--trials", "2", "--trials-perturb", ""],
+        ["--trials", "2", "--trials-perturb", "mass=abc"], ["--trials", "2", "--trials-perturb", "bogus=1"],
         ["--problem", "nope"], ["--problem", "synthetic", "--synthetic-cost", "-1"],
         ["--task", "nope"], ["--task", ""], ["--task", str(f.root / "nope.yaml")], ["--task", str(f.root)],
         ["--task", "paper", "--trajectory", "curved"], ["--task", "fast", "--duration", "4"],
-        ["--task", "robust", "--robust", "3"], ["--task", "robust", "--robust-perturb", "push=10"],
-        ["--task", "paper", "--robust", "2"], ["--task", "robust", "--objective", "g3"],
-        *[["--robust", "8", "--fidelity", v] for v in ["", "nope", "asha:", "asha:eta", "asha:eta=1", "asha:eta=abc",
+        ["--task", "robust", "--trials", "3"], ["--task", "robust", "--trials-perturb", "push=10"],
+        ["--task", "paper", "--trials", "2"], ["--task", "robust", "--objective", "g3"],
+        *[["--trials", "8", "--fidelity", v] for v in ["", "nope", "asha:", "asha:eta", "asha:eta=1", "asha:eta=abc",
                                                        "asha:eta=1e3", "asha:min=0", "asha:min=8", "asha:k=2",
                                                        "asha:eta=2,eta=3", "full:eta=2", "asha:eta=101"]],
-        ["--nominal", "--fidelity", "asha"], ["--robust", "1", "--fidelity", "asha"], ["--nominal", "--robust", "2"],
+        ["--nominal", "--fidelity", "asha"], ["--trials", "1", "--fidelity", "asha"], ["--nominal", "--trials", "2"],
         ["--start", "nosuch"], ["--algo", "ga", "--start", "default"], ["--verdict-trials", "-1"],
+        ["--robust", "2"], ["--trials", "2", "--robust-perturb", "push=10"],  # renamed: say the new name
     ]
     for args in tune_bad:
         yield ["tune", "--executor", "serial", *study, *args] if "--executor" not in args else ["tune", *study, *args]
@@ -517,8 +518,8 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
         *[["--popsize", v] for v in ["0", "100000000"]], ["--seed", "-1"], ["--workers", "0"], ["--executor", "dask"],
         *[["--duration", v] for v in ["0", "601", "nan", "0.001"]], ["--robot", "asimo"], ["--trajectory", "moonwalk"],
         ["--preset", "fast"], ["--task", "nope"], ["--task", "paper", "--trajectory", "curved"],
-        ["--task", "robust", "--robust", "2"], ["--task", "fast", "--objectives", "g1,g3"],
-        ["--preset", "fast"], ["--fidelity", "asha"], ["--robust", "4", "--fidelity", "asha:eta=0"],
+        ["--task", "robust", "--trials", "2"], ["--task", "fast", "--objectives", "g1,g3"],
+        ["--preset", "fast"], ["--fidelity", "asha"], ["--trials", "4", "--fidelity", "asha:eta=0"], ["--robust", "2"],
     ]
     for args in campaign_bad:
         yield ["campaign", "--executor", "serial", *campaign_out, *args]

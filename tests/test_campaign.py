@@ -287,12 +287,12 @@ def test_every_study_setting_reaches_a_campaign(tmp_path: Path) -> None:
     """One settings record: bounds, robust scoring and the robot model are a campaign's too."""
     directory = tmp_path / "c"
     args = ["--out", str(directory), "--algos", "random", "--objectives", "g1", "--runs", "1", "--budget", "3",
-            "--executor", "serial", "--bound", "k_zmp=0.6:0.9", "--robust", "2", *SYNTHETIC]
+            "--executor", "serial", "--bound", "k_zmp=0.6:0.9", "--trials", "2", *SYNTHETIC]
     result = campaign_cli(*args)
     assert result.exit_code == 0, result.stderr
     frame = load_evaluations(directory / "studies" / "random-g1-run00.sqlite")
     assert frame.k_zmp.between(0.6, 0.9).all() and len(frame) == 3
     settings = read_manifest(directory)["settings"]
-    assert settings["robust_k"] == 2 and settings["lower"][list(GAIN_COLUMNS).index("k_zmp")] == 0.6
+    assert settings["trials"] == 2 and settings["lower"][list(GAIN_COLUMNS).index("k_zmp")] == 0.6
     assert_usage_error(campaign_cli("--out", str(directory), "--resume", "--bound", "k_zmp=0.5:0.9"),
                        "with different settings: lower")

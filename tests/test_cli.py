@@ -32,6 +32,11 @@ def test_evaluate_json():
         (["evaluate", "random:-3"], "GAINS random:SEED needs a seed in [0, 4294967295], got 'random:-3'"),
         (["evaluate", "--bogus"], "No such option: --bogus"),
         (["evaluate", "--duration", "abc"], "Invalid value for '--duration'"),
+        # renamed options (one name per concept) name their new spelling
+        (["tune", "--robust", "4"], "error: --robust is now --trials"),
+        (["tune", "--trials", "4", "--robust-perturb", "push=3"], "error: --robust-perturb is now --trials-perturb"),
+        (["campaign", "--robust=2", "--out", "c"], "error: --robust is now --trials"),
+        (["validate", "--robust", "2"], "No such option: --robust"),  # validate never had it
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, message):

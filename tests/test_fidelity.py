@@ -33,7 +33,7 @@ def near_optimum(half_width: float) -> dict[str, tuple[float, ...]]:
 
 
 def synthetic(**changes) -> StudySettings:
-    values = dict(problem="synthetic", algorithm="random", budget=32, robust_k=K, fidelity="asha:eta=2",
+    values = dict(problem="synthetic", algorithm="random", budget=32, trials=K, fidelity="asha:eta=2",
                   seed=3, **near_optimum(0.25))
     return StudySettings(**{**values, **changes})
 
@@ -64,7 +64,7 @@ def test_fidelity_spec_rungs_and_refusals() -> None:
         with pytest.raises(ConfigurationError):
             FidelitySpec.parse(bad)
     with pytest.raises(ConfigurationError, match="of more trials than its first rung"):
-        synthetic(robust_k=0).resolved()
+        synthetic(trials=0).resolved()
     with pytest.raises(ConfigurationError, match="of more trials than its first rung"):
         synthetic(fidelity="asha:min=8").resolved()
 
@@ -100,8 +100,8 @@ def _terminal_asha(path: Path, eta: int) -> None:
         generation = {a.eval_id: a.generation for a in store.asks()}
         settings = store.settings()
     fidelity = FidelitySpec.parse(settings["fidelity"])
-    rungs = fidelity.rungs(settings["robust_k"])
-    order = {i: fidelity.order(settings["robust_k"], generation[i]) for i in walked}
+    rungs = fidelity.rungs(settings["trials"])
+    order = {i: fidelity.order(settings["trials"], generation[i]) for i in walked}
     from walktune.objectives import g2
 
     for i, vector in walked.items():  # whole rungs, the first trials of the vector's order
@@ -172,7 +172,7 @@ def test_a_study_file_with_a_foreign_episode_is_refused(tmp_path: Path) -> None:
 
 def test_a_trial_job_walks_the_robust_objectives_trial() -> None:
     """Real walks: the K trials walked one by one (multi-fidelity jobs) combine into the full robust walk."""
-    spec = EvaluationSpec(duration_s=2.5, robust_k=2, robust_perturb="push=150,mass=0.1")
+    spec = EvaluationSpec(duration_s=2.5, trials=2, trials_perturb="push=150,mass=0.1")
     context = EvaluationContext(spec)
     gains = Gains.default()
     whole = context.episode(gains)

@@ -192,16 +192,16 @@ def test_a_push_changes_the_trajectory_and_a_nominal_perturbation_changes_nothin
 
 def test_robust_episode_is_deterministic_and_averages(icub):
     gains = Gains.default()
-    a = robust_episode(icub, gains, "standing", 1.5, "mass=0.1,noise=0.002", k=2, seed=7)
-    b = robust_episode(icub, gains, "standing", 1.5, "mass=0.1,noise=0.002", k=2, seed=7)
+    a = robust_episode(icub, gains, "standing", 1.5, "mass=0.1,noise=0.002", trials=2, seed=7)
+    b = robust_episode(icub, gains, "standing", 1.5, "mass=0.1,noise=0.002", trials=2, seed=7)
     assert a.to_dict() | {"wall_time_s": 0} == b.to_dict() | {"wall_time_s": 0}
     assert a.success and a.walked_time_s == 1.5
     singles = [simulate(icub, gains, "standing", 1.5,
                         perturbation=Perturbation.draw("mass=0.1,noise=0.002", icub, "standing", 1.5, trial_seed(7, j, ROBUST_STREAM)))
                for j in range(2)]
     assert a.mean_torque_norm_nm == pytest.approx(np.mean([s.mean_torque_norm_nm for s in singles]))
-    with pytest.raises(ConfigurationError, match="robust K"):
-        robust_episode(icub, gains, "standing", 1.0, "mass=0.1", k=0)
+    with pytest.raises(ConfigurationError, match=r"trials \(K\)"):
+        robust_episode(icub, gains, "standing", 1.0, "mass=0.1", trials=0)
 
 
 def _result(success, walked, torque, failure=Failure.NONE):

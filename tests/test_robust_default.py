@@ -42,7 +42,7 @@ def test_tune_scores_the_error_model_and_ends_with_a_stored_verdict(tmp_path):
     result = _cli("tune", *COMMON, "--study", str(study))
     assert result.exit_code == 0, result.output
     settings = _settings(study)
-    assert settings["robust_k"] == DEFAULT_TRIALS and settings["robust_perturb"] == error_model_text()
+    assert settings["trials"] == DEFAULT_TRIALS and settings["trials_perturb"] == error_model_text()
     assert settings["fidelity"] == DEFAULT_FIDELITY and settings["objective"] == "success"
     assert "held-out verdict: best gains walk" in result.output
     with StudyStore.open(study, readonly=True) as store:
@@ -67,14 +67,14 @@ def test_nominal_is_asked_for_and_judged_on_the_error_model(tmp_path):
     result = _cli("tune", *COMMON, "--nominal", "--study", str(study))
     assert result.exit_code == 0, result.output
     settings = _settings(study)
-    assert settings["robust_k"] == 0 and settings["fidelity"] == "full"
+    assert settings["trials"] == 0 and settings["fidelity"] == "full"
     with StudyStore.open(study, readonly=True) as store:
         verdict = stored_verdict(store)
     assert verdict.perturb == error_model_text()  # judged on what a robot brings, not on its one nominal walk
 
 
 def test_nominal_conflicts_with_robust_trials(tmp_path):
-    result = _cli("tune", *COMMON, "--nominal", "--robust", "4", "--study", str(tmp_path / "x.sqlite"))
+    result = _cli("tune", *COMMON, "--nominal", "--trials", "4", "--study", str(tmp_path / "x.sqlite"))
     assert result.exit_code == 2 and "--nominal conflicts" in result.output
     assert not (tmp_path / "x.sqlite").exists()
 
@@ -87,11 +87,11 @@ def test_a_nominal_task_becomes_robust_and_a_robust_task_keeps_its_draws(tmp_pat
     assert _cli("tune", "--task", str(task), *args[2:], "--study", str(a)).exit_code == 0
     stored = _settings(a)
     assert stored["task"]["name"] == "short+real" and stored["task"]["trials"] == DEFAULT_TRIALS
-    assert stored["robust_k"] == DEFAULT_TRIALS and stored["fidelity"] == DEFAULT_FIDELITY
+    assert stored["trials"] == DEFAULT_TRIALS and stored["fidelity"] == DEFAULT_FIDELITY
     robust = tmp_path / "robust.yaml"
     robust.write_text("name: pushes\ntrajectories: [walk-0.4]\nduration_s: 2.5\nperturb: push=30\ntrials: 3\n")
     assert _cli("tune", "--task", str(robust), *args[2:], "--study", str(b)).exit_code == 0
-    assert _settings(b)["robust_k"] == 3 and _settings(b)["task"]["name"] == "pushes"
+    assert _settings(b)["trials"] == 3 and _settings(b)["task"]["name"] == "pushes"
 
 
 def test_a_tampered_verdict_is_refused_in_one_line(tmp_path):

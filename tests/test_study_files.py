@@ -1,7 +1,7 @@
 """Study files and campaign folders are data: a crafted one runs no code, and is refused in one line.
 
-Also: one writer per study (a lease naming its holder, gone when the holder dies), and old
-(schema 1) study files stay readable and resumable.
+Also: one writer per study (a lease naming its holder, gone when the holder dies), and old study
+files (schema 1, and schema 4 with the old names of K's settings) stay readable and resumable.
 """
 
 from __future__ import annotations
@@ -21,13 +21,14 @@ import pytest
 from typer.testing import CliRunner
 
 from walktune.cli.main import app
-from walktune.errors import StudyError
+from walktune.errors import ConfigurationError, StudyError
 from walktune.storage import Lease, StudyStore, load_evaluations
 from walktune.storage.study_store import SCHEMA_VERSION
 from walktune.tuning.campaign import run_campaign
 from walktune.tuning.campaign_settings import CampaignSettings
 from walktune.tuning.run import run_study
 from walktune.tuning.settings import StudySettings
+from walktune.tuning.study import stored_settings
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "laptop" / "studies"
@@ -245,6 +246,96 @@ def test_a_study_of_the_current_schema_opens_and_resumes_to_the_points_of_an_uni
         resumed, uninterrupted = store.records(), reference.records()
     assert [(r.eval_id, r.gains, r.score) for r in resumed] == [
         (r.eval_id, r.gains, r.score) for r in uninterrupted]
+
+
+# Before K was named ``trials`` everywhere, schema-4 files stored these keys (``RENAMED_SETTINGS``).
+BEFORE_THE_RENAME = {"trials": "robust_k", "trials_perturb": "robust_perturb", "trials_seed": "robust_seed"}
+
+
+def write_settings_as_before_the_rename(path: Path) -> None:
+    """The study's settings JSON with the old key names, as the code before the rename wrote it (same schema 4)."""
+    with sqlite3.connect(path) as db:
+        (text,) = db.execute("SELECT settings FROM studies WHERE id = 1").fetchone()
+        old = {BEFORE_THE_RENAME.get(k, k): v for k, v in json.loads(text).items()}
+        db.execute("UPDATE studies SET settings = ? WHERE id = 1", (json.dumps(old, sort_keys=True),))
+    db.close()
+
+
+def computed(path: Path) -> tuple[list, list, list]:
+    """What a study computed (asks, told scores, episodes), without where and when."""
+    with StudyStore.open(path, readonly=True) as store:
+        return ([(a.eval_id, a.tells_before, a.unit_vector) for a in store.asks()],
+                [(r.eval_id, r.tell_index, r.gains, r.score) for r in store.records()],
+                [(t.eval_id, t.trial, t.walked_time_s) for walked in store.trials().values() for t in walked])
+
+
+def test_a_study_stored_with_the_old_names_of_k_opens_reports_and_resumes_to_an_uninterrupted_run(tmp_path: Path) -> None:
+    """A schema-4 file that stores ``robust_k``/``robust_perturb``/``robust_seed`` (written before the rename):
+    read under today's names, left as it is; it reports read-only and resumes to exactly the asks, scores and
+    episodes of one uninterrupted run (multi-fidelity: the trials' plan comes from the renamed settings)."""
+    settings = StudySettings(algorithm="cmaes", budget=12, popsize=4, seed=5, problem="synthetic", trials=4,
+                             trials_seed=3, trials_perturb="mass=0.1,push=25", fidelity="asha:eta=2")
+    whole = tmp_path / "whole.sqlite"
+    run_study(whole, settings, executor="serial")
+    folder = tmp_path / "old"
+    folder.mkdir()
+    path = folder / "s.sqlite"
+    on_progress, stop = _stop_after(5)
+    assert run_study(path, settings, executor="serial", on_progress=on_progress, should_stop=stop).status == "interrupted"
+    write_settings_as_before_the_rename(path)
+    with StudyStore.open(path, readonly=True) as store:
+        stored = store.settings()
+        assert (stored["robust_k"], stored["robust_seed"], stored["robust_perturb"]) == (4, 3, "mass=0.1,push=25")
+        assert "trials" not in stored and stored_settings(store) == settings.resolved()
+    report = cli("report", str(folder), "--out", str(tmp_path / "report"))
+    assert report.exit_code == 0, report.stderr
+    result = run_study(path, resume=True, executor="serial")
+    assert (result.status, result.done) == ("finished", 12)
+    assert computed(path) == computed(whole)
+    with StudyStore.open(path, readonly=True) as store:
+        assert "robust_k" in store.settings()  # the file keeps what it was written with
+    both = tmp_path / "both.sqlite"
+    shutil.copy(whole, both)
+    with sqlite3.connect(both) as db:  # the old and the new name of one setting: which one holds is not guessed
+        db.execute("UPDATE studies SET settings = json_set(settings, '$.robust_k', 2) WHERE id = 1")
+    db.close()
+    assert_one_line_error(cli("tune", "--resume", str(both), "--executor", "serial"), "stored twice")
+
+
+def test_a_shipped_study_of_the_old_names_opens_with_its_trials(tmp_path: Path) -> None:
+    shipped = Path(__file__).resolve().parents[1] / "docs" / "results" / "robust" / "studies" / "cmaes-success-run00.sqlite"
+    with StudyStore.open(shipped, readonly=True) as store:
+        assert store.settings()["robust_k"] == 10
+        settings = stored_settings(store)
+    assert (settings.trials, settings.trials_seed) == (10, 0)
+    assert settings.trials_perturb == "mass=0.1,friction=0.3,latency=0.02,noise=0.005,push=100"
+
+
+def test_a_campaign_stored_with_the_old_names_of_k_resumes(tmp_path: Path) -> None:
+    """A campaign folder of before the rename (its manifest's settings and its studies' with ``robust_k``...)
+    resumes to its budgets; an API call with an old name is refused, naming the new one."""
+    directory = tmp_path / "c"
+    settings = CampaignSettings.build(algorithms=("random",), objectives=("g1",), runs=2, budget=4, popsize=2,
+                                      problem="synthetic", trials=3)
+    progress = {"n": 0}
+    run_campaign(directory, settings, executor="serial", should_stop=lambda: progress["n"] >= 3,
+                 on_progress=lambda p: progress.__setitem__("n", p.done))
+    manifest = json.loads((directory / "campaign.json").read_text())
+    manifest["settings"] = {BEFORE_THE_RENAME.get(k, k): v for k, v in manifest["settings"].items()}
+    (directory / "campaign.json").write_text(json.dumps(manifest))
+    for study in (directory / "studies").glob("*.sqlite"):
+        write_settings_as_before_the_rename(study)
+    result = cli("campaign", "--out", str(directory), "--resume", "--executor", "serial", "--trials", "3")
+    assert result.exit_code == 0, result.stderr
+    assert "(8/8 evaluations, finished" in result.stdout
+    from walktune import campaign, tune
+
+    with pytest.raises(ConfigurationError, match="robust_k is now trials"):
+        campaign(directory, resume=True, robust_k=3)
+    with pytest.raises(ConfigurationError, match="robust_perturb is now trials_perturb"):
+        tune(tmp_path / "t.sqlite", problem="synthetic", robust_perturb="push=3")
+    with pytest.raises(ConfigurationError, match="robust_seed is now trials_seed"):
+        CampaignSettings.build(robust_seed=1)
 
 
 # --- one writer per study ------------------------------------------------------------------------

@@ -81,8 +81,8 @@ def test_paper_task_is_the_default_study() -> None:
 
 def test_explicit_options_that_contradict_a_task_are_refused() -> None:
     robust = load_task("robust")
-    assert apply_task(robust, {"trajectory": "forward", "robust_k": robust.trials})["robust_perturb"] == robust.perturb
-    for explicit in ({"trajectory": "curved"}, {"robust_k": 3}, {"duration_s": 4.0}, {"robust_perturb": "push=10"}):
+    assert apply_task(robust, {"trajectory": "forward", "trials": robust.trials})["trials_perturb"] == robust.perturb
+    for explicit in ({"trajectory": "curved"}, {"trials": 3}, {"duration_s": 4.0}, {"trials_perturb": "push=10"}):
         with pytest.raises(ConfigurationError, match="conflicts with task 'robust'"):
             apply_task(robust, explicit)
     assert apply_task(robust, {"objective": "g2"})["objective"] == "g2"  # the objective may be chosen
@@ -135,11 +135,11 @@ def test_every_gain_vector_of_a_study_meets_the_same_perturbation_draws(monkeypa
 
 
 def test_a_robust_evaluation_keeps_each_trial_and_its_mean_is_robust_episode() -> None:
-    """The per-trial walks reach the objective; G1/G2 see the mean walk exactly as ``--robust K`` did."""
+    """The per-trial walks reach the objective; G1/G2 see the mean walk exactly as ``--trials K`` did."""
     from walktune.objectives import g2, success
     from walktune.simulation.perturbations import robust_episode
 
-    spec = EvaluationSpec(duration_s=2.5, robust_k=2, robust_perturb="push=300")
+    spec = EvaluationSpec(duration_s=2.5, trials=2, trials_perturb="push=300")
     context = EvaluationContext(spec)
     episode = context.episode(Gains.default())
     assert len(episode.trials) == 2
@@ -154,7 +154,7 @@ def test_evaluate_trials_walks_a_range_of_the_task_and_numbers_its_trials() -> N
     from walktune.execution.evaluation import evaluate_trials
     from walktune.tuning.study import trial_records
 
-    spec = EvaluationSpec(duration_s=2.5, robust_k=3, robust_perturb="push=300", robust_seed=4)
+    spec = EvaluationSpec(duration_s=2.5, trials=3, trials_perturb="push=300", trials_seed=4)
     full = EvaluationContext(spec).episode(Gains.default())
     part = evaluate_trials(spec, 7, Gains.default().to_vector(), 1, 3)
     assert part.first_trial == 1 and len(part.walk.trials) == 2

@@ -9,7 +9,7 @@ from walktune.simulation.perturbations import robust_episode
 
 
 def test_robust_evaluation_scores_the_mean_of_k_perturbed_walks():
-    spec = EvaluationSpec(duration_s=3.0, robust_k=2, robust_perturb="mass=0.2")
+    spec = EvaluationSpec(duration_s=3.0, trials=2, trials_perturb="mass=0.2")
     gains = Gains.default()
     outcome = worker_context(spec).evaluate(0, gains.to_vector())
     expected = robust_episode(load_robot("icub"), gains, "forward", 3.0, "mass=0.2", 2, seed=0)
@@ -21,7 +21,7 @@ def test_robust_evaluation_scores_the_mean_of_k_perturbed_walks():
 
 
 def test_bad_robust_settings_are_refused():
-    with pytest.raises(ConfigurationError, match="--robust K"):
-        EvaluationSpec(robust_k=-1)
+    with pytest.raises(ConfigurationError, match="--trials K"):
+        EvaluationSpec(trials=-1)
     with pytest.raises(ConfigurationError):
-        EvaluationSpec(robust_k=2, robust_perturb="gravity=3")
+        EvaluationSpec(trials=2, trials_perturb="gravity=3")

@@ -38,18 +38,20 @@ RatesOption = Annotated[str, typer.Option(
     "--rates", help="Control rates: default (100 Hz whole-body loop, 10 Hz MPC, the paper's) or robot (the real "
                     "robot's, from its profile: iCub 500/10 Hz, ergoCub 500/20 Hz).")]
 BoundOption = Annotated[list[str], typer.Option("--bound", help="Custom box for one gain, NAME=LOW:HIGH (repeatable).")]
-RobustOption = Annotated[Optional[int], typer.Option(
-    "--robust", help="Score the mean of K perturbed walks (robust objective) \\[default: 0, nominal].")]
+TrialsOption = Annotated[Optional[int], typer.Option(
+    "--trials", metavar="K", help="Score each vector on K draws of --trials-perturb (the robust objective) "
+                                  "\\[default: 0, the nominal walk].")]
 TaskOption = Annotated[Optional[str], typer.Option(
     "--task", help="Task: paper, fast, robust, fast-robust or a task YAML file (trajectories, perturbations, "
-                   "trials, objective). A --trajectory/--duration/--robust/--robust-perturb that differs is an error.")]
-RobustPerturbOption = Annotated[Optional[str], typer.Option(
-    "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb.")]
+                   "trials, objective). A --trajectory/--duration/--trials/--trials-perturb that differs is an error.")]
+TrialsPerturbOption = Annotated[Optional[str], typer.Option(
+    "--trials-perturb", help="Perturbation sizes the --trials K draws come from, as in validate --perturb "
+                             "\\[default: real, the real robot's error model].")]
 FidelityOption = Annotated[Optional[str], typer.Option(
-    "--fidelity", help="full, or asha[:eta=E,min=M,rotate=R,end=N]: walk --robust's K trials rung by rung, "
+    "--fidelity", help="full, or asha[:eta=E,min=M,rotate=R,end=N]: walk the --trials K draws rung by rung, "
                        "promoting the best 1/eta of each rung (asynchronous successive halving); rotate=1 turns each "
                        "vector's trial order with its generation; end=1 promotes only after the last ask "
-                       "\\[default: full; a robust tune without --robust: "
+                       "\\[default: full; a robust tune without --trials: "
                        "asha:eta=4,min=1,rotate=1,end=1].")]
 
 

@@ -27,6 +27,10 @@ from walktune.files import escape
 DEBUG_ENV = "WALKTUNE_DEBUG"
 USAGE_EXIT = 2
 BUG_EXIT = 1
+# Options renamed for one name per concept (``--trials K`` everywhere), by command: the old spelling is a
+# usage error that names the new one.
+_TRIALS_RENAMED = {"--robust": "--trials", "--robust-perturb": "--trials-perturb"}
+RENAMED_OPTIONS = {"tune": _TRIALS_RENAMED, "campaign": _TRIALS_RENAMED}
 
 
 def debugging() -> bool:
@@ -76,7 +80,8 @@ class _WalktuneGroup(TyperGroup):
         except typer.TyperException as exc:  # a usage error: unknown option, a value of the wrong type
             if debugging():
                 raise
-            typer.echo(f"walktune: error: {escape(one_line(exc.format_message()))}", err=True)
+            message = _renamed_option(exc) or exc.format_message()
+            typer.echo(f"walktune: error: {escape(one_line(message))}", err=True)
             return USAGE_EXIT
         except typer.Abort:
             typer.echo("walktune: interrupted", err=True)
@@ -87,6 +92,15 @@ class _WalktuneGroup(TyperGroup):
             typer.echo(f"walktune: internal error: {type(exc).__name__}: {escape(one_line(str(exc))[:300])} "
                        "(a bug: rerun with --debug for the traceback)", err=True)
             return BUG_EXIT
+
+
+def _renamed_option(exc: Exception) -> str | None:
+    """'--robust is now --trials': an unknown option that ``RENAMED_OPTIONS`` lists for its command."""
+    old, context = getattr(exc, "option_name", None), getattr(exc, "ctx", None)
+    if not isinstance(old, str) or context is None:
+        return None
+    new = RENAMED_OPTIONS.get(str(context.command.name), {}).get(old)
+    return None if new is None else f"{old} is now {new}"
 
 
 app = typer.Typer(

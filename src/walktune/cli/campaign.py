@@ -14,9 +14,9 @@ from walktune.cli._options import (
     BoundOption,
     FidelityOption,
     RobotModelOption,
-    RobustOption,
-    RobustPerturbOption,
     TaskOption,
+    TrialsOption,
+    TrialsPerturbOption,
     check_executor,
     check_output_folder,
     check_walk,
@@ -55,8 +55,8 @@ def campaign(
     robot_model: RobotModelOption = None,
     trajectory: Optional[str] = typer.Option(None, help="Trajectory name \\[default: forward]."),
     bound: BoundOption = [],  # noqa: B006 - typer's list default
-    robust: RobustOption = None,
-    robust_perturb: RobustPerturbOption = None,
+    trials: TrialsOption = None,
+    trials_perturb: TrialsPerturbOption = None,
     task: TaskOption = None,
     fidelity: FidelityOption = None,
     preset: Optional[str] = typer.Option(None, help="paper (10 runs x 30000 evaluations, pop 100) or laptop (5 x 40, pop 10) \\[default: laptop]."),
@@ -74,7 +74,7 @@ def campaign(
         k: v for k, v in {
             "algorithms": _split(algos, "algos"), "objectives": _split(objectives, "objectives"), "runs": runs,
             "budget": budget, "popsize": popsize, "seed": seed, "duration_s": duration, "robot": robot,
-            "robot_model": robot_model, "trajectory": trajectory, "robust_k": robust, "robust_perturb": robust_perturb,
+            "robot_model": robot_model, "trajectory": trajectory, "trials": trials, "trials_perturb": trials_perturb,
             "fidelity": fidelity,
         }.items() if v is not None
     }

@@ -13,6 +13,7 @@ from walktune.cli._options import (
     GainBoxOption,
     FidelityOption,
     TaskOption,
+    TrialsPerturbOption,
     check_executor,
     check_output,
     check_walk,
@@ -83,9 +84,9 @@ def _robust_by_default(task: Any, explicit: dict[str, Any], nominal: bool,
     paper's preset: the paper's experiment is nominal)."""
     from walktune.tasks.robust_default import DEFAULT_FIDELITY, robust_settings, robust_task
 
-    if nominal or (preset == "paper" and "robust_k" not in explicit):
-        if nominal and (explicit.get("robust_k") or (task is not None and task.trials)):
-            raise ConfigurationError("--nominal conflicts with --robust K or a task with perturbation trials")
+    if nominal or (preset == "paper" and "trials" not in explicit):
+        if nominal and (explicit.get("trials") or (task is not None and task.trials)):
+            raise ConfigurationError("--nominal conflicts with --trials K or a task with perturbation trials")
         return task, explicit
     if task is not None:
         if not task.trials:
@@ -124,8 +125,8 @@ def tune(
     preset: Optional[str] = typer.Option(None, help="paper (pop 100, 30k evaluations, 20 s, GA), laptop (pop 10, 40 evaluations) or default."),
     out: Optional[Path] = typer.Option(None, "--out", help="Best gains file \\[default: <study>.best.yaml]."),
     export: bool = typer.Option(False, "--export", help="Also write <study>.csv and <study>.parquet at the end."),
-    robust: Optional[int] = typer.Option(None, "--robust", help="Score each vector on K draws of --robust-perturb \\[default: 8 draws of the real robot's error model, multi-fidelity]."),
-    robust_perturb: Optional[str] = typer.Option(None, "--robust-perturb", help="Perturbation sizes of --robust, as in validate --perturb \\[default: real, the real robot's error model]."),
+    trials: Optional[int] = typer.Option(None, "--trials", metavar="K", help="Score each vector on K draws of --trials-perturb (0: the nominal walk) \\[default: 8 draws of the real robot's error model, multi-fidelity]."),
+    trials_perturb: TrialsPerturbOption = None,
     nominal: bool = typer.Option(False, "--nominal", help="Score the one nominal (unperturbed) walk instead of the error model's draws."),
     verdict_trials: int = typer.Option(20, "--verdict-trials", help="Held-out draws of the error model the best gains and the defaults walk at the end (0: none)."),
     task: TaskOption = None,
@@ -153,7 +154,7 @@ def tune(
         k: v for k, v in {
             "algorithm": algo, "objective": objective, "budget": budget, "popsize": popsize, "seed": seed,
             "duration_s": duration, "robot": robot, "robot_model": robot_model, "trajectory": trajectory,
-            "robust_k": robust, "robust_perturb": robust_perturb, "fidelity": fidelity, "rates": rates,
+            "trials": trials, "trials_perturb": trials_perturb, "fidelity": fidelity, "rates": rates,
         }.items() if v is not None
     }
     bounds = parse_bounds(bound)
@@ -170,8 +171,8 @@ def tune(
         options.setdefault("sigma0", START_SIGMA0)
     if options:
         explicit["options"] = options
-    if robust_perturb is not None:
-        parse_perturb(robust_perturb, "--robust-perturb")
+    if trials_perturb is not None:
+        parse_perturb(trials_perturb, "--trials-perturb")
     task_spec = load_task_option(task)
     if not resume and problem == "walk":
         task_spec, explicit = _robust_by_default(task_spec, explicit, nominal, preset)

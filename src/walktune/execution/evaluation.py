@@ -23,13 +23,10 @@ from walktune.execution.synthetic import SyntheticProblem
 from walktune.gains import Gains
 from walktune.planning.trajectory import MAX_DURATION_S
 from walktune.simulation.result import EpisodeResult, combine_results
+from walktune.tasks.robust_default import TRIALS_PERTURB_DEFAULT
 from walktune.tasks.task import MAX_TRIALS
 
 PROBLEMS = ("walk", "synthetic")
-# The robust objective's default perturbations: the errors a real robot brings, mild enough that the
-# default gains mostly survive them, so the optimiser gets a signal (under the harsher validation
-# spec nearly every gain set falls).
-ROBUST_PERTURB_DEFAULT = "mass=0.1,friction=0.1,latency=0.02,noise=0.003,push=25"
 SYNTHETIC_COSTS = ("sleep", "cpu")
 WORKER_LOST = "worker_lost"
 
@@ -50,11 +47,13 @@ class EvaluationSpec:
         synthetic_cost: ``sleep`` (frees the core) or ``cpu`` (busy loop, occupies the core).
         extra_trajectories: further trajectories of a task, walked after ``trajectory`` with the
             same draws (``walktune.tasks.plan_trials``).
-        robust_k: 0 scores the nominal walk; K > 0 scores K perturbed walks per trajectory (a
-            task's trials; the same K perturbations for every gain set of the study); the study's
-            objective scores them (G1/G2: their mean walk, as ``robust_episode``).
-        robust_perturb: the perturbation sizes of the robust objective.
-        robust_seed: the seed the K perturbations are drawn from (a task's ``seed``).
+        trials: K, the number of error-model draws each gain vector walks per trajectory: 0 scores
+            the nominal walk; K > 0 scores K perturbed walks per trajectory (a task's trials; the same
+            K perturbations for every gain set of the study); the study's objective scores them
+            (G1/G2: their mean walk, as ``robust_episode``).
+        trials_perturb: the perturbation sizes the K draws come from (default: the real robot's
+            error model, expanded, ``tasks.robust_default.TRIALS_PERTURB_DEFAULT``).
+        trials_seed: the seed the K perturbations are drawn from (a task's ``seed``).
         log_signals: return each walk's logged signals (CoM, ZMP, forces...) with its outcome.
         rates: the controller's rates, ``default`` (100 Hz / 10 Hz) or ``robot`` (the profile's real robot's).
         gains_box: the box the workers check each gain vector against, ``paper`` (Table I) or ``wide`` (gains a
@@ -69,9 +68,9 @@ class EvaluationSpec:
     problem: str = "walk"
     synthetic_cost_s: float = 0.0
     synthetic_cost: str = "sleep"
-    robust_k: int = 0
-    robust_perturb: str = ROBUST_PERTURB_DEFAULT
-    robust_seed: int = 0
+    trials: int = 0
+    trials_perturb: str = TRIALS_PERTURB_DEFAULT
+    trials_seed: int = 0
     log_signals: bool = False
     rates: str = "default"
     gains_box: str = "paper"
@@ -93,16 +92,16 @@ class EvaluationSpec:
             raise ConfigurationError(f"the gain box must be paper or wide, got {self.gains_box!r}")
         if not isinstance(self.log_signals, bool):
             raise ConfigurationError(f"log_signals must be true or false, got {self.log_signals!r}")
-        if isinstance(self.robust_k, bool) or not isinstance(self.robust_k, int) or not 0 <= self.robust_k <= MAX_TRIALS:
-            raise ConfigurationError(f"--robust K must be an integer in [0, {MAX_TRIALS}], got {self.robust_k!r}")
-        if isinstance(self.robust_seed, bool) or not isinstance(self.robust_seed, int) or not 0 <= self.robust_seed < 2**32:
-            raise ConfigurationError(f"the perturbation seed must be an integer in [0, 2**32), got {self.robust_seed!r}")
+        if isinstance(self.trials, bool) or not isinstance(self.trials, int) or not 0 <= self.trials <= MAX_TRIALS:
+            raise ConfigurationError(f"--trials K must be an integer in [0, {MAX_TRIALS}], got {self.trials!r}")
+        if isinstance(self.trials_seed, bool) or not isinstance(self.trials_seed, int) or not 0 <= self.trials_seed < 2**32:
+            raise ConfigurationError(f"the trials' seed must be an integer in [0, 2**32), got {self.trials_seed!r}")
         if not isinstance(self.extra_trajectories, tuple) or not all(isinstance(t, str) for t in self.extra_trajectories):
             raise ConfigurationError(f"extra_trajectories must be a tuple of trajectory names, got {self.extra_trajectories!r}")
-        if self.robust_k:
+        if self.trials:
             from walktune.simulation.perturbations import PerturbationSpec
 
-            PerturbationSpec.parse(self.robust_perturb)  # a bad spec is a ConfigurationError here
+            PerturbationSpec.parse(self.trials_perturb)  # a bad spec is a ConfigurationError here
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -111,11 +110,11 @@ class EvaluationSpec:
     def trajectories(self) -> tuple[str, ...]:
         return (self.trajectory, *self.extra_trajectories)
 
-    def trials(self) -> tuple[Any, ...]:
+    def trial_plan(self) -> tuple[Any, ...]:
         """The walks that score a gain vector (``walktune.tasks.Trial``, in their fixed order)."""
         from walktune.tasks import plan_trials
 
-        return plan_trials(self.trajectories, self.robust_k, self.robust_seed)
+        return plan_trials(self.trajectories, self.trials, self.trials_seed)
 
 
 @dataclass(frozen=True)
@@ -160,7 +159,7 @@ class EvaluationOutcome:
 
 @dataclass(frozen=True)
 class RobustTrial:
-    """A job's perturbation given by index: trial ``index`` of the task's plan (``EvaluationSpec.trials``,
+    """A job's perturbation given by index: trial ``index`` of the task's plan (``EvaluationSpec.trial_plan``,
     drawn by the worker), walked alone; multi-fidelity studies walk a vector's trials one by one."""
 
     index: int
@@ -193,8 +192,8 @@ class EvaluationContext:
             self.trajectories = {name: load_trajectory(name) for name in spec.trajectories}
             self.trajectory = self.trajectories[spec.trajectory]
             self._simulate = walktune.simulate
-        self.trials = spec.trials()
-        self.synthetic = SyntheticProblem(spec.duration_s, spec.robust_k, spec.synthetic_cost_s, spec.synthetic_cost)
+        self.trial_plan = spec.trial_plan()
+        self.synthetic = SyntheticProblem(spec.duration_s, spec.trials, spec.synthetic_cost_s, spec.synthetic_cost)
 
     def episode(self, gains: Gains, perturbation: Any = None) -> EpisodeResult:
         """The walk that scores ``gains``: a single walk, or the mean of the task's trials (each kept
@@ -203,7 +202,7 @@ class EvaluationContext:
             return self.synthetic.episode(gains, perturbation.index if isinstance(perturbation, RobustTrial) else None)
         if isinstance(perturbation, RobustTrial):  # one trial of the task (a multi-fidelity job)
             return self.walk_trials(gains, perturbation.index, perturbation.index + 1)[0]
-        if perturbation is None and (len(self.trials) > 1 or self.trials[0].seed is not None):
+        if perturbation is None and (len(self.trial_plan) > 1 or self.trial_plan[0].seed is not None):
             return combine_results(self.walk_trials(gains))
         return self._simulate(self.robot, gains, trajectory=self.trajectory, duration_s=self.spec.duration_s,
                               log_signals=self.spec.log_signals, perturbation=perturbation, rates=self.spec.rates)
@@ -212,7 +211,7 @@ class EvaluationContext:
         """Walk trials ``[start, stop)`` of the spec's task (multi-fidelity scores a prefix)."""
         from walktune.tasks import walk_trials
 
-        return walk_trials(self.robot, gains, self.trials, self.spec.robust_perturb, self.spec.duration_s,
+        return walk_trials(self.robot, gains, self.trial_plan, self.spec.trials_perturb, self.spec.duration_s,
                            self.trajectories, start, stop, log_signals=self.spec.log_signals, rates=self.spec.rates)
 
     def run(self, job: Job) -> EvaluationOutcome:

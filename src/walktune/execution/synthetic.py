@@ -50,25 +50,25 @@ def synthetic_trial_fraction(unit_vector: Any, trial: int) -> float:
 
 @dataclass(frozen=True)
 class SyntheticProblem:
-    """The synthetic walk of one study: its duration, robust K and the wall time a complete walk costs.
+    """The synthetic walk of one study: its duration, its trials K and the wall time a complete walk costs.
 
     Attributes:
         duration_s: simulated time of one walk, in [s].
-        robust_k: 0 scores the nominal walk; K > 0 the mean of K synthetic trials.
+        trials: K: 0 scores the nominal walk; K > 0 the mean of K synthetic trials.
         cost_s: wall time one *complete* walk costs, in [s] (a fall costs in proportion).
         cost: ``sleep`` (frees the core) or ``cpu`` (busy loop, occupies the core).
     """
 
     duration_s: float
-    robust_k: int = 0
+    trials: int = 0
     cost_s: float = 0.0
     cost: str = "sleep"
 
     def episode(self, gains: Gains, trial: int | None = None) -> EpisodeResult:
-        """The nominal synthetic walk; trial ``trial`` of the robust one; the mean of ``robust_k``
+        """The nominal synthetic walk; trial ``trial`` of the robust one; the mean of the ``trials``
         trials when robust and no trial is named (as ``robust_episode``)."""
-        if trial is None and self.robust_k:
-            return combine_results([self.episode(gains, j) for j in range(self.robust_k)])
+        if trial is None and self.trials:
+            return combine_results([self.episode(gains, j) for j in range(self.trials)])
         started = time.perf_counter()
         u = gains.to_normalised()
         fraction = synthetic_walked_fraction(u) if trial is None else synthetic_trial_fraction(u, trial)

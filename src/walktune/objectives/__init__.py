@@ -8,7 +8,7 @@ paper's dt_sim, without the artefact), so a complete walk has the finite, docume
 G1 = 1 / 0.002 = 500 and G2 = 1 / (W1 * 0.002 + W2 ||tau||) (about 4.5 for iCub): every complete
 walk ties under G1 and is ranked by its torque under G2. On a task of several trials (K perturbed
 walks, or several trajectories) G1 and G2 score the mean walk (``simulation.result.combine_results``:
-mean walked time, mean torque; complete only when every trial is), exactly as ``--robust K`` did.
+mean walked time, mean torque; complete only when every trial is), exactly as ``--trials K`` did.
 
 ``success`` ranks by what users tune for, lexicographically: the number of trials walked to the end
 first, then how far the others got, then torque and CoM tracking on the trials that walked::

@@ -147,7 +147,7 @@ class _Trials:
             from walktune.objectives import get_objective
             from walktune.tuning.fidelity_study import k_trial_lower_bound
 
-            score, k = get_objective(settings.objective), max(int(settings.robust_k), 1)
+            score, k = get_objective(settings.objective), max(int(settings.trials), 1)
             self.rescore = lambda trials: (lambda walk: (float(score(walk)), bool(walk.success)))(
                 k_trial_lower_bound(trials, k))
 
@@ -214,7 +214,7 @@ def _trial_share(eval_id: np.ndarray, score: np.ndarray, success: np.ndarray, tr
     share = success.astype(float)
     if not trials.ids:
         return share
-    k = max(int(settings.robust_k), 1)
+    k = max(int(settings.trials), 1)
     ids = np.asarray(trials.ids, dtype=np.int64)
     pos = np.clip(np.searchsorted(ids, eval_id), 0, ids.size - 1)
     has = ids[pos] == eval_id

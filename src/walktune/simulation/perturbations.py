@@ -660,9 +660,10 @@ def perturbed_episode(robot: Robot, gains: Any, trajectory: Any, duration_s: flo
 
 
 def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", duration_s: float | None = None,
-                   spec: PerturbationSpec | str = DEFAULT_SPEC_TEXT, k: int = 4, seed: int = 0, *,
+                   spec: PerturbationSpec | str = "real", trials: int = 4, seed: int = 0, *,
                    settings: Any = None, criteria: Any = None) -> EpisodeResult:
-    """The robust objective's episode: K episodes under perturbations drawn from ``spec``.
+    """The robust objective's episode: K = ``trials`` episodes under perturbations drawn from ``spec``
+    (default: ``real``, the real robot's error model, as every other default of the trials' perturbation).
 
     Trial j uses ``Perturbation.draw(spec, robot, trajectory, duration_s, trial_seed(seed, j,
     ROBUST_STREAM))``, so the result is deterministic given ``seed``, every gain set scored with the
@@ -677,12 +678,12 @@ def robust_episode(robot: Robot, gains: Any, trajectory: Any = "forward", durati
     """
     from walktune.planning.trajectory import TrajectorySpec, load_trajectory
 
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
-        raise ConfigurationError(f"robust K must be an integer >= 1, got {k!r}")
+    if isinstance(trials, bool) or not isinstance(trials, (int, np.integer)) or trials < 1:
+        raise ConfigurationError(f"trials (K) must be an integer >= 1, got {trials!r}")
     spec = PerturbationSpec.parse(spec)
     traj = trajectory if isinstance(trajectory, TrajectorySpec) else load_trajectory(trajectory)
     results = []
-    for j in range(int(k)):
+    for j in range(int(trials)):
         perturbation = Perturbation.draw(spec, robot, traj, duration_s, trial_seed(seed, j, ROBUST_STREAM))
         results.append(perturbed_episode(robot, gains, traj, duration_s, perturbation, settings=settings,
                                          criteria=criteria))

@@ -38,6 +38,11 @@ def error_model_text() -> str:
     return str(PerturbationSpec.parse(REAL_ROBOT))
 
 
+# What the K trials draw from when the user names no perturbation (``tune``, ``campaign``, ``walktune.tune``,
+# ``EvaluationSpec``): the real robot's error model, ``real``, expanded. Every study stores its own explicitly.
+TRIALS_PERTURB_DEFAULT = error_model_text()
+
+
 def robust_task(task: Task, trials: int = DEFAULT_TRIALS) -> Task:
     """A nominal ``task`` scored on ``trials`` draws of the error model (a task with its own draws is kept)."""
     if task.trials:
@@ -49,18 +54,18 @@ def robust_task(task: Task, trials: int = DEFAULT_TRIALS) -> Task:
 
 
 def robust_settings(explicit: dict[str, Any]) -> dict[str, Any]:
-    """The settings of a tune without a task, robust unless they already say how to score (``robust_k``)."""
+    """The settings of a tune without a task, robust unless they already say how to score (``trials``)."""
     out = dict(explicit)
-    if "robust_k" in out:  # --robust K: the user chose; the error model is its default perturbation
-        if out["robust_k"]:
-            out.setdefault("robust_perturb", error_model_text())
+    if "trials" in out:  # --trials K: the user chose; the error model is its default perturbation
+        if out["trials"]:
+            out.setdefault("trials_perturb", TRIALS_PERTURB_DEFAULT)
         return out
-    out["robust_k"] = DEFAULT_TRIALS
-    out.setdefault("robust_perturb", error_model_text())
+    out["trials"] = DEFAULT_TRIALS
+    out.setdefault("trials_perturb", TRIALS_PERTURB_DEFAULT)
     out.setdefault("fidelity", DEFAULT_FIDELITY)
     out.setdefault("objective", DEFAULT_OBJECTIVE)
     return out
 
 
-__all__ = ["DEFAULT_FIDELITY", "DEFAULT_OBJECTIVE", "DEFAULT_TRIALS", "ERROR_MODEL_NAME", "error_model_text",
-           "robust_settings", "robust_task"]
+__all__ = ["DEFAULT_FIDELITY", "DEFAULT_OBJECTIVE", "DEFAULT_TRIALS", "ERROR_MODEL_NAME", "TRIALS_PERTURB_DEFAULT",
+           "error_model_text", "robust_settings", "robust_task"]

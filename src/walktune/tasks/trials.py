@@ -29,7 +29,7 @@ class Trial:
 def plan_trials(trajectories: Sequence[str], trials: int, seed: int) -> tuple[Trial, ...]:
     """The task's trials: K = ``trials`` draws of every trajectory (one nominal walk each when K = 0).
 
-    Draw j's seed is ``trial_seed(seed, j, ROBUST_STREAM)``: ``robust_episode``'s, so ``--robust K``
+    Draw j's seed is ``trial_seed(seed, j, ROBUST_STREAM)``: ``robust_episode``'s, so ``--trials K``
     and a task of the same spec, K and seed meet the very same perturbations; ``validate`` draws from
     another stream and stays held out.
     """

@@ -15,13 +15,14 @@ from walktune.tuning.campaign import CampaignResult, run_campaign
 from walktune.tuning.campaign_settings import CampaignSettings
 from walktune.tuning.presets import study_preset
 from walktune.tuning.run import StudyResult, run_study
-from walktune.tuning.settings import StudySettings
+from walktune.tuning.settings import StudySettings, check_setting_names
 
 
 def tune(study: str | Path, *, resume: bool = False, preset: str | None = None,
          executor: str | Executor = "process", workers: int | None = None, address: str | None = None,
          **settings: Any) -> StudyResult:
     """Run a new study (or ``resume`` one) to its budget; returns its result (best record, status)."""
+    check_setting_names(settings)
     values = study_preset(preset, settings)
     common = {"executor": executor, "workers": workers, "address": address}
     if resume:
@@ -33,6 +34,7 @@ def campaign(directory: str | Path, *, resume: bool = False, preset: str | None 
              executor: str | Executor = "process", workers: int | None = None, address: str | None = None,
              **settings: Any) -> CampaignResult:
     """Run a new campaign in ``directory`` (or ``resume`` it): every algorithm x objective x run."""
+    check_setting_names(settings)
     common = {"executor": executor, "workers": workers, "address": address}
     if resume:
         return run_campaign(directory, resume=True, requested=settings, **common)

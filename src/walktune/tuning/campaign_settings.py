@@ -14,7 +14,7 @@ from walktune.errors import ConfigurationError
 from walktune.objectives import get_objective
 from walktune.optimisers import optimiser_class
 from walktune.tuning.presets import CAMPAIGN_PRESET, PRESETS, preset
-from walktune.tuning.settings import StudySettings, task_mismatch
+from walktune.tuning.settings import StudySettings, check_setting_names, renamed_on_read, task_mismatch
 
 STUDIES_DIR = "studies"
 DEFAULT_ALGORITHMS: tuple[str, ...] = ("ga", "cmaes", "de", "es", "random")
@@ -70,6 +70,7 @@ class CampaignSettings:
     @classmethod
     def build(cls, **values: Any) -> CampaignSettings:
         """From flat settings: grid fields, and shared study fields (budget, popsize, duration_s...)."""
+        check_setting_names(values)
         shared = {k: values.pop(k) for k in list(values) if k in _SHARED}
         unknown = sorted(set(values) - {f.name for f in dataclasses.fields(cls)} - {"study"})
         if unknown:
@@ -152,7 +153,9 @@ class CampaignSettings:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> CampaignSettings:
-        """From a manifest's settings; each value is type-checked (ConfigurationError)."""
+        """From a manifest's settings; each value is type-checked (ConfigurationError); a manifest written
+        before a rename (``RENAMED_SETTINGS``) is read under today's names."""
+        data = renamed_on_read(data)
         template = StudySettings.from_dict({k: v for k, v in data.items() if k in _SHARED})
         grid = {k: data[k] for k in ("algorithms", "objectives", "runs", "seed", "options", "preset") if k in data}
         for name in ("algorithms", "objectives"):

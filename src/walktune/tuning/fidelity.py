@@ -102,7 +102,7 @@ class FidelitySpec:
     def check(self, k: int) -> None:
         """Multi-fidelity needs a task of more trials (K draws x trajectories) than its first rung."""
         if not self.is_full and (k < 2 or self.min_trials >= k):
-            raise ConfigurationError(f"--fidelity {self} needs a task (or --robust K) of more trials than its "
+            raise ConfigurationError(f"--fidelity {self} needs a task (or --trials K) of more trials than its "
                                      f"first rung's {self.min_trials}, got {k}")
 
     def __str__(self) -> str:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from walktune.errors import ConfigurationError
-from walktune.execution.evaluation import ROBUST_PERTURB_DEFAULT, EvaluationSpec
+from walktune.execution.evaluation import EvaluationSpec
 from walktune.gains import LOWER_BOUNDS, N_GAINS, UPPER_BOUNDS
 from walktune.objectives import get_objective
 from walktune.optimisers import OptimiserSettings, SearchSpace, make_optimiser, optimiser_class
@@ -24,6 +24,10 @@ from walktune.tuning.fidelity import FidelitySpec
 DEFAULT_ALGORITHM = "cma-ipop"
 DEFAULT_BUDGET = 300  # ~10 min of 20 s walks on 2 cores; the first full walk comes within the first minute
 DEFAULT_OBJECTIVE = "g2"
+# Settings renamed since study files and campaign manifests were first written (one name per concept: K is
+# ``trials`` everywhere). A stored file may hold an old key: it is read under the new name (``from_dict``),
+# the file itself is left as it is. What a user passes (the API's keywords) takes the new names only.
+RENAMED_SETTINGS = {"robust_k": "trials", "robust_perturb": "trials_perturb", "robust_seed": "trials_seed"}
 
 
 def walktune_version() -> str:
@@ -53,7 +57,7 @@ class StudySettings(EvaluationSpec):
     upper: tuple[float, ...] = tuple(UPPER_BOUNDS)
     options: dict[str, Any] = field(default_factory=dict)
     task: dict[str, Any] | None = None
-    fidelity: str = "full"  # full, or asha[:eta=E,min=M,rotate=R] over the robust_k trials (tuning.fidelity)
+    fidelity: str = "full"  # full, or asha[:eta=E,min=M,rotate=R] over the K trials (tuning.fidelity)
 
     def resolved(self) -> StudySettings:
         """Validate every setting and fill in the algorithm's default popsize.
@@ -73,7 +77,7 @@ class StudySettings(EvaluationSpec):
             if differing:
                 raise ConfigurationError(f"settings {', '.join(differing)} differ from those of task {task.name!r}")
         fidelity = FidelitySpec.parse(self.fidelity)
-        fidelity.check(len(self.trials()))
+        fidelity.check(len(self.trial_plan()))
         resolved = dataclasses.replace(
             self,
             algorithm=cls.name,
@@ -105,9 +109,12 @@ class StudySettings(EvaluationSpec):
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> StudySettings:
-        """Settings from stored JSON: every known field must have its type (ConfigurationError)."""
+        """Settings from stored JSON: every known field must have its type (ConfigurationError); a key of
+        ``RENAMED_SETTINGS`` (a file written before the rename) is read under its new name."""
         known = {f.name: f for f in dataclasses.fields(cls)}
-        values = {k: _checked(k, v) for k, v in data.items() if k in known}
+        values = {k: _checked(k, v) for k, v in renamed_on_read(data).items() if k in known}
+        if values.get("trials") and "trials_perturb" not in values:  # never guess what a stored study walked
+            raise ConfigurationError("the settings store trials (K) but not the perturbation they draw from")
         for name in ("lower", "upper", "extra_trajectories"):
             if name in values:
                 values[name] = tuple(values[name])
@@ -137,15 +144,18 @@ class StudySettings(EvaluationSpec):
 
 
 def task_settings(task: Task) -> dict[str, Any]:
-    """The settings a task fixes (what is walked, and the task itself); the objective is its default."""
-    return {"task": task.to_dict(), "trajectory": task.trajectories[0], "extra_trajectories": task.trajectories[1:],
-            "duration_s": task.duration_s, "robust_k": task.trials,
-            "robust_perturb": task.perturb if task.trials else ROBUST_PERTURB_DEFAULT, "robust_seed": task.seed}
+    """The settings a task fixes (what is walked, and the task itself); the objective is its default. A nominal
+    task (K = 0) fixes no perturbation: none is walked, and a study keeps the one it stored."""
+    fixed = {"task": task.to_dict(), "trajectory": task.trajectories[0], "extra_trajectories": task.trajectories[1:],
+             "duration_s": task.duration_s, "trials": task.trials, "trials_seed": task.seed}
+    if task.trials:
+        fixed["trials_perturb"] = task.perturb
+    return fixed
 
 
 # how the command line spells the settings a task fixes
-TASK_OPTIONS = {"trajectory": "--trajectory", "duration_s": "--duration", "robust_k": "--robust",
-                "robust_perturb": "--robust-perturb"}
+TASK_OPTIONS = {"trajectory": "--trajectory", "duration_s": "--duration", "trials": "--trials",
+                "trials_perturb": "--trials-perturb"}
 
 
 def apply_task(task: Task | None, explicit: dict[str, Any], objective_key: str | None = "objective") -> dict[str, Any]:
@@ -159,11 +169,12 @@ def apply_task(task: Task | None, explicit: dict[str, Any], objective_key: str |
     fixed = task_settings(task)
     for name, option in TASK_OPTIONS.items():
         given = explicit.get(name)
-        if name == "robust_perturb" and given is not None:
+        if name == "trials_perturb" and given is not None:
             given = str(PerturbationSpec.parse(given))
-        if name in explicit and given != fixed[name]:
+        if name in explicit and given != fixed.get(name):
+            has = fixed[name] if name in fixed else "no trials"
             raise ConfigurationError(f"{option} {explicit[name]} conflicts with task {task.name!r} "
-                                     f"(it has {fixed[name]}): drop {option} or write a task file")
+                                     f"(it has {has}): drop {option} or write a task file")
     merged = {**explicit, **fixed}
     if objective_key is not None and objective_key not in merged:
         merged[objective_key] = task.objective if objective_key == "objective" else (task.objective,)
@@ -180,10 +191,29 @@ def task_mismatch(requested: Any, stored: Any, what: str) -> str:
     return f"task {name(requested)} (the {what} has {name(stored)})"
 
 
-_TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "robust_perturb",
+_TEXT_FIELDS = ("algorithm", "objective", "robot", "trajectory", "problem", "synthetic_cost", "trials_perturb",
                 "fidelity", "rates", "gains_box")
-_INT_FIELDS = ("budget", "seed", "robust_k", "robust_seed")
+_INT_FIELDS = ("budget", "seed", "trials", "trials_seed")
 _FLOAT_FIELDS = ("duration_s", "synthetic_cost_s")
+
+
+def check_setting_names(names: Any) -> None:
+    """Settings given by name (the API's keywords): an old name is a one-line error that says the new one."""
+    old = [name for name in names if name in RENAMED_SETTINGS]
+    if old:
+        raise ConfigurationError("renamed setting(s): " + ", ".join(f"{name} is now {RENAMED_SETTINGS[name]}"
+                                                                     for name in old))
+
+
+def renamed_on_read(data: dict[str, Any]) -> dict[str, Any]:
+    """Stored settings under today's names (a file written before ``RENAMED_SETTINGS``' renames)."""
+    out = dict(data)
+    for old, new in RENAMED_SETTINGS.items():
+        if old in out:
+            if new in out:
+                raise ConfigurationError(f"setting {new!r} is stored twice, also under its old name {old!r}")
+            out[new] = out.pop(old)
+    return out
 
 
 def _checked(name: str, value: Any) -> Any:
@@ -225,5 +255,6 @@ def _is_plain(value: Any) -> bool:
     return value is None or isinstance(value, (bool, int, float, str))
 
 
-__all__ = ["DEFAULT_ALGORITHM", "DEFAULT_BUDGET", "DEFAULT_OBJECTIVE", "TASK_OPTIONS", "StudySettings", "apply_task",
-           "task_mismatch", "task_settings", "walktune_version"]
+__all__ = ["DEFAULT_ALGORITHM", "DEFAULT_BUDGET", "DEFAULT_OBJECTIVE", "RENAMED_SETTINGS", "TASK_OPTIONS",
+           "StudySettings", "apply_task", "check_setting_names", "renamed_on_read", "task_mismatch", "task_settings",
+           "walktune_version"]

@@ -95,9 +95,9 @@ class Verdict:
                       "default_walked_time_mean_s": float(data["default_walked_time_mean_s"])})
 
 
-def verdict_perturbation(robust_k: int, robust_perturb: str) -> str:
+def verdict_perturbation(trials: int, trials_perturb: str) -> str:
     """What the verdict draws: the study's own perturbation when it had one, else the real robot's error model."""
-    return str(PerturbationSpec.parse(robust_perturb if robust_k else REAL_ROBOT))
+    return str(PerturbationSpec.parse(trials_perturb if trials else REAL_ROBOT))
 
 
 def verdict_seeds(trials: int, seed: int) -> list[int]:
@@ -115,7 +115,7 @@ def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT
     once."""
     if isinstance(trials, bool) or not isinstance(trials, int) or not 1 <= trials <= MAX_VERDICT_TRIALS:
         raise ConfigurationError(f"--verdict-trials must be an integer in [1, {MAX_VERDICT_TRIALS}], got {trials!r}")
-    perturb = perturb or verdict_perturbation(spec.robust_k, spec.robust_perturb)
+    perturb = perturb or verdict_perturbation(spec.trials, spec.trials_perturb)
     trajectories = spec.trajectories
     seeds = verdict_seeds(trials, seed)
     counts = {"best": [0, 0.0], "default": [0, 0.0]}
@@ -124,7 +124,7 @@ def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT
         # the study's robot, model, duration, rates and gain box; one trajectory, no tuning draws
         walk_spec = dataclasses.replace(EvaluationSpec(**{f.name: getattr(spec, f.name)
                                                           for f in dataclasses.fields(EvaluationSpec)}),
-                                        trajectory=trajectory, extra_trajectories=(), robust_k=0, log_signals=False)
+                                        trajectory=trajectory, extra_trajectories=(), trials=0, log_signals=False)
         context = worker_context(walk_spec)
         draws = [Perturbation.draw(perturb, context.robot, context.trajectory, spec.duration_s, seeds[j])
                  for j in range(trials) if j % len(trajectories) == t_index]
@@ -166,7 +166,7 @@ def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: An
     if best is None or settings.problem != "walk":
         return None
     verdict = held_out_verdict(settings.evaluation_spec(), Gains.from_vector(best, "wide"), trials=trials,
-                               seed=settings.robust_seed, executor=executor, workers=workers, progress=progress,
+                               seed=settings.trials_seed, executor=executor, workers=workers, progress=progress,
                                defaults_cache=defaults_cache)
     with StudyStore.open(path) as store:
         store.record_verdict(verdict.to_dict())
