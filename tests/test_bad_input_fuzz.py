@@ -411,7 +411,7 @@ def planted_links(root: Path, valid_study: Path, valid_campaign: Path) -> list[l
         else:
             first.with_name(first.name + ".lock").symlink_to(victim)
         if name != "report" and name != "report-md":
-            cases.append(["campaign", "--resume", "--executor", "serial", "--out", str(copy)])
+            cases.append(["campaign", "--resume", "--executor", "serial", "--out-dir", str(copy)])
         if name != "lock" and name != "study-lock":
             cases.append(["report", str(copy)])
     linked = root / "received" / "linked-studies"  # a folder whose only study links to one outside
@@ -511,7 +511,7 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
     yield ["tune", "--resume", str(f.valid_study), "--out", UNWRITABLE + ".yaml"]
     yield ["tune", "--executor", "serial", "--study", str(f.valid_study)]
     # campaign
-    campaign_out = ["--out", str(out / "c")]
+    campaign_out = ["--out-dir", str(out / "c")]
     campaign_bad = [
         ["--algos", ""], ["--algos", "ga,,de"], ["--algos", "nope"], ["--objectives", "g3"], ["--objectives", ""],
         *[["--runs", v] for v in ["0", "-1", "abc"]], *[["--budget", v] for v in ["0", "-1", "1000000000000"]],
@@ -524,14 +524,15 @@ def option_cases(f: Fixtures) -> Iterator[list[str]]:
     for args in campaign_bad:
         yield ["campaign", "--executor", "serial", *campaign_out, *args]
     for target in [str(f.gains[0]), UNWRITABLE]:
-        yield ["campaign", "--executor", "serial", "--out", target]
-    yield ["campaign", "--resume", "--out", str(out / "missing")]
-    yield ["campaign", "--resume", "--out", str(f.root)]
+        yield ["campaign", "--executor", "serial", "--out-dir", target]
+    yield ["campaign", "--resume", "--out-dir", str(out / "missing")]
+    yield ["campaign", "--resume", "--out-dir", str(f.root)]
     # report
     yield ["report", str(out / "missing")]
     yield ["report", str(f.gains[0])]
-    yield ["report", str(f.valid_campaign), "--out", str(f.gains[0])]
-    yield ["report", str(f.valid_campaign), "--out", UNWRITABLE]
+    yield ["report", str(f.valid_campaign), "--out-dir", str(f.gains[0])]
+    yield ["report", str(f.valid_campaign), "--out-dir", UNWRITABLE]
+    yield ["report", str(f.valid_campaign), "--out", str(f.outputs / "r")]  # renamed: --out-dir
     yield ["report", str(f.valid_campaign), "--task", "nope"]
     yield ["report", str(f.valid_campaign), "--task", "robust"]  # no study of that task
     yield ["tune", "--resume", str(f.valid_study), "--task", "paper"]  # made without a task
@@ -566,7 +567,7 @@ def stored_file_cases(f: Fixtures) -> Iterator[list[str]]:
         if path.stem not in NOT_READ_BY_REPORT and not path.stem.startswith("trials-"):
             yield ["report", str(path.with_suffix(""))]
     for path in f.campaigns:
-        yield ["campaign", "--resume", "--executor", "serial", "--out", str(path)]
+        yield ["campaign", "--resume", "--executor", "serial", "--out-dir", str(path)]
     yield from f.links
 
 
@@ -601,7 +602,7 @@ def file_cases(f: Fixtures) -> Iterator[list[str]]:
     for path in f.tasks:
         yield ["tune", "--executor", "serial", "--task", str(path), "--study", str(f.outputs / "k.sqlite")]
     for path in f.tasks[::3]:
-        yield ["campaign", "--executor", "serial", "--task", str(path), "--out", str(f.outputs / "kc")]
+        yield ["campaign", "--executor", "serial", "--task", str(path), "--out-dir", str(f.outputs / "kc")]
         yield ["validate", "default", "--task", str(path)]
         yield ["report", str(f.valid_campaign), "--task", str(path)]
     for path in f.profiles:
@@ -618,7 +619,7 @@ def fixtures(tmp_path_factory: pytest.TempPathFactory) -> Fixtures:
     make_study(valid_study)
     valid_campaign = root / "campaign"
     outcome = run_cli(["campaign", "--problem", "synthetic", "--algos", "random", "--objectives", "g1", "--runs", "1",
-                       "--budget", "2", "--popsize", "2", "--executor", "serial", "--out", str(valid_campaign)])
+                       "--budget", "2", "--popsize", "2", "--executor", "serial", "--out-dir", str(valid_campaign)])
     assert outcome.code == 0, outcome.stderr
     studies = broken_studies(root / "studies", valid_study) + broken_fidelity_studies(root / "studies")
     for path in studies:  # report reads folders: one broken study in each

@@ -176,7 +176,7 @@ def test_sigint_then_sigkill_then_resume_gives_exact_budgets_and_no_repeats(tmp_
     total = 3 * 2 * 2 * 20
 
     def start(*extra: str) -> subprocess.Popen:
-        return subprocess.Popen([*LAUNCH, "--out", str(directory), *extra], env=env(), stdout=subprocess.PIPE,
+        return subprocess.Popen([*LAUNCH, "--out-dir", str(directory), *extra], env=env(), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, start_new_session=True)
 
     def wait_until(n: int, process: subprocess.Popen) -> None:
@@ -203,7 +203,7 @@ def test_sigint_then_sigkill_then_resume_gives_exact_budgets_and_no_repeats(tmp_
     after_kill = sum(study_counts(directory).values())
     assert after_kill < total
 
-    resumed = subprocess.run([*LAUNCH, "--out", str(directory), "--resume", "--workers", "2"], env=env(),
+    resumed = subprocess.run([*LAUNCH, "--out-dir", str(directory), "--resume", "--workers", "2"], env=env(),
                              capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
     assert f"resuming at {after_kill}" in resumed.stderr
@@ -263,30 +263,30 @@ def assert_usage_error(result, message: str) -> None:
 )
 def test_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path: Path, args: list[str], message: str) -> None:
     directory = tmp_path / "c"
-    assert_usage_error(campaign_cli("--out", str(directory), *args), message)
+    assert_usage_error(campaign_cli("--out-dir", str(directory), *args), message)
     assert not directory.exists()
 
 
 def test_resume_errors_exit_2(serial_campaign, tmp_path: Path) -> None:
     directory, _, _ = serial_campaign
-    assert_usage_error(campaign_cli("--out", str(tmp_path / "none"), "--resume"), "is not a campaign folder")
-    assert_usage_error(campaign_cli("--out", str(directory), "--resume", "--budget", "99", "--algos", "ga"),
+    assert_usage_error(campaign_cli("--out-dir", str(tmp_path / "none"), "--resume"), "is not a campaign folder")
+    assert_usage_error(campaign_cli("--out-dir", str(directory), "--resume", "--budget", "99", "--algos", "ga"),
                        "with different settings: algorithms ga (the campaign has ga,cmaes,random); budget 99 (the campaign has 12)")
-    assert_usage_error(campaign_cli("--out", str(directory), *SYNTHETIC), "already holds a campaign; continue it with --resume")
+    assert_usage_error(campaign_cli("--out-dir", str(directory), *SYNTHETIC), "already holds a campaign; continue it with --resume")
     broken = tmp_path / "broken"
     broken.mkdir()
     (broken / "campaign.json").write_text("{not json")
-    assert_usage_error(campaign_cli("--out", str(broken), "--resume"), "is not valid JSON")
+    assert_usage_error(campaign_cli("--out-dir", str(broken), "--resume"), "is not valid JSON")
     other = tmp_path / "other"
     other.mkdir()
     (other / "campaign.json").write_text(json.dumps({"kind": "something else"}))
-    assert_usage_error(campaign_cli("--out", str(other), "--resume"), "is not a walktune campaign manifest")
+    assert_usage_error(campaign_cli("--out-dir", str(other), "--resume"), "is not a walktune campaign manifest")
 
 
 def test_every_study_setting_reaches_a_campaign(tmp_path: Path) -> None:
     """One settings record: bounds, robust scoring and the robot model are a campaign's too."""
     directory = tmp_path / "c"
-    args = ["--out", str(directory), "--algos", "random", "--objectives", "g1", "--runs", "1", "--budget", "3",
+    args = ["--out-dir", str(directory), "--algos", "random", "--objectives", "g1", "--runs", "1", "--budget", "3",
             "--executor", "serial", "--bound", "k_zmp=0.6:0.9", "--trials", "2", *SYNTHETIC]
     result = campaign_cli(*args)
     assert result.exit_code == 0, result.stderr
@@ -294,5 +294,5 @@ def test_every_study_setting_reaches_a_campaign(tmp_path: Path) -> None:
     assert frame.k_zmp.between(0.6, 0.9).all() and len(frame) == 3
     settings = read_manifest(directory)["settings"]
     assert settings["trials"] == 2 and settings["lower"][list(GAIN_COLUMNS).index("k_zmp")] == 0.6
-    assert_usage_error(campaign_cli("--out", str(directory), "--resume", "--bound", "k_zmp=0.5:0.9"),
+    assert_usage_error(campaign_cli("--out-dir", str(directory), "--resume", "--bound", "k_zmp=0.5:0.9"),
                        "with different settings: lower")

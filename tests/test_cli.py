@@ -35,7 +35,10 @@ def test_evaluate_json():
         # renamed options (one name per concept) name their new spelling
         (["tune", "--robust", "4"], "error: --robust is now --trials"),
         (["tune", "--trials", "4", "--robust-perturb", "push=3"], "error: --robust-perturb is now --trials-perturb"),
-        (["campaign", "--robust=2", "--out", "c"], "error: --robust is now --trials"),
+        (["campaign", "--robust=2", "--out-dir", "c"], "error: --robust is now --trials"),
+        (["campaign", "--out", "c"], "error: --out is now --out-dir"),
+        (["report", "c", "--out", "r"], "error: --out is now --out-dir"),
+        (["export", "default", "--format", "blf-dnn-mpc", "--out", "x"], "error: --out is now --out-dir"),
         (["validate", "--robust", "2"], "No such option: --robust"),  # validate never had it
     ],
 )

@@ -108,7 +108,7 @@ def test_cli_round_trip_and_what_it_says(tmp_path):
     env = {**os.environ, "PYTHONPATH": SOURCE}
     out = tmp_path / "wc"
     export = subprocess.run([sys.executable, "-m", "walktune", "export", "icub-walk-0.2", "--format",
-                             "walking-controllers", "--out", str(out)], capture_output=True, text=True, env=env)
+                             "walking-controllers", "--out-dir", str(out)], capture_output=True, text=True, env=env)
     assert export.returncode == 0, export.stderr
     assert "not exported (walking-controllers has no key for them): w_force" in export.stderr
     back = subprocess.run([sys.executable, "-m", "walktune", "import", str(out), "--format", "walking-controllers",
@@ -266,12 +266,12 @@ def test_bad_config_files_are_one_line_and_exit_2(tmp_path, edit, message):
 
 
 @pytest.mark.parametrize("args", [
-    ("export", "default", "--format", "blf-dnn-mpc", "--blf-version", "0.13", "--out", "{tmp}/x"),
-    ("export", "default", "--format", "blf-centroidal-mpc", "--blf-version", "banana", "--out", "{tmp}/x"),
-    ("export", "default", "--format", "ros2-control", "--out", "{tmp}/x"),
+    ("export", "default", "--format", "blf-dnn-mpc", "--blf-version", "0.13", "--out-dir", "{tmp}/x"),
+    ("export", "default", "--format", "blf-centroidal-mpc", "--blf-version", "banana", "--out-dir", "{tmp}/x"),
+    ("export", "default", "--format", "ros2-control", "--out-dir", "{tmp}/x"),
     ("import", "{fixture}", "--format", "blf-centroidal-mpc", "--blf-version", "0.9.0", "--out", "{tmp}/g.yaml"),
     ("import", "{fixture}", "--format", "walking-controllers", "--out", "{tmp}/g.yaml"),
-    ("export", "{tmp}/wide.yaml", "--format", "blf-dnn-mpc", "--out", "{tmp}/x"),
+    ("export", "{tmp}/wide.yaml", "--format", "blf-dnn-mpc", "--out-dir", "{tmp}/x"),
     ("evaluate", "{tmp}/wide.yaml", "--duration", "2"),
     ("evaluate", "default", "--rates", "fast"),
 ])

@@ -135,7 +135,7 @@ def test_a_campaign_resumes_next_to_links_planted_at_every_fixed_name_and_writes
     study = next((directory / "studies").glob("*.sqlite"))
     for planted in (directory / "campaign.json.tmp", study.with_name(study.name + ".error.log")):
         planted.symlink_to(victim)
-    result = subprocess.run([*WALKTUNE, "campaign", "--resume", "--executor", "serial", "--out", str(directory)],
+    result = subprocess.run([*WALKTUNE, "campaign", "--resume", "--executor", "serial", "--out-dir", str(directory)],
                             env=ENV, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     report = subprocess.run([*WALKTUNE, "report", str(directory)], env=ENV, capture_output=True, text=True, timeout=300)

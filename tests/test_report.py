@@ -44,7 +44,7 @@ def real_campaign(tmp_path_factory: pytest.TempPathFactory) -> Path:
 @pytest.fixture(scope="module")
 def real_report(real_campaign: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("report")
-    result = runner.invoke(app, ["report", str(real_campaign), "--out", str(out)])
+    result = runner.invoke(app, ["report", str(real_campaign), "--out-dir", str(out)])
     assert result.exit_code == 0, result.stderr
     return out
 
@@ -273,7 +273,7 @@ def test_report_of_a_single_real_study(tmp_path: Path) -> None:
     run_study(folder / "one.sqlite", StudySettings(algorithm="random", objective="g2", budget=3, seed=2, duration_s=2.5),
               executor="serial")
     out = tmp_path / "report"
-    result = runner.invoke(app, ["report", str(folder), "--out", str(out)])
+    result = runner.invoke(app, ["report", str(folder), "--out-dir", str(out)])
     assert result.exit_code == 0, result.stderr
     check_tables(folder, out)
     check_images(out, ["g2"])
@@ -327,7 +327,7 @@ def test_report_of_a_task_study_counts_the_share_of_trials_walked_and_cpu_second
     assert row["best_share_median"] == max(expected)
     assert np.all(np.diff(cpu_seconds(study)) > 0)
     out = tmp_path / "report"
-    result = runner.invoke(app, ["report", str(folder), "--out", str(out), "--task", str(task_file)])
+    result = runner.invoke(app, ["report", str(folder), "--out-dir", str(out), "--task", str(task_file)])
     assert result.exit_code == 0, result.stderr
     text = (out / "report.md").read_text()
     assert "## Success rate and CPU-seconds" in text and "- task: pushed" in text

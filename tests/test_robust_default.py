@@ -56,7 +56,7 @@ def test_tune_scores_the_error_model_and_ends_with_a_stored_verdict(tmp_path):
     with StudyStore.open(study, readonly=True) as store:  # the verdict judges the gains the tune wrote
         judged = _study_best(store, stored_settings(store))
     assert judged == tuple(Gains.load(str(study) + ".best.yaml").to_vector())
-    report = _cli("report", str(tmp_path), "--out", str(tmp_path / "report"))
+    report = _cli("report", str(tmp_path), "--out-dir", str(tmp_path / "report"))
     assert report.exit_code == 0, report.output
     text = (tmp_path / "report" / "report.md").read_text()
     assert "## Held-out verdict" in text and f"{verdict.best_walked}/2" in text
@@ -101,13 +101,13 @@ def test_a_tampered_verdict_is_refused_in_one_line(tmp_path):
     with db:
         db.execute("UPDATE meta SET value = ? WHERE key = 'verdict'", (json.dumps({"trials": "many"}),))
     db.close()
-    result = _cli("report", str(tmp_path), "--out", str(tmp_path / "report"))
+    result = _cli("report", str(tmp_path), "--out-dir", str(tmp_path / "report"))
     assert result.exit_code == 2 and "verdict" in result.output and "Traceback" not in result.output
 
 
 @pytest.mark.parametrize("command", ["tune", "campaign"])
 def test_bad_verdict_trials_are_one_line_before_any_walk(tmp_path, command):
-    target = ["--study", str(tmp_path / "s.sqlite")] if command == "tune" else ["--out", str(tmp_path / "c")]
+    target = ["--study", str(tmp_path / "s.sqlite")] if command == "tune" else ["--out-dir", str(tmp_path / "c")]
     result = _cli(command, "--verdict-trials", "-1", *target)
     assert result.exit_code == 2 and "--verdict-trials must be in [0, 1000]" in result.output
     assert not any(tmp_path.iterdir())

@@ -96,7 +96,7 @@ def test_a_crafted_study_runs_no_code_on_tune_resume_and_report(tmp_path: Path, 
 
     assert_one_line_error(cli("tune", "--resume", str(study)), "evaluation 3 is not the point asked under its id")
     assert not marker.exists()
-    assert_one_line_error(cli("report", str(study.parent), "--out", str(tmp_path / "report")),
+    assert_one_line_error(cli("report", str(study.parent), "--out-dir", str(tmp_path / "report")),
                           "is inconsistent: evaluation 3 is not the point asked under its id")
     assert not marker.exists() and not (tmp_path / "report").exists()
     assert len(load_evaluations(study)) == 12  # its rows stay readable
@@ -111,7 +111,7 @@ def test_a_crafted_study_in_a_campaign_runs_no_code_on_campaign_resume_and_repor
                  on_progress=lambda p: progress.__setitem__("n", p.done))
     craft(directory / "studies" / "cmaes-g2-run00.sqlite", marker)
 
-    assert_one_line_error(cli("campaign", "--out", str(directory), "--resume"),
+    assert_one_line_error(cli("campaign", "--out-dir", str(directory), "--resume"),
                           "evaluation 3 is not the point asked under its id")
     assert not marker.exists()
     assert_one_line_error(cli("report", str(directory)), "evaluation 3 is not the point asked under its id")
@@ -172,7 +172,7 @@ def test_campaign_paths_stay_inside_the_folder(tmp_path: Path) -> None:
         manifest["studies"][0]["path"] = path
         (directory / "campaign.json").write_text(json.dumps(manifest))
         assert_one_line_error(cli("report", str(directory)), "names a study outside its folder")
-        assert_one_line_error(cli("campaign", "--out", str(directory), "--resume"), "names a study outside its folder")
+        assert_one_line_error(cli("campaign", "--out-dir", str(directory), "--resume"), "names a study outside its folder")
     manifest["studies"][0]["path"] = "studies/link.sqlite"
     (directory / "studies" / "link.sqlite").symlink_to(outside)
     (directory / "campaign.json").write_text(json.dumps(manifest))
@@ -287,7 +287,7 @@ def test_a_study_stored_with_the_old_names_of_k_opens_reports_and_resumes_to_an_
         stored = store.settings()
         assert (stored["robust_k"], stored["robust_seed"], stored["robust_perturb"]) == (4, 3, "mass=0.1,push=25")
         assert "trials" not in stored and stored_settings(store) == settings.resolved()
-    report = cli("report", str(folder), "--out", str(tmp_path / "report"))
+    report = cli("report", str(folder), "--out-dir", str(tmp_path / "report"))
     assert report.exit_code == 0, report.stderr
     result = run_study(path, resume=True, executor="serial")
     assert (result.status, result.done) == ("finished", 12)
@@ -325,7 +325,7 @@ def test_a_campaign_stored_with_the_old_names_of_k_resumes(tmp_path: Path) -> No
     (directory / "campaign.json").write_text(json.dumps(manifest))
     for study in (directory / "studies").glob("*.sqlite"):
         write_settings_as_before_the_rename(study)
-    result = cli("campaign", "--out", str(directory), "--resume", "--executor", "serial", "--trials", "3")
+    result = cli("campaign", "--out-dir", str(directory), "--resume", "--executor", "serial", "--trials", "3")
     assert result.exit_code == 0, result.stderr
     assert "(8/8 evaluations, finished" in result.stdout
     from walktune import campaign, tune
@@ -389,8 +389,8 @@ def test_a_running_campaign_is_not_opened_twice(tmp_path: Path) -> None:
                                                    problem="synthetic"), executor="serial")
     lease = Lease.acquire(directory / "campaign.json", what="campaign")  # as a running campaign holds it
     try:
-        assert_one_line_error(cli("campaign", "--out", str(directory), "--resume", "--executor", "serial"),
+        assert_one_line_error(cli("campaign", "--out-dir", str(directory), "--resume", "--executor", "serial"),
                               f"campaign '{directory / 'campaign.json'}' is open for writing by pid {os.getpid()}")
     finally:
         lease.release()
-    assert cli("campaign", "--out", str(directory), "--resume", "--executor", "serial").exit_code == 0
+    assert cli("campaign", "--out-dir", str(directory), "--resume", "--executor", "serial").exit_code == 0

@@ -38,7 +38,7 @@ def _command(folder: str, settings: dict) -> str:
         parts.append("--fidelity asha")
     parts += [f"--algos {','.join(settings['algorithms'])}", f"--objectives {','.join(settings['objectives'])}",
               f"--runs {settings['runs']}", f"--budget {settings['budget']}", f"--popsize {settings['popsize']}",
-              f"--out docs/results/{folder}"]
+              f"--out-dir docs/results/{folder}"]
     return " ".join(parts)
 
 

@@ -27,10 +27,11 @@ from walktune.files import escape
 DEBUG_ENV = "WALKTUNE_DEBUG"
 USAGE_EXIT = 2
 BUG_EXIT = 1
-# Options renamed for one name per concept (``--trials K`` everywhere), by command: the old spelling is a
-# usage error that names the new one.
+# Options renamed for one name per concept (``--trials K`` everywhere; ``--out`` a file, ``--out-dir`` a
+# folder), by command: the old spelling is a usage error that names the new one.
 _TRIALS_RENAMED = {"--robust": "--trials", "--robust-perturb": "--trials-perturb"}
-RENAMED_OPTIONS = {"tune": _TRIALS_RENAMED, "campaign": _TRIALS_RENAMED}
+RENAMED_OPTIONS = {"tune": _TRIALS_RENAMED, "campaign": {**_TRIALS_RENAMED, "--out": "--out-dir"},
+                   "report": {"--out": "--out-dir"}, "export": {"--out": "--out-dir"}}
 
 
 def debugging() -> bool:

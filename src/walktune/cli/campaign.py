@@ -40,7 +40,7 @@ def _split(text: Optional[str], name: str) -> Optional[tuple[str, ...]]:
 @app.command()
 @handles_errors
 def campaign(
-    out: Path = typer.Option(..., "--out", help="Campaign folder (campaign.json and studies/)."),
+    out_dir: Path = typer.Option(..., "--out-dir", help="Campaign folder (campaign.json and studies/)."),
     algos: Optional[str] = typer.Option(None, "--algos", help="Comma-separated optimisers \\[default: ga,cmaes,de,es,random]."),
     objectives: Optional[str] = typer.Option(None, "--objectives", help="Comma-separated objectives \\[default: g1,g2]."),
     runs: Optional[int] = typer.Option(None, help="Independent runs per algorithm and objective \\[preset]."),
@@ -60,7 +60,7 @@ def campaign(
     task: TaskOption = None,
     fidelity: FidelityOption = None,
     preset: Optional[str] = typer.Option(None, help="paper (10 runs x 30000 evaluations, pop 100) or laptop (5 x 40, pop 10) \\[default: laptop]."),
-    resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out to its full budgets."),
+    resume: bool = typer.Option(False, "--resume", help="Continue the campaign in --out-dir to its full budgets."),
     verdict_trials: int = typer.Option(20, "--verdict-trials", help="Held-out draws of the error model each run's best gains (and the defaults, once) walk at the end (0: none)."),
     problem: str = typer.Option("walk", "--problem", hidden=True, help="synthetic: the cheap test problem."),
     synthetic_cost: float = typer.Option(0.0, "--synthetic-cost", hidden=True, help="Seconds per synthetic walk."),
@@ -100,13 +100,13 @@ def campaign(
 
     if not 0 <= verdict_trials <= MAX_VERDICT_TRIALS:
         raise ConfigurationError(f"--verdict-trials must be in [0, {MAX_VERDICT_TRIALS}], got {verdict_trials}")
-    check_output_folder(out, "--out")
+    check_output_folder(out_dir, "--out-dir")
 
     flag = _StopFlag().install()
     display = _CampaignDisplay()
     try:
         result = run_campaign(
-            out, settings, resume=resume, requested=requested, executor=executor, workers=workers,
+            out_dir, settings, resume=resume, requested=requested, executor=executor, workers=workers,
             address=address, on_progress=display.update, on_start=display.start, should_stop=flag,
         )
     finally:
@@ -121,15 +121,15 @@ def campaign(
     )
     if result.status == "failed":
         typer.echo("stopped: an evaluation lost its worker on every attempt (recorded as an infrastructure failure, "
-                   f"not a fall); check the machine and continue with: walktune campaign --resume --out {out}", err=True)
+                   f"not a fall); check the machine and continue with: walktune campaign --resume --out-dir {out_dir}", err=True)
         raise typer.Exit(code=1)
     if result.status == "interrupted":
-        typer.echo(f"interrupted: every finished evaluation is saved; continue with: walktune campaign --resume --out {out}",
+        typer.echo(f"interrupted: every finished evaluation is saved; continue with: walktune campaign --resume --out-dir {out_dir}",
                    err=True)
         raise typer.Exit(code=130 if flag.signal in (None, signal.SIGINT) else 128 + int(flag.signal))
     if verdict_trials and problem == "walk":
         _verdicts(result, verdict_trials, executor, workers)
-    typer.echo(f"report: walktune report {out}")
+    typer.echo(f"report: walktune report {out_dir}")
 
 
 def _verdicts(result: Any, trials: int, executor: str, workers: Optional[int]) -> None:

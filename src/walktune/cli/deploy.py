@@ -24,7 +24,7 @@ def _warn(line: str) -> None:
 def export_command(
     gains_arg: GainsArgument,
     fmt: str = typer.Option(..., "--format", help=FORMAT_HELP),
-    out: Path = typer.Option(..., "--out", help="Folder to write the files into, laid out as the robot's config folder."),
+    out_dir: Path = typer.Option(..., "--out-dir", help="Folder to write the files into, laid out as the robot's config folder."),
     blf_version: Optional[str] = typer.Option(None, "--blf-version", help=VERSION_HELP),
     template: Optional[Path] = typer.Option(
         None, "--template", help="The robot's config folder: write its files whole, with only the gain values replaced "
@@ -40,8 +40,8 @@ def export_command(
     label, gains = resolve_gains(gains_arg, bounds)
     stack = stack_format(fmt)
     version = stack.version(blf_version)
-    check_output_folder(out, "--out")
-    report = export_gains(gains, fmt, out, version, label=label, template=template)
+    check_output_folder(out_dir, "--out-dir")
+    report = export_gains(gains, fmt, out_dir, version, label=label, template=template)
     for line in report.warnings:
         _warn(line)
     if report.not_exported:

@@ -14,7 +14,7 @@ from walktune.cli.app import app, handles_errors
 @handles_errors
 def report(
     directory: Path = typer.Argument(..., metavar="DIR", help="Campaign folder, or any folder of study files."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Report folder \\[default: DIR/report]."),
+    out_dir: Optional[Path] = typer.Option(None, "--out-dir", help="Report folder \\[default: DIR/report]."),
     task: Optional[str] = typer.Option(None, "--task", help="Only the studies of this task (NAME or task file; "
                                                             "paper also takes studies made before tasks)."),
 ) -> None:
@@ -26,7 +26,7 @@ def report(
         from walktune.cli._options import load_task_option
 
         name = load_task_option(task).name
-    result = build_report(directory, out, name)
+    result = build_report(directory, out_dir, name)
     typer.echo(f"report: {result.report} ({len(result.files)} files)")
 
 

@@ -125,7 +125,7 @@ def _check_report_folder(directory: Path, out: Path) -> None:
     special file where a report file would go (a received folder may have planted one)."""
     if out.is_symlink() and not out.resolve().is_relative_to(directory.resolve()):
         raise StudyError(f"report folder {str(out)!r} is a link leading out of {str(directory)!r}; refused "
-                         "(walktune writes no file through a link): remove it or give --out")
+                         "(walktune writes no file through a link): remove it or give --out-dir")
     if out.is_dir():
         for entry in sorted(out.iterdir()):
             if entry.is_symlink() or not entry.is_dir():

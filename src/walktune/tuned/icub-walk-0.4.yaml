@@ -1,5 +1,5 @@
 # Shipped tuned gains 'icub-walk-0.4' (walktune evaluate icub-walk-0.4 --robot icub --trajectory walk-0.4): the fast task's best.
-# Found by: walktune campaign --task fast --algos ga,cmaes,de,es,random,cma-ipop --objectives success --out docs/results/fast
+# Found by: walktune campaign --task fast --algos ga,cmaes,de,es,random,cma-ipop --objectives success --out-dir docs/results/fast
 # (laptop preset: 5 runs x 40 walks, popsize 10); the best of its 30 studies: cmaes-success-run00, evaluation 29, success score 1.8054 (complete walk).
 gains:
   k_com: 4.309937916702517

@@ -124,9 +124,9 @@ class _Session:
 
 def _new_manifest(directory: Path, settings: CampaignSettings) -> dict[str, Any]:
     if manifest_path(directory).exists():
-        raise StudyError(f"{str(directory)!r} already holds a campaign; continue it with --resume or choose another --out")
+        raise StudyError(f"{str(directory)!r} already holds a campaign; continue it with --resume or choose another --out-dir")
     if (directory / STUDIES_DIR).exists() and any((directory / STUDIES_DIR).iterdir()):
-        raise StudyError(f"{str(directory / STUDIES_DIR)!r} is not empty; choose another --out")
+        raise StudyError(f"{str(directory / STUDIES_DIR)!r} is not empty; choose another --out-dir")
     return {
         "kind": MANIFEST_KIND, "version": MANIFEST_VERSION, "walktune_version": walktune_version(),
         "created_at": time.time(), "status": str(StudyStatus.CREATED), "settings": settings.to_dict(),
