@@ -1,6 +1,6 @@
 """The gains the real robots run today, imported and walked in simulation, with Fig.-5 tracking figures.
 
-    python benchmarks/deployed_walks.py --ergocub-model PATH [--out docs/deploy]
+    python benchmarks/deployed_walks.py --ergocub-model PATH [--out-dir docs/deploy]
 
 Imports ergoCubSN001's dnn-mpc-walking gains and iCubGenova09's centroidal-mpc-walking gains from the fixture
 config files (tests/fixtures/stacks: the deployed values as facts) with ``walktune.deploy.import_gains`` (the
@@ -27,7 +27,7 @@ CASES = (("ergocub", "blf-dnn-mpc", "ergoCubSN001"), ("icub", "blf-centroidal-mp
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ergocub-model", default=None)
-    parser.add_argument("--out", type=Path, default=Path("docs/deploy"))
+    parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/deploy"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []

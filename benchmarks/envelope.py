@@ -2,7 +2,7 @@
 
     python benchmarks/envelope.py [--robot icub] [--robot-model PATH] [--gains default --gains FILE ...]
         [--swing 0.3,0.4,0.5,0.6,0.8] [--double-support 0.1,0.2,0.4,0.6] [--stride 0.16,0.24,0.28,0.32,0.40,0.48]
-        [--walk-end 17] [--toe-off RAD] [--workers N] [--out docs/envelope]
+        [--walk-end 17] [--toe-off RAD] [--workers N] [--out-dir docs/envelope]
 
 One trajectory speaks for one gait only; the envelope says which gaits a gain set walks, and so
 how far the fastest one is from where it falls. Each cell is the ``forward`` walk with that swing
@@ -214,7 +214,7 @@ def main() -> None:
     parser.add_argument("--walk-end", type=float, default=17.0, help="the last step lands by this time [s]")
     parser.add_argument("--toe-off", type=float, default=None, help="toe-off pitch [rad] instead of the robot's default")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--out", type=Path, default=Path("docs/envelope"))
+    parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/envelope"))
     args = parser.parse_args()
     if args.workers < 1:
         parser.error("--workers must be >= 1")

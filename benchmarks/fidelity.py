@@ -1,7 +1,7 @@
 """Multi-fidelity (ASHA over a task's trials) against full fidelity, same task, same seeds.
 
     python benchmarks/fidelity.py [--task robust] [--algo random] [--budget 24] [--eta 3,2]
-        [--min-trials 1] [--workers 2] [--seed 0] [--out docs/results/fidelity] [--table-only]
+        [--min-trials 1] [--workers 2] [--seed 0] [--out-dir docs/results/fidelity] [--table-only]
 
 Runs one full-fidelity study (every gain vector walks all the task's trials) and, with the same
 optimiser, seed and budget of gain vectors, one ``--fidelity asha:eta=E`` study per ``--eta``, on
@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--min-trials", type=int, default=1)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("docs/results/fidelity"))
+    parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/fidelity"))
     parser.add_argument("--interleave", action="store_true",
                         help="run the studies at once over one executor (the same host load for all; worker-seconds)")
     parser.add_argument("--table-only", action="store_true",

@@ -2,7 +2,7 @@
 task scored.
 
     python benchmarks/held_out.py --gains fast=FILE --gains fast-robust=FILE [--gains robust=FILE]
-        [--trials 20] [--workers 2] [--out docs/results/held-out]
+        [--trials 20] [--workers 2] [--out-dir docs/results/held-out]
 
 A task tunes on its own trials: the trajectories it names and K perturbations drawn from the
 ``ROBUST_STREAM`` of its seed. Here every case walks something none of the tasks walked: other
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="the tuned gains of a task (a gains file or shipped name); repeatable")
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--out", type=Path, default=Path("docs/results/held-out"))
+    parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/held-out"))
     args = parser.parse_args(argv)
     try:
         tuned = _tuned_gains(args.gains)

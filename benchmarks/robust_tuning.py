@@ -6,9 +6,9 @@ process (CPU-seconds: the tune process and its workers, from the kernel's rusage
 and the defaults on the same N held-out draws of the real robot's error model (``validation.verdict``).
 
     python benchmarks/robust_tuning.py --gaits walk-0.4,benchmarks/walks/walk-0.33-long.yaml --budget 150 \\
-        --out docs/results/robust-by-default
+        --out-dir docs/results/robust-by-default
 
-Writes ``results.json`` and ``README.md`` (a table) into ``--out``; state the host's load with the figures.
+Writes ``results.json`` and ``README.md`` (a table) into ``--out-dir``; state the host's load with the figures.
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=20, help="held-out draws")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", type=Path, default=Path("docs/results/robust-by-default"))
+    parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/robust-by-default"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     results_file = args.out / "results.json"

@@ -1,6 +1,6 @@
 """Why long strides fall: the trailing ankle against its joint limit, with and without toe-off.
 
-    python benchmarks/stride_ceiling.py [--out docs/envelope/stride-ceiling] [--toe-off 0.3]
+    python benchmarks/stride_ceiling.py [--out-dir docs/envelope/stride-ceiling] [--toe-off 0.3]
 
 Walks a few straight gaits (default gains, iCub) with the signal log, once with flat feet (``toe_off_rad=0``)
 and once with toe-off, and draws per gait: both ankles' pitch (sent and measured) against the joint limit,
@@ -158,7 +158,7 @@ def main() -> None:
 
     matplotlib.use("Agg")
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("docs/envelope/stride-ceiling"))
+    parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/envelope/stride-ceiling"))
     parser.add_argument("--toe-off", type=float, default=0.3, help="the toe-off pitch of the second column [rad]")
     parser.add_argument("--gaits", default=",".join(GAITS), help="comma list of " + ", ".join(GAITS))
     args = parser.parse_args()

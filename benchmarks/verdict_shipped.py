@@ -1,7 +1,7 @@
 """Every shipped tuned gain set through the held-out verdict: on its own rung, N fresh draws of the real robot's
 error model, beside the default gains on the same draws (``validation.verdict``).
 
-    python benchmarks/verdict_shipped.py --trials 20 --out docs/results/verdict-shipped
+    python benchmarks/verdict_shipped.py --trials 20 --out-dir docs/results/verdict-shipped
 
 The rung is the trajectory named in the set's name (``icub-walk-0.3`` walks ``walk-0.3``); ergoCub sets need
 ``--ergocub-model`` (skipped without it). Writes ``results.json`` and ``README.md``.
@@ -27,7 +27,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--ergocub-model", default=None)
     parser.add_argument("--names", default=None, help="comma-separated subset of the shipped sets")
-    parser.add_argument("--out", type=Path, default=Path("docs/results/verdict-shipped"))
+    parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/verdict-shipped"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     results_file = args.out / "results.json"

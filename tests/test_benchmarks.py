@@ -32,7 +32,7 @@ def run_script(name: str, *args: str) -> subprocess.CompletedProcess[str]:
     ("held_out.py", [], "at least one task"),
 ])
 def test_bad_input_is_one_line_and_exit_2(script: str, args: list[str], message: str, tmp_path: Path) -> None:
-    result = run_script(script, *args, *(["--out", str(tmp_path)] if script in ("envelope.py", "held_out.py") else []))
+    result = run_script(script, *args, *(["--out-dir", str(tmp_path)] if script in ("envelope.py", "held_out.py") else []))
     assert result.returncode == 2, result.stderr
     assert message in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
@@ -42,7 +42,7 @@ def test_bad_input_is_one_line_and_exit_2(script: str, args: list[str], message:
 def test_envelope_cell_that_falls(tmp_path: Path) -> None:
     """iCub with 0.48 m strides at 0.4 s swing falls within seconds: recorded, drawn, tabled."""
     result = run_script("envelope.py", "--swing", "0.4", "--double-support", "0.1", "--stride", "0.48",
-                        "--workers", "1", "--out", str(tmp_path))
+                        "--workers", "1", "--out-dir", str(tmp_path))
     assert result.returncode == 0, result.stderr
     with open(tmp_path / "envelope-icub.csv") as stream:
         (row,) = list(csv.DictReader(stream))

@@ -118,7 +118,7 @@ def build() -> str:
         "",
         *[line for figure in figures for line in (figure, "")],
         "```bash",
-        "python benchmarks/envelope.py --robot icub --gains default --gains icub-walk-0.3 --out docs/envelope",
+        "python benchmarks/envelope.py --robot icub --gains default --gains icub-walk-0.3 --out-dir docs/envelope",
         "python scripts/pages/envelope.py      # this page, from docs/envelope/",
         "```",
         "",

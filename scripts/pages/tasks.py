@@ -85,7 +85,7 @@ def build() -> str:
         "",
         "```bash",
         "python benchmarks/held_out.py --gains fast=docs/results/held-out/fast-best.yaml \\",
-        "    --gains fast-robust=docs/results/held-out/fast-robust-best.yaml --out docs/results/held-out",
+        "    --gains fast-robust=docs/results/held-out/fast-robust-best.yaml --out-dir docs/results/held-out",
         "python scripts/pages/tasks.py      # this page",
         "```",
     ])
