@@ -162,3 +162,23 @@ def test_a_small_robust_tune_beats_a_nominal_one_on_held_out_draws(tmp_path):
     assert robust.perturb == nominal.perturb == error_model_text() and robust.seed == nominal.seed  # the same draws
     assert robust.default_walked == nominal.default_walked  # the defaults on those draws, twice
     assert robust.best_walked > nominal.best_walked, (robust, nominal)
+
+
+def test_plain_progress_goes_on_through_the_promotions_without_repeating_itself(capsys):
+    """Without a terminal: a line every 5 % of the budget, then one every 5 % of the walks while the best
+    vectors are promoted to more draws (the evaluation count no longer moves there)."""
+    from walktune.cli.tune import _ProgressDisplay
+    from walktune.tuning.run import Progress
+
+    display = _ProgressDisplay()
+    display._plain_every = 5  # a started display on a pipe, budget 100 (its rich bar: disabled, a no-op)
+    display._progress = type("DisabledBar", (), {"update": lambda *a, **k: None})()
+    for done in range(1, 101):
+        display.update(Progress(done, 100, None, 1.0, 1.0, work_done=done / 200))
+    for walk in range(1, 101):  # 100 promoted walks after the last evaluation
+        display.update(Progress(100, 100, None, 1.0, 1.0, work_done=0.5 + walk / 200))
+    lines = capsys.readouterr().err.splitlines()
+    asking = [line for line in lines if "promoting" not in line]
+    promoting = [line for line in lines if "promoting" in line]
+    assert len(asking) == 20 and asking[-1].startswith("100/100 evaluations, best -")  # 19 asking, 1 at the end
+    assert len(promoting) == 10 and "(50% of the walks)" in promoting[0] and "(95% of the walks)" in promoting[-1]

@@ -275,6 +275,7 @@ class _ProgressDisplay:
         self._progress: Any = None
         self._task: Any = None
         self._plain_every = 0  # without a terminal: one plain line every 5 % of the budget
+        self._plain_at = (-1, -1)  # (evaluations, 5 % steps of the walks) of the last plain line
 
     def start(self, settings: Any, done: int) -> None:
         from rich.console import Console
@@ -311,8 +312,22 @@ class _ProgressDisplay:
             best = f"{b.score:.4g} (walked {b.walked_time_s:.1f} s{', complete' if b.success else ''})"
         rate = f"{progress.evaluations_per_s:.2f} eval/s"
         self._progress.update(self._task, completed=progress.done, best=best, rate=rate)
-        if self._plain_every and (progress.done % self._plain_every == 0 or progress.done == progress.budget):
-            typer.echo(f"{progress.done}/{progress.budget} evaluations, best {best}, {rate}", err=True)
+        if self._plain_every:
+            self._plain_line(progress, best, rate)
+
+    def _plain_line(self, progress: Any, best: str, rate: str) -> None:
+        """Every 5 % of the budget; after the last evaluation, every 5 % of the walks (promotions go on)."""
+        step = int(progress.work_done * 20)
+        if progress.done < progress.budget:
+            due = progress.done % self._plain_every == 0 and progress.done != self._plain_at[0]
+        else:
+            due = progress.done != self._plain_at[0] or step > self._plain_at[1]
+        if not due:
+            return
+        self._plain_at = (progress.done, step)
+        promoting = (f", promoting the best to more draws ({progress.work_done:.0%} of the walks)"
+                     if progress.done == progress.budget and progress.work_done < 1.0 else "")
+        typer.echo(f"{progress.done}/{progress.budget} evaluations{promoting}, best {best}, {rate}", err=True)
 
     def stop(self) -> None:
         if self._progress is not None:

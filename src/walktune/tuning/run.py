@@ -30,6 +30,9 @@ class Progress:
     best: EvaluationRecord | None
     evaluations_per_s: float
     elapsed_s: float
+    # the share of the study's expected walks done or running: a multi-fidelity study goes on promoting its
+    # best vectors to more draws after its last evaluation, so ``done`` alone stops moving there
+    work_done: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -119,7 +122,8 @@ class _ShowProgress(Watcher):
 
     def recorded(self, study: StudyCore, record: EvaluationRecord, tally: Tally) -> None:
         if self.on_progress is not None:
-            self.on_progress(Progress(tally.done, tally.total, study.best, tally.evaluations_per_s, tally.elapsed_s))
+            self.on_progress(Progress(tally.done, tally.total, study.best, tally.evaluations_per_s, tally.elapsed_s,
+                                      min(study.load(), 1.0)))
 
 
 __all__ = ["Progress", "StudyResult", "run_study"]
