@@ -40,6 +40,7 @@ exclude_docs: |
   validation/README.md
   results/robust-by-default/*.md
   results/robust-by-default-budget80/*.md
+  results/robust-by-default-final/*.md
   results/verdict-shipped/*.md
 validation:
   nav:

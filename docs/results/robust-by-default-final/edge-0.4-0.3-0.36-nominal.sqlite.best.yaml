@@ -1,0 +1,15 @@
+gains:
+  w_force: 70.96251362772156
+  w_force_rate_xy: 61.53566198773353
+  w_force_rate_z: 22.452388651351875
+  w_linear_momentum_xy: 48.907867123496814
+  w_linear_momentum_z: 102.36231691539385
+  w_angular_momentum: 81.36314885805248
+  w_contact_position: 123.53928578265764
+  k_zmp: 0.7675500466210463
+  k_com: 3.82553174134515
+  k_foot_linear: 4.797674625526501
+  k_foot_angular: 1.4987640629352152
+  k_com_qp: 2.8916247438901417
+  k_torso_height: 3.5529375486414247
+  k_torso_angular: 1.773111036908015

@@ -1,0 +1,15 @@
+gains:
+  w_force: 72.78854447396753
+  w_force_rate_xy: 54.08783955439036
+  w_force_rate_z: 62.90125394185611
+  w_linear_momentum_xy: 32.64777385408457
+  w_linear_momentum_z: 89.32641063914195
+  w_angular_momentum: 80.19311918564479
+  w_contact_position: 107.7674680172501
+  k_zmp: 0.9980318468594735
+  k_com: 3.7097059697679367
+  k_foot_linear: 3.5263015695226287
+  k_foot_angular: 2.2317637590094255
+  k_com_qp: 1.1193745028540814
+  k_torso_height: 3.347064628685132
+  k_torso_angular: 2.9064930489884575

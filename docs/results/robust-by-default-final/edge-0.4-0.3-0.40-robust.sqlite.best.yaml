@@ -1,0 +1,15 @@
+gains:
+  w_force: 71.27709642943381
+  w_force_rate_xy: 39.83113565537404
+  w_force_rate_z: 19.37893888778535
+  w_linear_momentum_xy: 37.97169981285309
+  w_linear_momentum_z: 97.32636289334573
+  w_angular_momentum: 94.2633747837158
+  w_contact_position: 114.31820476083729
+  k_zmp: 0.8936722129037037
+  k_com: 3.5513170447064937
+  k_foot_linear: 3.612932288185145
+  k_foot_angular: 7.9157432565663415
+  k_com_qp: 1.8258935272936097
+  k_torso_height: 4.092062799432285
+  k_torso_angular: 7.146943221159043

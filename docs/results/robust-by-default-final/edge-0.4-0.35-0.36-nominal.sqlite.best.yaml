@@ -1,0 +1,15 @@
+gains:
+  w_force: 48.138692622162566
+  w_force_rate_xy: 44.404282435256086
+  w_force_rate_z: 12.276223461275267
+  w_linear_momentum_xy: 42.035081685651384
+  w_linear_momentum_z: 95.62936017030412
+  w_angular_momentum: 30.29120157001498
+  w_contact_position: 74.95005226963829
+  k_zmp: 0.8638438636560809
+  k_com: 3.5998759197969217
+  k_foot_linear: 4.756674573128496
+  k_foot_angular: 5.4441254926563
+  k_com_qp: 1.4570837210314789
+  k_torso_height: 3.6930326573218344
+  k_torso_angular: 3.9018554179200504

@@ -1,0 +1,15 @@
+gains:
+  w_force: 70.9289740356379
+  w_force_rate_xy: 56.61872582833416
+  w_force_rate_z: 28.44781168057875
+  w_linear_momentum_xy: 30.71362337997265
+  w_linear_momentum_z: 131.76997163837714
+  w_angular_momentum: 66.09283973371774
+  w_contact_position: 61.138180288430085
+  k_zmp: 0.7831848480888519
+  k_com: 3.996143281753225
+  k_foot_linear: 2.7121995434389876
+  k_foot_angular: 1.7682684572747331
+  k_com_qp: 1.0957364953595394
+  k_torso_height: 2.093906308974192
+  k_torso_angular: 5.111252252886398

@@ -1,0 +1,15 @@
+gains:
+  w_force: 31.641135494175764
+  w_force_rate_xy: 51.918812230036686
+  w_force_rate_z: 14.314437366881712
+  w_linear_momentum_xy: 38.5575971962118
+  w_linear_momentum_z: 109.35916096358777
+  w_angular_momentum: 39.34221100610098
+  w_contact_position: 98.30090813292699
+  k_zmp: 0.8608765357700233
+  k_com: 3.904468843723042
+  k_foot_linear: 4.844292223082582
+  k_foot_angular: 5.15475879321918
+  k_com_qp: 2.4102550172560564
+  k_torso_height: 2.6926035050908386
+  k_torso_angular: 2.64151354022985

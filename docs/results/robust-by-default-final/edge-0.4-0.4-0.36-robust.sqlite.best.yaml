@@ -1,0 +1,15 @@
+gains:
+  w_force: 48.55176825566349
+  w_force_rate_xy: 54.25451234550464
+  w_force_rate_z: 17.215105269536075
+  w_linear_momentum_xy: 39.1127496823364
+  w_linear_momentum_z: 95.04710804106378
+  w_angular_momentum: 27.543318921932133
+  w_contact_position: 85.99618840453024
+  k_zmp: 0.8738569349224876
+  k_com: 3.6364570679451056
+  k_foot_linear: 3.0885598244277026
+  k_foot_angular: 4.572648904471108
+  k_com_qp: 3.3498322991827836
+  k_torso_height: 2.384772242496939
+  k_torso_angular: 4.773403821156152

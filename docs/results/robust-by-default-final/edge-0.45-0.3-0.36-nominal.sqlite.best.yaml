@@ -1,0 +1,15 @@
+gains:
+  w_force: 36.50829785451069
+  w_force_rate_xy: 76.18768957983019
+  w_force_rate_z: 12.478853361963285
+  w_linear_momentum_xy: 36.62851107362097
+  w_linear_momentum_z: 116.84064467950743
+  w_angular_momentum: 61.5491341229605
+  w_contact_position: 81.4791895478949
+  k_zmp: 0.6684902400224665
+  k_com: 4.02728525984829
+  k_foot_linear: 3.740017577675311
+  k_foot_angular: 3.4907713247933527
+  k_com_qp: 1.5478629388232417
+  k_torso_height: 3.4718705119147275
+  k_torso_angular: 4.070675374044773

@@ -1,0 +1,15 @@
+gains:
+  w_force: 37.22142504511468
+  w_force_rate_xy: 88.74010979872136
+  w_force_rate_z: 19.640702167364065
+  w_linear_momentum_xy: 14.590107945095781
+  w_linear_momentum_z: 112.96009414610631
+  w_angular_momentum: 90.64622598684468
+  w_contact_position: 114.91373069518217
+  k_zmp: 0.7847177042871643
+  k_com: 3.863865080912347
+  k_foot_linear: 3.5903275778598314
+  k_foot_angular: 4.154090871490948
+  k_com_qp: 1.6175353028736263
+  k_torso_height: 2.1849793114557845
+  k_torso_angular: 7.013142142185299

@@ -1,0 +1,15 @@
+gains:
+  w_force: 68.73912254277421
+  w_force_rate_xy: 69.05415847576813
+  w_force_rate_z: 17.324195968605416
+  w_linear_momentum_xy: 42.057215560762415
+  w_linear_momentum_z: 99.32375214161505
+  w_angular_momentum: 84.67000652161484
+  w_contact_position: 108.23373485706111
+  k_zmp: 0.8989156717445183
+  k_com: 4.131581675572933
+  k_foot_linear: 2.6101491720777252
+  k_foot_angular: 3.446878183293643
+  k_com_qp: 1.6316892973373185
+  k_torso_height: 2.5563083501849913
+  k_torso_angular: 4.591807260717795

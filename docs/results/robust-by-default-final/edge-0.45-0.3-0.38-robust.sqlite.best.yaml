@@ -1,0 +1,15 @@
+gains:
+  w_force: 138.69464925486787
+  w_force_rate_xy: 89.40047777075273
+  w_force_rate_z: 60.58989142181376
+  w_linear_momentum_xy: 37.245905065219645
+  w_linear_momentum_z: 101.20936571770612
+  w_angular_momentum: 107.06973388141361
+  w_contact_position: 77.85391157038875
+  k_zmp: 0.9666178424975973
+  k_com: 3.737968131498596
+  k_foot_linear: 3.548197829093329
+  k_foot_angular: 7.635905257159896
+  k_com_qp: 1.2281987418965636
+  k_torso_height: 2.2893236061326805
+  k_torso_angular: 1.9216665822638639

@@ -1,0 +1,15 @@
+gains:
+  w_force: 64.37735894614275
+  w_force_rate_xy: 26.98684885664239
+  w_force_rate_z: 20.170973490047174
+  w_linear_momentum_xy: 37.30676855663571
+  w_linear_momentum_z: 89.85435006459879
+  w_angular_momentum: 29.6875253796207
+  w_contact_position: 89.20051160731155
+  k_zmp: 0.9274981032412357
+  k_com: 3.7071023479388137
+  k_foot_linear: 2.710813383789653
+  k_foot_angular: 4.836185148554197
+  k_com_qp: 1.8651464073626312
+  k_torso_height: 2.081815551099696
+  k_torso_angular: 3.436403747941324

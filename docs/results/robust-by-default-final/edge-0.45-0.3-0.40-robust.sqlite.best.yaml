@@ -1,0 +1,15 @@
+gains:
+  w_force: 49.65815565272814
+  w_force_rate_xy: 30.733163103057834
+  w_force_rate_z: 19.423895473169132
+  w_linear_momentum_xy: 32.154669796966274
+  w_linear_momentum_z: 102.32522669577864
+  w_angular_momentum: 99.03938521846354
+  w_contact_position: 112.88054043836576
+  k_zmp: 0.9137698167421051
+  k_com: 4.0402538994792305
+  k_foot_linear: 2.642550774808352
+  k_foot_angular: 7.553376536707486
+  k_com_qp: 1.848443268616998
+  k_torso_height: 4.143185396618366
+  k_torso_angular: 5.764702901960574

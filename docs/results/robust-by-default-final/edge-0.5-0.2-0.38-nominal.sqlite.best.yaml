@@ -1,0 +1,15 @@
+gains:
+  w_force: 75.11480773894348
+  w_force_rate_xy: 43.64134317830159
+  w_force_rate_z: 58.42359624796764
+  w_linear_momentum_xy: 18.461643814897045
+  w_linear_momentum_z: 98.6510325177888
+  w_angular_momentum: 74.48949816716488
+  w_contact_position: 98.63745321263393
+  k_zmp: 0.9380895840635233
+  k_com: 4.262506217742447
+  k_foot_linear: 3.821288818264634
+  k_foot_angular: 4.357143974343542
+  k_com_qp: 1.5008913379605873
+  k_torso_height: 2.9996133636862745
+  k_torso_angular: 2.5593514612417723

@@ -1,0 +1,15 @@
+gains:
+  w_force: 102.0072392268033
+  w_force_rate_xy: 38.11191929192229
+  w_force_rate_z: 54.726298924594296
+  w_linear_momentum_xy: 26.72964638431204
+  w_linear_momentum_z: 86.17689705898808
+  w_angular_momentum: 55.781390582267036
+  w_contact_position: 62.741744548528594
+  k_zmp: 0.9553777005184414
+  k_com: 3.6354322329477546
+  k_foot_linear: 3.4229540713491953
+  k_foot_angular: 4.459588817472998
+  k_com_qp: 1.2405018527010543
+  k_torso_height: 3.3457562073695932
+  k_torso_angular: 1.44800530012914

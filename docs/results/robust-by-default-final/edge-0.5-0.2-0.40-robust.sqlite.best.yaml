@@ -1,0 +1,15 @@
+gains:
+  w_force: 101.80216157226064
+  w_force_rate_xy: 62.1303226117273
+  w_force_rate_z: 23.06878323154914
+  w_linear_momentum_xy: 26.755219238664413
+  w_linear_momentum_z: 99.77860516299033
+  w_angular_momentum: 41.96643151854121
+  w_contact_position: 148.61073868327054
+  k_zmp: 0.9341640515799222
+  k_com: 3.562625682046935
+  k_foot_linear: 2.733978910108627
+  k_foot_angular: 8.114427280816898
+  k_com_qp: 1.8215787214003831
+  k_torso_height: 2.9259519682644086
+  k_torso_angular: 6.477741754477492

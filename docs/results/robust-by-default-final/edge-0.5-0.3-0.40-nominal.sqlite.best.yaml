@@ -1,0 +1,15 @@
+gains:
+  w_force: 31.073305240922288
+  w_force_rate_xy: 64.52135738541398
+  w_force_rate_z: 14.373457307735556
+  w_linear_momentum_xy: 32.64067103039978
+  w_linear_momentum_z: 90.38994451305956
+  w_angular_momentum: 55.55521846342137
+  w_contact_position: 90.19339011773143
+  k_zmp: 0.9969615824792896
+  k_com: 3.535698561179631
+  k_foot_linear: 2.6235805386621958
+  k_foot_angular: 4.489291838654966
+  k_com_qp: 1.2937674354962343
+  k_torso_height: 3.6436620354326354
+  k_torso_angular: 3.320753893715499

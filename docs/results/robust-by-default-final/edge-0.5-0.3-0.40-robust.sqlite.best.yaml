@@ -1,0 +1,15 @@
+gains:
+  w_force: 87.67914053357092
+  w_force_rate_xy: 78.2128294872957
+  w_force_rate_z: 40.20552967772936
+  w_linear_momentum_xy: 27.58390155129417
+  w_linear_momentum_z: 132.08943615551624
+  w_angular_momentum: 72.50790605264882
+  w_contact_position: 134.35469823486807
+  k_zmp: 0.9606474592919061
+  k_com: 3.7150785481392763
+  k_foot_linear: 3.924461484013834
+  k_foot_angular: 5.212215714365591
+  k_com_qp: 1.5306629002120922
+  k_torso_height: 3.990716942441427
+  k_torso_angular: 5.845293796587642

@@ -1,0 +1,15 @@
+gains:
+  w_force: 31.950305586164156
+  w_force_rate_xy: 95.85545416124815
+  w_force_rate_z: 27.466452508382016
+  w_linear_momentum_xy: 17.265571229384893
+  w_linear_momentum_z: 99.11974280979653
+  w_angular_momentum: 53.41548455615746
+  w_contact_position: 77.98494700536611
+  k_zmp: 0.90212958793597
+  k_com: 3.5518063012049566
+  k_foot_linear: 4.529066109590557
+  k_foot_angular: 7.28958432984763
+  k_com_qp: 1.1546574254178077
+  k_torso_height: 3.318795009718136
+  k_torso_angular: 7.673910444257877

@@ -1,0 +1,15 @@
+gains:
+  w_force: 13.213010053311773
+  w_force_rate_xy: 17.928670695518292
+  w_force_rate_z: 68.15253402310296
+  w_linear_momentum_xy: 44.469108102289404
+  w_linear_momentum_z: 106.10383259504762
+  w_angular_momentum: 71.2972417918352
+  w_contact_position: 137.68791289572823
+  k_zmp: 0.9874662407164552
+  k_com: 3.6103236887585046
+  k_foot_linear: 4.260864595850866
+  k_foot_angular: 4.640485629208811
+  k_com_qp: 1.3521381063522875
+  k_torso_height: 3.1364241578888956
+  k_torso_angular: 5.362839121795985

@@ -1,0 +1,15 @@
+gains:
+  w_force: 38.638711546474354
+  w_force_rate_xy: 39.57471454618161
+  w_force_rate_z: 60.042180046628054
+  w_linear_momentum_xy: 27.120670823538536
+  w_linear_momentum_z: 95.12622512481525
+  w_angular_momentum: 24.93359765944459
+  w_contact_position: 103.45594218114339
+  k_zmp: 0.9462281917034641
+  k_com: 3.864298641142522
+  k_foot_linear: 3.329080481428974
+  k_foot_angular: 8.072365179769381
+  k_com_qp: 1.1239742424569137
+  k_torso_height: 3.6165210377706978
+  k_torso_angular: 2.91419831719316

@@ -1,0 +1,15 @@
+gains:
+  w_force: 90.37960366594118
+  w_force_rate_xy: 90.49285279679152
+  w_force_rate_z: 81.05250885814118
+  w_linear_momentum_xy: 22.170869594744943
+  w_linear_momentum_z: 93.14416317465309
+  w_angular_momentum: 49.334003672646595
+  w_contact_position: 123.6741697237417
+  k_zmp: 0.9987152672630086
+  k_com: 3.6703750690318575
+  k_foot_linear: 3.35077246663136
+  k_foot_angular: 5.861594446152135
+  k_com_qp: 1.640239198391814
+  k_torso_height: 3.009491534437537
+  k_torso_angular: 2.341613409284224

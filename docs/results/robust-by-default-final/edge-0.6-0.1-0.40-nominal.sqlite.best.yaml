@@ -1,0 +1,15 @@
+gains:
+  w_force: 49.96192045013665
+  w_force_rate_xy: 47.24063380401862
+  w_force_rate_z: 56.96779668780191
+  w_linear_momentum_xy: 15.195824457589673
+  w_linear_momentum_z: 86.82052184919112
+  w_angular_momentum: 108.0106904030039
+  w_contact_position: 116.61568681146726
+  k_zmp: 0.8190369401985912
+  k_com: 3.7369056543022956
+  k_foot_linear: 4.289746102016508
+  k_foot_angular: 4.471075633941266
+  k_com_qp: 1.6566728831478152
+  k_torso_height: 2.463646441769744
+  k_torso_angular: 4.5444183434770435

@@ -1,0 +1,15 @@
+gains:
+  w_force: 64.78771882544603
+  w_force_rate_xy: 45.03683321281163
+  w_force_rate_z: 99.22799877075245
+  w_linear_momentum_xy: 18.860977052445097
+  w_linear_momentum_z: 102.53912738050661
+  w_angular_momentum: 117.39074979377042
+  w_contact_position: 148.85758754420746
+  k_zmp: 0.9164669032835278
+  k_com: 3.804500480004741
+  k_foot_linear: 3.1117687993274705
+  k_foot_angular: 4.504844246933375
+  k_com_qp: 1.6784647572037432
+  k_torso_height: 2.852016960649602
+  k_torso_angular: 3.3532425299088104

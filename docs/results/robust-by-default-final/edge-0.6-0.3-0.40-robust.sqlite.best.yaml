@@ -1,0 +1,15 @@
+gains:
+  w_force: 20.85174265693309
+  w_force_rate_xy: 49.33299438613563
+  w_force_rate_z: 51.692520760135636
+  w_linear_momentum_xy: 39.647788724577396
+  w_linear_momentum_z: 101.45306516307903
+  w_angular_momentum: 53.21935444632552
+  w_contact_position: 87.3040006370819
+  k_zmp: 0.7968734817296466
+  k_com: 3.6389886634278583
+  k_foot_linear: 3.4982099767669235
+  k_foot_angular: 1.5776880395346
+  k_com_qp: 1.7189204968827771
+  k_torso_height: 4.773102258251546
+  k_torso_angular: 8.432754978172111

@@ -1,0 +1,15 @@
+gains:
+  w_force: 43.04081235259871
+  w_force_rate_xy: 49.40893026399257
+  w_force_rate_z: 15.867896167385446
+  w_linear_momentum_xy: 33.12612235742017
+  w_linear_momentum_z: 98.30408058387323
+  w_angular_momentum: 38.412540567455125
+  w_contact_position: 109.90176890404457
+  k_zmp: 0.7610082101056636
+  k_com: 3.892262358629257
+  k_foot_linear: 3.471551402743704
+  k_foot_angular: 5.1832698051567565
+  k_com_qp: 1.1554600487029005
+  k_torso_height: 3.3709601537084564
+  k_torso_angular: 5.652717459139977
