@@ -157,3 +157,12 @@ def test_the_command_line_and_the_report_load_no_engine_on_import():
     cli/validate.py did the same for every command)."""
     assert _loaded_by("walktune.cli.main") == []
     assert set(_loaded_by("walktune.reports.report")) <= {"pandas"}  # its tables; matplotlib on first figure
+
+
+def test_a_walks_figures_are_named_in_few_places():
+    """A walk's record is built once and passed whole (issue 20): a figure of it is named where the walk
+    measures it, where the record holds it, where storage keeps it and where an objective reads it, no more.
+    The CoM tracking, which once had 13 mentions in 9 files, is the sentinel."""
+    naming = sorted(str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py")
+                    if "com_tracking_rms_m" in p.read_text(encoding="utf-8"))
+    assert len(naming) <= 5, naming

@@ -80,7 +80,7 @@ _TRIALS_TABLE = """CREATE TABLE IF NOT EXISTS trials (
     walked_time_s REAL NOT NULL, duration_s REAL NOT NULL, mean_torque_norm_nm REAL NOT NULL,
     com_tracking_rms_m REAL NOT NULL, failure TEXT NOT NULL, PRIMARY KEY (eval_id, trial)
 );"""
-_TRACKING = "com_tracking_rms_m"  # the column schema 4 added to ``evaluations`` (NULL in older rows)
+TRACKING_COLUMN = "com_tracking_rms_m"  # the column schema 4 added to ``evaluations`` (NULL in older rows)
 _SCHEMA = f"""
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE studies (
@@ -101,7 +101,7 @@ CREATE TABLE evaluations (
     walked_time_s REAL NOT NULL, duration_s REAL NOT NULL, mean_torque_norm_nm REAL NOT NULL,
     distance_m REAL NOT NULL, failure TEXT NOT NULL, failure_detail TEXT NOT NULL, worker TEXT NOT NULL,
     wall_time_s REAL NOT NULL, sim_wall_time_s REAL NOT NULL, started_at REAL NOT NULL, finished_at REAL NOT NULL,
-    {", ".join(f"{c} REAL NOT NULL" for c in (*UNIT_COLUMNS, *GAIN_COLUMNS))}, {_TRACKING} REAL
+    {", ".join(f"{c} REAL NOT NULL" for c in (*UNIT_COLUMNS, *GAIN_COLUMNS))}, {TRACKING_COLUMN} REAL
 );
 CREATE INDEX evaluations_score ON evaluations(score DESC);
 {_LOST_TABLE}
@@ -127,7 +127,7 @@ def _expected_objects() -> frozenset[tuple[Any, ...]]:
     """(type, name, table, sql) of every object a walktune study may hold, as SQLite stores them:
     what ``_SCHEMA`` creates; schemas 1-3 (``evaluations`` without the tracking column, schema 1's
     ``snapshots``); and such a file migrated in place (the column added by ``ALTER TABLE``)."""
-    older = _SCHEMA.replace(f", {_TRACKING} REAL\n);", "\n);", 1)
+    older = _SCHEMA.replace(f", {TRACKING_COLUMN} REAL\n);", "\n);", 1)
     assert older != _SCHEMA
     found: set[tuple[Any, ...]] = set()
     for script, migrate in ((_SCHEMA, False), (older, False), (older, True)):
@@ -136,7 +136,7 @@ def _expected_objects() -> frozenset[tuple[Any, ...]]:
             db.executescript(script)
             db.execute(_SNAPSHOTS_TABLE)
             if migrate:
-                db.execute(f"ALTER TABLE evaluations ADD COLUMN {_TRACKING} REAL")
+                db.execute(f"ALTER TABLE evaluations ADD COLUMN {TRACKING_COLUMN} REAL")
             found |= {_canonical(row) for row in db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master")}
         finally:
             db.close()
@@ -329,7 +329,7 @@ class StudyStore:
             self._db.execute(_LOST_TABLE)
             self._db.execute(_TRIALS_TABLE)
             if not self.has_tracking():
-                self._db.execute(f"ALTER TABLE evaluations ADD COLUMN {_TRACKING} REAL")
+                self._db.execute(f"ALTER TABLE evaluations ADD COLUMN {TRACKING_COLUMN} REAL")
             self._db.execute("UPDATE meta SET value = ? WHERE key = 'schema_version'", (str(SCHEMA_VERSION),))
 
     @staticmethod
@@ -460,13 +460,13 @@ class StudyStore:
             return records
 
         old = not self.has_tracking()
-        columns = [f"NULL AS {c}" if old and c == _TRACKING else c for c in EVALUATION_COLUMNS]
+        columns = [f"NULL AS {c}" if old and c == TRACKING_COLUMN else c for c in EVALUATION_COLUMNS]
         return self._read(f"SELECT {', '.join(columns)} FROM evaluations WHERE tell_index >= {int(since)} "
                           "ORDER BY tell_index", convert)
 
     def has_tracking(self) -> bool:
         """Whether ``evaluations`` has the column schema 4 added (a read-only older file has not)."""
-        return self._read("PRAGMA table_info(evaluations)", lambda rows: any(r[1] == _TRACKING for r in rows))
+        return self._read("PRAGMA table_info(evaluations)", lambda rows: any(r[1] == TRACKING_COLUMN for r in rows))
 
     def check(self, records: list[EvaluationRecord] | None = None) -> None:
         """Read and check everything (rows, asks, lost attempts), and that each finished evaluation
