@@ -84,7 +84,12 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/robust-by-default"))
+    parser.add_argument("--modes", default="robust,nominal", help="which tunes: robust, nominal or both (another "
+                        "seed of the robust tune alone, say)")
     args = parser.parse_args()
+    modes = tuple(m for m in ("robust", "nominal") if m in args.modes.split(","))
+    if not modes or set(args.modes.split(",")) - set(modes):
+        raise SystemExit(f"--modes takes robust, nominal or both, got {args.modes!r}")
     args.out.mkdir(parents=True, exist_ok=True)
     results_file = args.out / "results.json"
     results = json.loads(results_file.read_text()) if results_file.is_file() else {}
@@ -93,11 +98,11 @@ def main() -> None:
         if name in results:
             continue
         row: dict = {"gait": gait, "budget": args.budget, "load_before": os.getloadavg()[0]}
-        for mode in ("robust", "nominal"):
+        for mode in modes:
             row[mode] = _tune(gait, args.budget, args.out / f"{name}-{mode}.sqlite", mode == "nominal",
                               args.workers, args.seed)
             print(f"{name} {mode}: {row[mode]['cpu_s']} CPU-s, best {row[mode]['best_score']:.4g}", flush=True)
-        row["verdict"] = _verdict(gait, {m: row[m]["best_gains"] for m in ("robust", "nominal")}, args.trials,
+        row["verdict"] = _verdict(gait, {m: row[m]["best_gains"] for m in modes}, args.trials,
                                   args.workers)
         row["load_after"] = os.getloadavg()[0]
         print(f"{name} verdict: {row['verdict']}", flush=True)
@@ -107,11 +112,11 @@ def main() -> None:
              "|---|---|---|---|---|---|"]
     for name, row in results.items():
         v = row["verdict"]
-        cells = [f"{v[m]['walked']}/{v[m]['trials']} ({_ci(v[m]['walked'], v[m]['trials'])})"
+        cells = [f"{v[m]['walked']}/{v[m]['trials']} ({_ci(v[m]['walked'], v[m]['trials'])})" if m in v else "-"
                  for m in ("robust", "nominal", "default")]
-        ratio = row["robust"]["cpu_s"] / row["nominal"]["cpu_s"]
-        lines.append(f"| {name} | {' | '.join(cells)} | {row['robust']['cpu_s']:.0f} / {row['nominal']['cpu_s']:.0f} | "
-                     f"{ratio:.2f} |")
+        cpu = [f"{row[m]['cpu_s']:.0f}" if m in row else "-" for m in ("robust", "nominal")]
+        ratio = f"{row['robust']['cpu_s'] / row['nominal']['cpu_s']:.2f}" if "robust" in row and "nominal" in row else "-"
+        lines.append(f"| {name} | {' | '.join(cells)} | {' / '.join(cpu)} | {ratio} |")
     (args.out / "README.md").write_text("# Robust by default, measured\n\n"
                                         f"Budget {args.budget} gain vectors per tune, {args.trials} held-out draws of "
                                         "the real robot's error model (`benchmarks/robust_tuning.py`).\n\n"
