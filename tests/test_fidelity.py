@@ -217,3 +217,20 @@ def test_the_two_study_kinds_are_siblings_over_one_core(tmp_path: Path) -> None:
         assert type(study) is FidelityStudy and study.finished and study.pending == []
     finally:
         study.close()
+
+
+def test_the_report_counts_a_multi_trajectory_tasks_trials_per_vector(tmp_path: Path) -> None:
+    """K draws of each of two trajectories are 2K walks per vector: the report's share of trials walked and its
+    K-trial lower bound are out of 2K (they were out of K, which overstated a vector stopped at a low rung)."""
+    from walktune.reports.data import load_study
+
+    settings = synthetic(trials=K // 2, extra_trajectories=("walk-0.2",), **near_optimum(0.05))  # some walks succeed
+    assert len(settings.trial_plan()) == K
+    run_study(tmp_path / "two.sqlite", settings, executor="serial")
+    study = load_study(tmp_path / "two.sqlite")
+    with StudyStore.open(tmp_path / "two.sqlite", readonly=True) as store:
+        trials = store.trials()
+    shares = dict(zip(study.evaluations["eval_id"], study.evaluations["trial_share"]))
+    stopped = [e for e, t in trials.items() if len(t) < K]
+    assert stopped and all(shares[e] == sum(t.success for t in trials[e]) / K for e in stopped)
+    assert any(0 < shares[e] for e in stopped)
