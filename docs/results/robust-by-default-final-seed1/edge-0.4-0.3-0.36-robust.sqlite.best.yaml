@@ -1,0 +1,15 @@
+gains:
+  w_force: 69.90971849255372
+  w_force_rate_xy: 50.03260950706823
+  w_force_rate_z: 11.933854441086128
+  w_linear_momentum_xy: 30.311761450202106
+  w_linear_momentum_z: 86.79574080818149
+  w_angular_momentum: 35.237849433597106
+  w_contact_position: 132.87537931575002
+  k_zmp: 0.9165200704465692
+  k_com: 3.826498761903987
+  k_foot_linear: 3.244226754406323
+  k_foot_angular: 2.176669307962446
+  k_com_qp: 1.25185717017746
+  k_torso_height: 2.8020300397605515
+  k_torso_angular: 2.0095669078507825

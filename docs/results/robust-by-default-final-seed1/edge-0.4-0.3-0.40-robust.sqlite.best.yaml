@@ -1,0 +1,15 @@
+gains:
+  w_force: 93.32140243580882
+  w_force_rate_xy: 63.49087723522724
+  w_force_rate_z: 16.524216196680328
+  w_linear_momentum_xy: 42.765559705578426
+  w_linear_momentum_z: 119.19603796794537
+  w_angular_momentum: 29.078580446919933
+  w_contact_position: 125.28649710641078
+  k_zmp: 0.9000652192189182
+  k_com: 3.96995775968464
+  k_foot_linear: 3.584097163260647
+  k_foot_angular: 5.856922581870104
+  k_com_qp: 1.0399692602144062
+  k_torso_height: 2.4264385607950754
+  k_torso_angular: 6.843392701234314

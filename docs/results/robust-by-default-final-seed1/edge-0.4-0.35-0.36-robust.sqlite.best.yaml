@@ -1,0 +1,15 @@
+gains:
+  w_force: 96.51107092620167
+  w_force_rate_xy: 52.61407319623474
+  w_force_rate_z: 12.343761548094234
+  w_linear_momentum_xy: 36.54191458750195
+  w_linear_momentum_z: 133.14072945771073
+  w_angular_momentum: 17.090928809817584
+  w_contact_position: 144.6930833447255
+  k_zmp: 0.7678219725655322
+  k_com: 3.5301015899882926
+  k_foot_linear: 3.137747863165127
+  k_foot_angular: 1.5745362039180333
+  k_com_qp: 2.0491765223829184
+  k_torso_height: 3.2521587533254026
+  k_torso_angular: 5.060722054749578
