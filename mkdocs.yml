@@ -42,6 +42,7 @@ exclude_docs: |
   results/robust-by-default-budget80/*.md
   results/robust-by-default-final/*.md
   results/robust-by-default-final-seed1/*.md
+  results/robust-by-default-final-seed2/*.md
   results/verdict-shipped/*.md
 validation:
   nav:

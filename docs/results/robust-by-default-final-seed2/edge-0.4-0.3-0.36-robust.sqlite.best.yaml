@@ -1,0 +1,15 @@
+gains:
+  w_force: 73.12944849992724
+  w_force_rate_xy: 63.43844643487584
+  w_force_rate_z: 27.3576406451968
+  w_linear_momentum_xy: 24.714165461931827
+  w_linear_momentum_z: 87.75164326169369
+  w_angular_momentum: 27.572589407126127
+  w_contact_position: 134.0596733724081
+  k_zmp: 0.9793783024548294
+  k_com: 3.525968092430125
+  k_foot_linear: 3.7908392879942885
+  k_foot_angular: 3.3563574875577697
+  k_com_qp: 1.4131175763493782
+  k_torso_height: 2.6924007894396302
+  k_torso_angular: 3.7181221896155168

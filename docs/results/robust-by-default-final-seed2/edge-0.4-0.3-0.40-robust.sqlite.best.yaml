@@ -1,0 +1,15 @@
+gains:
+  w_force: 57.992849513403364
+  w_force_rate_xy: 45.67188865935878
+  w_force_rate_z: 17.16269044408209
+  w_linear_momentum_xy: 26.12627812760574
+  w_linear_momentum_z: 94.90600019592966
+  w_angular_momentum: 52.99565380990444
+  w_contact_position: 128.16546058039194
+  k_zmp: 0.8639466006834458
+  k_com: 3.8707926402204396
+  k_foot_linear: 3.231411410715878
+  k_foot_angular: 1.1548335502936193
+  k_com_qp: 2.0935227246460792
+  k_torso_height: 3.9954451882323916
+  k_torso_angular: 6.980434137618309

@@ -1,0 +1,15 @@
+gains:
+  w_force: 47.172739587495016
+  w_force_rate_xy: 67.82205246187124
+  w_force_rate_z: 16.300998517929898
+  w_linear_momentum_xy: 38.362405971810816
+  w_linear_momentum_z: 90.71813781728432
+  w_angular_momentum: 57.89333341583537
+  w_contact_position: 85.43915255567839
+  k_zmp: 0.8538553292174786
+  k_com: 3.8129637760912516
+  k_foot_linear: 2.788307232138983
+  k_foot_angular: 5.461816611250464
+  k_com_qp: 1.1044398629453507
+  k_torso_height: 4.942593525896226
+  k_torso_angular: 4.018537450542119

@@ -1,0 +1,15 @@
+gains:
+  w_force: 78.52902081308974
+  w_force_rate_xy: 60.94659814609648
+  w_force_rate_z: 22.80711403915226
+  w_linear_momentum_xy: 32.58742651404337
+  w_linear_momentum_z: 98.55974312960434
+  w_angular_momentum: 42.11427048588279
+  w_contact_position: 72.66426388503157
+  k_zmp: 0.8336790017937444
+  k_com: 3.9476660222747344
+  k_foot_linear: 3.7810654012940903
+  k_foot_angular: 3.6165280174453596
+  k_com_qp: 1.2740821135490181
+  k_torso_height: 3.4190996755693557
+  k_torso_angular: 6.406220269649739
