@@ -225,7 +225,7 @@ def test_the_report_counts_a_multi_trajectory_tasks_trials_per_vector(tmp_path: 
     from walktune.reports.data import load_study
 
     settings = synthetic(trials=K // 2, extra_trajectories=("walk-0.2",), **near_optimum(0.05))  # some walks succeed
-    assert len(settings.trial_plan()) == K
+    assert len(settings.trial_plan()) == settings.walks_per_vector == K
     run_study(tmp_path / "two.sqlite", settings, executor="serial")
     study = load_study(tmp_path / "two.sqlite")
     with StudyStore.open(tmp_path / "two.sqlite", readonly=True) as store:
@@ -234,3 +234,10 @@ def test_the_report_counts_a_multi_trajectory_tasks_trials_per_vector(tmp_path: 
     stopped = [e for e, t in trials.items() if len(t) < K]
     assert stopped and all(shares[e] == sum(t.success for t in trials[e]) / K for e in stopped)
     assert any(0 < shares[e] for e in stopped)
+
+
+@pytest.mark.parametrize("trials, extra", [(0, ()), (3, ()), (0, ("walk-0.2",)), (2, ("walk-0.2", "forward"))])
+def test_walks_per_vector_counts_the_trial_plan(trials, extra) -> None:
+    """The count the rungs and the report use is the length of the plan the workers walk, without drawing it."""
+    spec = synthetic(trials=trials, extra_trajectories=extra, fidelity="full")
+    assert spec.walks_per_vector == len(spec.trial_plan()) == max(trials, 1) * (1 + len(extra))

@@ -110,6 +110,12 @@ class EvaluationSpec:
     def trajectories(self) -> tuple[str, ...]:
         return (self.trajectory, *self.extra_trajectories)
 
+    @property
+    def walks_per_vector(self) -> int:
+        """``len(trial_plan())`` without drawing the plan: K draws (one nominal walk when K = 0) of every
+        trajectory, as ``tasks.plan_trials`` lays them out."""
+        return max(self.trials, 1) * len(self.trajectories)
+
     def trial_plan(self) -> tuple[Any, ...]:
         """The walks that score a gain vector (``walktune.tasks.Trial``, in their fixed order)."""
         from walktune.tasks import plan_trials

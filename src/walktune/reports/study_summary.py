@@ -147,7 +147,7 @@ class _Trials:
             from walktune.objectives import get_objective
             from walktune.tuning.fidelity_study import k_trial_lower_bound
 
-            score, k = get_objective(settings.objective), _trials_per_vector(settings)
+            score, k = get_objective(settings.objective), settings.walks_per_vector
             self.rescore = lambda trials: (lambda walk: (float(score(walk)), bool(walk.success)))(
                 k_trial_lower_bound(trials, k))
 
@@ -205,12 +205,6 @@ def read_study(path: Path, run: int | None = None, walks: WalkColumns | None = N
     return study, frame
 
 
-def _trials_per_vector(settings: Any) -> int:
-    """Walks per gain vector at full fidelity: K draws (one nominal walk when K = 0) of every trajectory of the
-    task, as ``tasks.plan_trials`` lays them out."""
-    return max(int(settings.trials), 1) * len(settings.trajectories)
-
-
 def _trial_share(eval_id: np.ndarray, score: np.ndarray, success: np.ndarray, trials: _Trials,
                  settings: Any) -> np.ndarray:
     """Share of the task's K trials walked to the end (a single walk: its success; older files have no
@@ -220,7 +214,7 @@ def _trial_share(eval_id: np.ndarray, score: np.ndarray, success: np.ndarray, tr
     share = success.astype(float)
     if not trials.ids:
         return share
-    k = _trials_per_vector(settings)
+    k = settings.walks_per_vector
     ids = np.asarray(trials.ids, dtype=np.int64)
     pos = np.clip(np.searchsorted(ids, eval_id), 0, ids.size - 1)
     has = ids[pos] == eval_id

@@ -28,7 +28,7 @@ from walktune.storage.records import (
     TrialRecord,
 )
 from walktune.storage.study_row import StudyRecord
-from walktune.storage.study_store import TRACKING_COLUMN, StudyStore
+from walktune.storage.study_store import StudyStore
 
 CHUNK_ROWS = 20_000  # rows converted at a time: a few MB of records
 _ATOL = 1e-12  # an evaluation's unit vector against its ask's (``StudyStore.check``)
@@ -38,9 +38,7 @@ def scan_study(store: StudyStore, on_evaluations: Callable[[list[EvaluationRecor
                on_trials: Callable[[int, tuple[TrialRecord, ...]], None] | None = None,
                chunk_rows: int = CHUNK_ROWS) -> StudyRecord:
     """Read and check every row of ``store`` (StudyError naming what is wrong); returns its study row."""
-    old = not store.has_tracking()
-    columns = [f"NULL AS {c}" if old and c == TRACKING_COLUMN else f"e.{c}" for c in EVALUATION_COLUMNS]
-    sql = (f"SELECT {', '.join(columns)}, a.eval_id IS NULL, {', '.join(f'a.{c}' for c in UNIT_COLUMNS)} "
+    sql = (f"SELECT {store.evaluation_columns('e.')}, a.eval_id IS NULL, {', '.join(f'a.{c}' for c in UNIT_COLUMNS)} "
            "FROM evaluations e LEFT JOIN asks a ON a.eval_id = e.eval_id ORDER BY e.tell_index")
     width = len(EVALUATION_COLUMNS)
     gap: int | None = None  # the first tell index missing or repeated

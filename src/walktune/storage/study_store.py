@@ -459,10 +459,14 @@ class StudyStore:
                     raise RecordError(f"tell indexes must be 0, 1, 2, ...; {expected} is missing or repeated")
             return records
 
-        old = not self.has_tracking()
-        columns = [f"NULL AS {c}" if old and c == TRACKING_COLUMN else c for c in EVALUATION_COLUMNS]
-        return self._read(f"SELECT {', '.join(columns)} FROM evaluations WHERE tell_index >= {int(since)} "
+        return self._read(f"SELECT {self.evaluation_columns()} FROM evaluations WHERE tell_index >= {int(since)} "
                           "ORDER BY tell_index", convert)
+
+    def evaluation_columns(self, prefix: str = "") -> str:
+        """The SELECT list of ``EVALUATION_COLUMNS`` (each name after ``prefix``, a table alias and its dot); a file
+        without the tracking column schema 4 added reads it as NULL."""
+        old = not self.has_tracking()
+        return ", ".join(f"NULL AS {c}" if old and c == TRACKING_COLUMN else f"{prefix}{c}" for c in EVALUATION_COLUMNS)
 
     def has_tracking(self) -> bool:
         """Whether ``evaluations`` has the column schema 4 added (a read-only older file has not)."""

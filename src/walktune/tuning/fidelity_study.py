@@ -70,7 +70,7 @@ class FidelityStudy(StudyCore):
     def __init__(self, store: StudyStore, settings: StudySettings, label: str = "") -> None:
         super().__init__(store, settings, label)
         self.fidelity = FidelitySpec.parse(settings.fidelity)
-        self.rungs = self.fidelity.rungs(len(settings.trial_plan()))
+        self.rungs = self.fidelity.rungs(settings.walks_per_vector)
         self._evaluations = {r.eval_id: r for r in self.records}  # what the optimiser was told
         pending = {c.id: c for c in self.pending}
         self._candidates = {a.eval_id: pending.get(a.eval_id) or _told(a.eval_id, a.generation, a.unit_vector)
@@ -290,7 +290,7 @@ def fidelity_summary(path: str | Path) -> FidelitySummary | None:
         settings = stored_settings(store)
         if FidelitySpec.parse(settings.fidelity).is_full:
             return None
-        rungs = FidelitySpec.parse(settings.fidelity).rungs(len(settings.trial_plan()))
+        rungs = FidelitySpec.parse(settings.fidelity).rungs(settings.walks_per_vector)
         walked = {i: {t.trial for t in trials} for i, trials in store.trials().items()}
         n_asked = len(store.asks())
     counts = tuple(sum(len(s) >= k for s in walked.values()) for k in rungs)  # a rung is a prefix of the order

@@ -77,7 +77,7 @@ class StudySettings(EvaluationSpec):
             if differing:
                 raise ConfigurationError(f"settings {', '.join(differing)} differ from those of task {task.name!r}")
         fidelity = FidelitySpec.parse(self.fidelity)
-        fidelity.check(len(self.trial_plan()))
+        fidelity.check(self.walks_per_vector)
         resolved = dataclasses.replace(
             self,
             algorithm=cls.name,
