@@ -107,7 +107,8 @@ def test_the_profile_sets_the_default_toe_off_and_refuses_nonsense(icub):
 @pytest.mark.slow
 def test_default_gains_walk_036_m_strides_at_045_mps_only_with_toe_off(icub):
     """The issue's must: a straight walk with 0.36 m strides at 0.45 m/s or more (0.3 s swing, 0.05 s double
-    support: 0.505 m/s measured), default gains, 20 s. With flat feet the same walk falls in its first steps."""
+    support: 0.505 m/s measured), default gains, 20 s. With flat feet the same walk falls (at 8.8 s; in its first
+    steps before the QP bounded the joints' positions)."""
     from walktune import Gains, simulate
     from walktune.control.walking_controller import ControllerSettings
 
@@ -119,4 +120,4 @@ def test_default_gains_walk_036_m_strides_at_045_mps_only_with_toe_off(icub):
     assert result.distance_m / walking_s >= 0.45
     flat = dataclasses.replace(ControllerSettings.for_robot(icub), toe_off_rad=0.0)
     fallen = simulate(icub, Gains.default(), spec, settings=flat)
-    assert not fallen.success and fallen.walked_time_s < 4.0
+    assert not fallen.success and fallen.walked_time_s < 15.0

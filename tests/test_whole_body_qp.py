@@ -115,3 +115,29 @@ def test_the_compiled_assembly_equals_the_numpy_products():
     expected_gradient = weighted @ expected_b
     expected_gradient[6:] += 2.0 * (qpos[7:] - posture)
     np.testing.assert_allclose(gradient, expected_gradient, rtol=1e-12, atol=1e-12)
+
+
+def test_a_joint_pulled_past_its_limit_stops_inside_it(icub):
+    """The position limits as a velocity damper: a joint may cover at most rate x dt of what is left of its
+    range (less the margin) per tick, so that remainder shrinks by exactly 1 - rate x dt while the pull is
+    stronger, and never reaches zero. Without them the same pull runs the joint past its limit."""
+    from walktune.control.whole_body_qp import JOINT_LIMIT_MARGIN_RAD, JOINT_LIMIT_RATE_PER_S
+
+    j = icub.joint_names.index("l_elbow")
+    upper = icub.joint_upper_rad[j]
+    start = icub.stance_qpos.copy()
+    start[icub.qpos_indices[j]] = upper - np.radians(2.0)
+    runs = {}
+    for limits in (True, False):
+        qp = WholeBodyQP(icub, GAINS, start, position_limits=limits)
+        posture = qp.posture_rad.copy()
+        posture[j] = upper + 1.0  # the posture task pulls 1 rad past the limit
+        feet = _targets(qp)
+        runs[limits] = [qp.joint_positions_rad[j]]
+        for _ in range(100):
+            qp.step(DT, np.zeros(2), feet, 0.0, posture)
+            runs[limits].append(qp.joint_positions_rad[j])
+    left = upper - JOINT_LIMIT_MARGIN_RAD - np.array(runs[True])
+    assert left[1] == pytest.approx((1 - JOINT_LIMIT_RATE_PER_S * DT) * left[0], rel=1e-6)
+    assert np.all(left > 0) and np.all(np.diff(left) < 0)  # approaches, never reaches
+    assert max(runs[False]) > upper  # the velocity bounds alone let it through

@@ -38,6 +38,9 @@ class ControllerSettings:
     mpc_measured_state: bool = True
     # The QP's CoM and torso errors use the measured state (True) or the QP's own state.
     qp_measured_feedback: bool = True
+    # The QP bounds the joints' positions as well as their velocities (``control.whole_body_qp``); False is the
+    # controller before issue 17, whose stance ankle ran past its limit behind long strides.
+    qp_position_limits: bool = True
     # Footholds the MPC moves stop moving once the swing is this far along.
     foothold_freeze_fraction: float = 0.6
     # The LIPM Kalman filter between the sensors and every feedback layer: None feeds the raw readings.
@@ -95,6 +98,7 @@ class WalkingController:
             robot,
             QpGains(gains.k_foot_linear, gains.k_foot_angular, gains.k_com_qp, gains.k_torso_height, gains.k_torso_angular),
             qpos,
+            position_limits=self.settings.qp_position_limits,
         )
         self.mass_kg = robot.mass_kg
         self._ticks_per_mpc = int(round(self.settings.mpc_period_s / self.settings.control_period_s))

@@ -1,14 +1,17 @@
 """Whole-body QP kinematic controller (the paper's third layer).
 
     min_nu  1/2 ||v*_T - J_T nu||^2_{W_T} + ||sdot - sdot*||^2_Lambda + eps ||nu||^2
-    s.t.    J_CoM,xy nu = v*_CoM,     J_F nu = v*_F (both feet, 6D),     sdot- <= sdot <= sdot+
+    s.t.    J_CoM,xy nu = v*_CoM,     J_F nu = v*_F (both feet, 6D),     sdot- <= sdot <= sdot+,
+            r (q- + m - q) <= sdot <= r (q+ - m - q)   (the joints' position limits, a velocity damper)
 
 nu is MuJoCo's qvel of the controller's own model state (base linear velocity in world, angular
 in the base frame, then joints). The state is integrated open loop (mj_integratePos) and its
 joint positions are sent to the servos: re-seeding it from the measured state loses the
 position offsets that hold the robot against gravity (design/walking-experiment.md).
 Feedback reaches this layer through v*_CoM, which the ZMP-CoM law computes from the measured
-CoM and ZMP. Solved by daqp (dense active set; 37 us for this size, see design/cost-floors.md); the
+CoM and ZMP. The position limits matter because the state is integrated open loop: without them the
+reference of a stance ankle behind a long stride ran up to 25 deg past its joint's limit, the real joint
+stopped there and the servo pressed the foot onto its toe edge at its torque limit (docs/robust.md). Solved by daqp (dense active set; 37 us for this size, see design/cost-floors.md); the
 per-tick assembly of its Hessian, gradient and task rhs is one compiled call (``whole_body_qp_kernels``).
 """
 
@@ -23,7 +26,7 @@ import mujoco
 import numpy as np
 
 from walktune.control.measurement import Measurement
-from walktune.control.whole_body_qp_kernels import TaskScalars, assemble
+from walktune.control.whole_body_qp_kernels import TaskScalars, assemble, joint_velocity_bounds
 from walktune.errors import WalktuneError
 from walktune.robot.model import Robot
 
@@ -33,6 +36,11 @@ POSTURE_GAIN_PER_S = 2.0  # K_s, fixed: the paper leaves the joint regularisatio
 TORSO_WEIGHT = 10.0
 POSTURE_WEIGHT = 1.0
 REGULARISATION = 1e-4
+# The joints' position limits in the QP: each joint stays JOINT_LIMIT_MARGIN_RAD inside its range and may cover
+# at most JOINT_LIMIT_RATE_PER_S x dt of what is left of it per tick (mink's ConfigurationLimit, as a rate so it
+# means the same at any control period). Chosen by measurement (docs/robust.md "The joint limits in the QP").
+JOINT_LIMIT_MARGIN_RAD = math.radians(0.5)
+JOINT_LIMIT_RATE_PER_S = 20.0
 
 
 class IkFailure(WalktuneError, RuntimeError):
@@ -104,7 +112,8 @@ class FeetTargets:
 class WholeBodyQP:
     """Holds the controller's kinematic state and one QP per control tick."""
 
-    def __init__(self, robot: Robot, gains: QpGains, qpos: np.ndarray) -> None:
+    def __init__(self, robot: Robot, gains: QpGains, qpos: np.ndarray, position_limits: bool = True) -> None:
+        """``position_limits``: bound the joints' positions too (False: velocities only, as before issue 17)."""
         self.robot = robot
         self.model = robot.model
         self.data = mujoco.MjData(robot.model)
@@ -117,6 +126,10 @@ class WholeBodyQP:
         upper[self._joint_dofs] = robot.velocity_limit_radps
         self._upper = np.concatenate([upper, np.zeros(14)])
         self._lower = -self._upper.copy()
+        self._position_limits = bool(position_limits)
+        self._limit_lower_rad = np.asarray(robot.joint_lower_rad, dtype=float) + JOINT_LIMIT_MARGIN_RAD
+        self._limit_upper_rad = np.asarray(robot.joint_upper_rad, dtype=float) - JOINT_LIMIT_MARGIN_RAD
+        self._velocity_limit_radps = np.asarray(robot.velocity_limit_radps, dtype=float)
         self._sense = np.zeros(nv + 14, dtype=np.int32)
         self._sense[nv:] = 5  # equalities
         self._a_eq = np.zeros((14, nv))
@@ -239,6 +252,10 @@ class WholeBodyQP:
                  self._b_task, hessian, gradient, self._errors)
         self._eq_upper[:] = b_eq
         self._eq_lower[:] = b_eq
+        if self._position_limits:
+            joint_velocity_bounds(d.qpos, self._joint_qpos_int, self._joint_dofs_int, self._limit_lower_rad,
+                                  self._limit_upper_rad, self._velocity_limit_radps, JOINT_LIMIT_RATE_PER_S,
+                                  self._upper, self._lower)
         nu, _, exitflag, _ = daqp.solve(hessian, gradient, self._a_eq, self._upper, self._lower, self._sense)
         if exitflag not in _DAQP_OK or not math.isfinite(nu.sum()):  # NaN or inf anywhere
             raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)

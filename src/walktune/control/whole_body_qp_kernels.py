@@ -97,3 +97,20 @@ def assemble(site_xmat: np.ndarray, site_xpos: np.ndarray, feet_sites: np.ndarra
     # posture task: velocity -K_s (q - q*) on the joints
     for j in range(joint_dofs.size):
         gradient[joint_dofs[j]] += posture_coefficient * (qpos[joint_qpos[j]] - posture[j])
+
+
+@numba.njit(cache=True, nogil=True)
+def joint_velocity_bounds(qpos: np.ndarray, joint_qpos: np.ndarray, joint_dofs: np.ndarray, lower_rad: np.ndarray,
+                          upper_rad: np.ndarray, velocity_limit_radps: np.ndarray, rate_per_s: float,
+                          upper: np.ndarray, lower: np.ndarray) -> None:
+    """The joints' velocity bounds of one tick: the velocity limits, tightened near a position limit to a damper
+    that lets the joint cover at most ``rate_per_s`` x dt of its remaining range per tick (``lower_rad`` and
+    ``upper_rad``: the limits less their margin). A joint already past a limit may move back, not further."""
+    for j in range(joint_dofs.size):
+        q = qpos[joint_qpos[j]]
+        limit = velocity_limit_radps[j]
+        # both clipped to [-limit, limit], which keeps lo <= hi (upper_rad >= lower_rad)
+        hi = min(limit, max(-limit, rate_per_s * (upper_rad[j] - q)))
+        lo = max(-limit, min(limit, rate_per_s * (lower_rad[j] - q)))
+        upper[joint_dofs[j]] = hi
+        lower[joint_dofs[j]] = lo
