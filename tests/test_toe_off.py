@@ -121,3 +121,14 @@ def test_default_gains_walk_036_m_strides_at_045_mps_only_with_toe_off(icub):
     flat = dataclasses.replace(ControllerSettings.for_robot(icub), toe_off_rad=0.0)
     fallen = simulate(icub, Gains.default(), spec, settings=flat)
     assert not fallen.success and fallen.walked_time_s < 15.0
+
+
+@pytest.mark.parametrize("double_support_s, waits_s", [(0.05, 0.0), (0.1, 0.0), (0.15, 0.05), (0.2, 0.1), (0.3, 0.1),
+                                                       (0.6, 0.4), (1.0, 0.8)])
+def test_the_heel_waits_for_the_landing_foot_then_rises_over_at_most_the_last_ramp(double_support_s, waits_s):
+    """The heel rises over the last 0.2 s before the lift, but not within 0.1 s of the other foot's touch-down while
+    that leaves 0.1 s to rise; a double support of 0.1 s or less rises from the touch-down."""
+    from walktune.planning.swing import toe_off_start
+
+    touch_down = 3.0
+    assert toe_off_start(touch_down, touch_down + double_support_s) - touch_down == pytest.approx(waits_s, abs=1e-12)

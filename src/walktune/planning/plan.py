@@ -14,7 +14,7 @@ from walktune.planning.com_reference import lipm_com_reference
 from walktune.planning.footsteps import LEFT, Footstep, plan_footsteps
 from walktune.planning.plan_kernels import com_references_at, contacts_at
 from walktune.planning.reference_shift import ReferenceShift
-from walktune.planning.swing import TOE_OFF_RAMP_S, swing_state, toe_off_pitch
+from walktune.planning.swing import swing_state, toe_off_pitch, toe_off_start
 from walktune.planning.trajectory import TrajectorySpec
 
 PLAN_DT_S = 0.01
@@ -217,8 +217,7 @@ class WalkingPlan:
         if i == len(steps) or steps[i].index == 0:
             return 0.0, 0.0
         lift = steps[i].lift_s
-        # the other foot's touch-down (the double support), or the ramp's own length before the lift if later
-        start = max(self.footsteps[steps[i].index - 1].land_s, lift - TOE_OFF_RAMP_S)
+        start = toe_off_start(self.footsteps[steps[i].index - 1].land_s, lift)
         if t <= start:
             return 0.0, 0.0
         if lift - start <= 1e-9:

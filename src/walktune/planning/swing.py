@@ -48,7 +48,20 @@ def swing_state(
 # Toe-off: the foot about to swing pitches heel-up about its toe edge over the double support before its lift, and
 # back to flat by this share of its swing (the landing stays flat).
 TOE_OFF_RELEASE = 0.6
-TOE_OFF_RAMP_S = 0.2  # the heel rises over at most the last this many seconds before the lift
+TOE_OFF_RAMP_S = 0.2  # the heel rises over at most the last this many seconds before the lift ...
+# ... and not within TOE_OFF_LOAD_S of the other foot's touch-down, which must take the load first, as long as that
+# leaves it TOE_OFF_MIN_RAMP_S to rise (so double supports of 0.1 s or less keep rising from the touch-down).
+# Measured (docs/robust.md "Toe-off waits for the landing foot"): rising from the touch-down of a 0.2 s double
+# support felled 0.5 s / 0.2 s / 0.40 m gaits on every held-out draw (0/20), waiting 0.1 s walks 18/20.
+TOE_OFF_LOAD_S = 0.1
+TOE_OFF_MIN_RAMP_S = 0.1
+
+
+def toe_off_start(touch_down_s: float, lift_s: float) -> float:
+    """When the trailing heel starts to rise in the double support from the other foot's touch-down to this
+    foot's lift: the last ``TOE_OFF_RAMP_S`` before the lift, no sooner than ``TOE_OFF_LOAD_S`` after the
+    touch-down unless that leaves less than ``TOE_OFF_MIN_RAMP_S``, and never before the touch-down."""
+    return max(touch_down_s, lift_s - TOE_OFF_RAMP_S, min(touch_down_s + TOE_OFF_LOAD_S, lift_s - TOE_OFF_MIN_RAMP_S))
 
 
 def toe_off_pitch(pitch_rad: float, u: float, duration_s: float, lifting: bool) -> tuple[float, float]:

@@ -1,0 +1,13 @@
+# An edge gait for benchmarks/robust_tuning.py (issue 17): 0.8 s swing, 0.2 s double support, 0.40 m strides.
+name: edge-0.8-0.2-0.40
+description: "straight walk: 0.8 s swing, 0.2 s double support, 0.40 m strides"
+duration_s: 20.0
+steps: 16
+first_swing_foot: left
+stride_m: 0.40
+initial_double_support_s: 1.0
+double_support_s: 0.2
+swing_s: 0.8
+swing_height_m: 0.03
+path: {kind: straight}
+arm_swing_rad: 0.0

@@ -1,0 +1,15 @@
+gains:
+  w_force: 36.441342329000946
+  w_force_rate_xy: 125.52415152185264
+  w_force_rate_z: 15.376707180347566
+  w_linear_momentum_xy: 30.97354482047954
+  w_linear_momentum_z: 107.50074804338406
+  w_angular_momentum: 32.40358344162892
+  w_contact_position: 87.2127855313701
+  k_zmp: 0.9752142439148915
+  k_com: 3.6965383745231724
+  k_foot_linear: 3.219509134278958
+  k_foot_angular: 2.5431532635202334
+  k_com_qp: 1.6750447057900044
+  k_torso_height: 3.762650907895459
+  k_torso_angular: 8.084713371250945

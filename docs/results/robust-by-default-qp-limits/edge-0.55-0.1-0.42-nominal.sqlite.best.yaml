@@ -1,0 +1,15 @@
+gains:
+  w_force: 14.620137236295308
+  w_force_rate_xy: 46.89912038095344
+  w_force_rate_z: 10.184776669653527
+  w_linear_momentum_xy: 30.10289613006548
+  w_linear_momentum_z: 94.45306829429408
+  w_angular_momentum: 79.33384744210298
+  w_contact_position: 99.17684248406115
+  k_zmp: 0.7007385332089447
+  k_com: 4.193521170426084
+  k_foot_linear: 3.0529086657903424
+  k_foot_angular: 9.006783637867228
+  k_com_qp: 1.7582913759175578
+  k_torso_height: 2.685030925160647
+  k_torso_angular: 1.7644347524606487

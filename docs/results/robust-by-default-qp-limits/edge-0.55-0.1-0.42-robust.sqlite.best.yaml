@@ -1,0 +1,15 @@
+gains:
+  w_force: 105.23427679327982
+  w_force_rate_xy: 60.466341199523804
+  w_force_rate_z: 11.01547049596422
+  w_linear_momentum_xy: 35.404416750470034
+  w_linear_momentum_z: 105.06243637102048
+  w_angular_momentum: 80.27324851603095
+  w_contact_position: 100.40512402590424
+  k_zmp: 0.9764115759145999
+  k_com: 4.044786521506462
+  k_foot_linear: 2.636107637019787
+  k_foot_angular: 3.8476992939780654
+  k_com_qp: 1.0252158547014845
+  k_torso_height: 3.8150752928725606
+  k_torso_angular: 3.4977532312004254
