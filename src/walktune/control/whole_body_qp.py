@@ -41,7 +41,6 @@ REGULARISATION = 1e-4
 # means the same at any control period). Chosen by measurement (docs/robust.md "The joint limits in the QP").
 JOINT_LIMIT_MARGIN_RAD = math.radians(0.5)
 JOINT_LIMIT_RATE_PER_S = 20.0
-LIMIT_FALLBACK = False
 
 
 class IkFailure(WalktuneError, RuntimeError):
@@ -258,11 +257,6 @@ class WholeBodyQP:
                                   self._limit_upper_rad, self._velocity_limit_radps, JOINT_LIMIT_RATE_PER_S,
                                   self._upper, self._lower)
         nu, _, exitflag, _ = daqp.solve(hessian, gradient, self._a_eq, self._upper, self._lower, self._sense)
-        if self._position_limits and LIMIT_FALLBACK and exitflag not in _DAQP_OK:
-            joints = self._joint_dofs
-            self._upper[joints] = self._velocity_limit_radps
-            self._lower[joints] = -self._velocity_limit_radps
-            nu, _, exitflag, _ = daqp.solve(hessian, gradient, self._a_eq, self._upper, self._lower, self._sense)
         if exitflag not in _DAQP_OK or not math.isfinite(nu.sum()):  # NaN or inf anywhere
             raise IkFailure(f"whole-body QP failed (daqp exitflag {exitflag})", exitflag)
         # --- integrate ------------------------------------------------------------------------

@@ -1,18 +1,20 @@
 # Shipped tuned gains 'icub-walk-0.25' (walktune evaluate icub-walk-0.25 --robot icub --trajectory walk-0.25).
-# Found by: walktune tune --robot icub --trajectory walk-0.25 --algo cma-ipop --objective g2 --budget 44 --popsize 11 --seed 0
-# (starts at the Table I box centre, not at the default gains). best: evaluation 37, score 4.27817, walked 20.00/20 s (complete walk)
+# Found by: walktune tune --robot icub --trajectory walk-0.25 --budget 150 --workers 1 --seed 0
+# (robust: 8 draws of the real robot's error model, starting at the default gains; retuned when the QP gained joint position limits: the earlier
+# nominal set walked 15 of 20 held-out draws with the QP's joint position limits). best: evaluation 132, score
+# 8.82084 (all 8 study draws walked); held-out verdict 20/20, the default gains 20/20.
 gains:
-  w_force: 51.860243617060654
-  w_force_rate_xy: 105.96698051037535
-  w_force_rate_z: 29.184430183332566
-  w_linear_momentum_xy: 39.74748465749476
-  w_linear_momentum_z: 106.56938040729652
-  w_angular_momentum: 59.642946603728504
-  w_contact_position: 119.6290861180654
-  k_zmp: 0.6164965986421771
-  k_com: 3.9862091477910373
-  k_foot_linear: 3.135649063625973
-  k_foot_angular: 7.263001927465492
-  k_com_qp: 3.553179886617838
-  k_torso_height: 1.7764370565300367
-  k_torso_angular: 4.220776861005166
+  w_force: 18.045278106511624
+  w_force_rate_xy: 69.16806655654652
+  w_force_rate_z: 29.722053932741574
+  w_linear_momentum_xy: 44.856297839206576
+  w_linear_momentum_z: 109.71368226620186
+  w_angular_momentum: 26.28354884598652
+  w_contact_position: 132.84807254357577
+  k_zmp: 0.8697636620639875
+  k_com: 4.264606176413771
+  k_foot_linear: 2.6359938761585546
+  k_foot_angular: 8.784620367427456
+  k_com_qp: 1.726591753596399
+  k_torso_height: 1.4262032941728058
+  k_torso_angular: 1.0216682552365288

@@ -1,0 +1,15 @@
+gains:
+  w_force: 52.634308632291344
+  w_force_rate_xy: 49.15241151776715
+  w_force_rate_z: 47.10728046971351
+  w_linear_momentum_xy: 36.97204162144814
+  w_linear_momentum_z: 97.35434069407513
+  w_angular_momentum: 33.893774055601654
+  w_contact_position: 119.34533954367262
+  k_zmp: 0.9915857722647274
+  k_com: 4.003044582790813
+  k_foot_linear: 4.457994895017927
+  k_foot_angular: 4.44940519127409
+  k_com_qp: 2.3873189202487564
+  k_torso_height: 2.5063367564655366
+  k_torso_angular: 3.5394156296121886

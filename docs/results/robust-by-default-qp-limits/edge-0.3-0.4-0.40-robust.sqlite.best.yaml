@@ -1,0 +1,15 @@
+gains:
+  w_force: 58.67361184995408
+  w_force_rate_xy: 65.50301380968472
+  w_force_rate_z: 17.7132672657099
+  w_linear_momentum_xy: 34.29505103544483
+  w_linear_momentum_z: 112.63510125517911
+  w_angular_momentum: 45.96313959946479
+  w_contact_position: 136.88198010450523
+  k_zmp: 0.8740181663409329
+  k_com: 3.8341836685218804
+  k_foot_linear: 4.210486862325386
+  k_foot_angular: 6.264525826158386
+  k_com_qp: 1.2998380832177179
+  k_torso_height: 2.7003784852924824
+  k_torso_angular: 1.9857995549236596

@@ -1,0 +1,15 @@
+gains:
+  w_force: 21.919030911403247
+  w_force_rate_xy: 61.65647986822911
+  w_force_rate_z: 15.839241876244584
+  w_linear_momentum_xy: 47.801773413761325
+  w_linear_momentum_z: 101.94197467632341
+  w_angular_momentum: 81.8012832172458
+  w_contact_position: 129.579970814844
+  k_zmp: 0.8317650718116147
+  k_com: 3.512580461826356
+  k_foot_linear: 3.951005145345797
+  k_foot_angular: 4.602257042893704
+  k_com_qp: 2.2288674999514453
+  k_torso_height: 2.8441768793551807
+  k_torso_angular: 4.948059594540574

@@ -1,0 +1,15 @@
+gains:
+  w_force: 24.314089746284033
+  w_force_rate_xy: 22.939344513650667
+  w_force_rate_z: 33.65993886597391
+  w_linear_momentum_xy: 17.516131984479614
+  w_linear_momentum_z: 92.76678305023702
+  w_angular_momentum: 31.603565454980018
+  w_contact_position: 124.48619104357532
+  k_zmp: 0.9249284417397179
+  k_com: 4.299820144701876
+  k_foot_linear: 3.391314017729047
+  k_foot_angular: 4.415308967144831
+  k_com_qp: 1.9542887397342517
+  k_torso_height: 3.0976121483404655
+  k_torso_angular: 2.445946494099025

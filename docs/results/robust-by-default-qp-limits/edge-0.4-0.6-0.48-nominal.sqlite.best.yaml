@@ -1,0 +1,15 @@
+gains:
+  w_force: 58.25421949611641
+  w_force_rate_xy: 29.2820865243299
+  w_force_rate_z: 11.341007341700957
+  w_linear_momentum_xy: 45.172960562926214
+  w_linear_momentum_z: 86.6157294052302
+  w_angular_momentum: 78.65166621587773
+  w_contact_position: 95.96564674815558
+  k_zmp: 0.8786059922386532
+  k_com: 3.940410333684787
+  k_foot_linear: 3.9460083209866736
+  k_foot_angular: 2.6260262726394847
+  k_com_qp: 1.267737691571424
+  k_torso_height: 1.8425460891840477
+  k_torso_angular: 1.8304134167163277

@@ -1,0 +1,15 @@
+gains:
+  w_force: 54.02426074616593
+  w_force_rate_xy: 26.47872571564642
+  w_force_rate_z: 12.892358938476029
+  w_linear_momentum_xy: 29.31732106210043
+  w_linear_momentum_z: 104.01990909141736
+  w_angular_momentum: 66.64300884239918
+  w_contact_position: 65.68636731905944
+  k_zmp: 0.9988191972766136
+  k_com: 3.739489367518507
+  k_foot_linear: 3.970582893358334
+  k_foot_angular: 5.1957833413382595
+  k_com_qp: 2.0685259350616017
+  k_torso_height: 2.492113205241967
+  k_torso_angular: 2.6463620499040013

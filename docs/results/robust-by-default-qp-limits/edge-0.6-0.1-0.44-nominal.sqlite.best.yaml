@@ -1,0 +1,15 @@
+gains:
+  w_force: 50.42174373129869
+  w_force_rate_xy: 20.183986266965626
+  w_force_rate_z: 11.909339532113517
+  w_linear_momentum_xy: 43.38252722590867
+  w_linear_momentum_z: 89.86975913616918
+  w_angular_momentum: 66.4476386639953
+  w_contact_position: 117.57358671548049
+  k_zmp: 0.9023255948246258
+  k_com: 3.9133135880139602
+  k_foot_linear: 2.7896639797765883
+  k_foot_angular: 4.46127247142617
+  k_com_qp: 1.8021062205071208
+  k_torso_height: 3.072552074113503
+  k_torso_angular: 2.6251216453882735

@@ -1,0 +1,15 @@
+gains:
+  w_force: 27.216637410032014
+  w_force_rate_xy: 49.439679430190864
+  w_force_rate_z: 17.65082441392439
+  w_linear_momentum_xy: 30.574869138299768
+  w_linear_momentum_z: 103.98645380398052
+  w_angular_momentum: 74.17232193772598
+  w_contact_position: 134.95302911411625
+  k_zmp: 0.9950332199484306
+  k_com: 3.670892142221673
+  k_foot_linear: 3.493424616925069
+  k_foot_angular: 8.607654866491536
+  k_com_qp: 2.698778957899951
+  k_torso_height: 4.369044407855675
+  k_torso_angular: 4.621455955078578

@@ -1,0 +1,15 @@
+gains:
+  w_force: 79.26134551472276
+  w_force_rate_xy: 61.110155322576624
+  w_force_rate_z: 10.480352557255358
+  w_linear_momentum_xy: 47.43760417840953
+  w_linear_momentum_z: 91.5437767614068
+  w_angular_momentum: 42.251654656809215
+  w_contact_position: 95.51040660931646
+  k_zmp: 0.9816142588095302
+  k_com: 4.077273922311854
+  k_foot_linear: 2.5285451438801987
+  k_foot_angular: 3.610207951576175
+  k_com_qp: 1.8929301032173498
+  k_torso_height: 4.5145443213238865
+  k_torso_angular: 1.833699968441799

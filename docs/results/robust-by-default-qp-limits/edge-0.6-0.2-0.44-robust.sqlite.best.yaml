@@ -1,0 +1,15 @@
+gains:
+  w_force: 46.5044582431006
+  w_force_rate_xy: 110.35106700824728
+  w_force_rate_z: 19.642871929146843
+  w_linear_momentum_xy: 34.32240711850105
+  w_linear_momentum_z: 95.5782461592268
+  w_angular_momentum: 11.606328281628533
+  w_contact_position: 108.0294419624571
+  k_zmp: 0.8282901420785703
+  k_com: 4.088477109506605
+  k_foot_linear: 2.7865345207388774
+  k_foot_angular: 1.3499213361044788
+  k_com_qp: 1.625522558775108
+  k_torso_height: 4.090548706179558
+  k_torso_angular: 1.1949172466873474

@@ -1,0 +1,15 @@
+gains:
+  w_force: 99.50368981957936
+  w_force_rate_xy: 39.94570024721831
+  w_force_rate_z: 11.113101577074339
+  w_linear_momentum_xy: 34.733810800704504
+  w_linear_momentum_z: 89.82422748564295
+  w_angular_momentum: 65.51504136657329
+  w_contact_position: 94.45870589333822
+  k_zmp: 0.8170892528517575
+  k_com: 4.248159413611134
+  k_foot_linear: 3.1433319807430506
+  k_foot_angular: 5.66453096645128
+  k_com_qp: 2.019660381089884
+  k_torso_height: 2.0173567766683047
+  k_torso_angular: 1.5113304399099534

@@ -1,0 +1,15 @@
+gains:
+  w_force: 77.80089988338358
+  w_force_rate_xy: 25.59653680826029
+  w_force_rate_z: 13.611618848248712
+  w_linear_momentum_xy: 30.5378654642085
+  w_linear_momentum_z: 106.14352720047708
+  w_angular_momentum: 10.325148657473692
+  w_contact_position: 59.44463737419322
+  k_zmp: 0.8895085073350275
+  k_com: 3.7627342115936737
+  k_foot_linear: 2.5726134528645344
+  k_foot_angular: 4.4304219415301525
+  k_com_qp: 1.334742643807272
+  k_torso_height: 2.6798663310121866
+  k_torso_angular: 1.8002848281924861

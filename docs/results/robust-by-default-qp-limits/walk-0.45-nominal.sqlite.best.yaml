@@ -1,0 +1,15 @@
+gains:
+  w_force: 37.48437518953996
+  w_force_rate_xy: 89.83670603668762
+  w_force_rate_z: 16.271405531506613
+  w_linear_momentum_xy: 47.580868350356795
+  w_linear_momentum_z: 90.52808641974909
+  w_angular_momentum: 40.74888026648925
+  w_contact_position: 97.8452584742654
+  k_zmp: 0.9184394839843986
+  k_com: 3.8367342677025187
+  k_foot_linear: 2.7040166333918307
+  k_foot_angular: 6.715835654531034
+  k_com_qp: 1.1909019709684945
+  k_torso_height: 3.9592621479546786
+  k_torso_angular: 5.121384944578856

@@ -1,0 +1,15 @@
+gains:
+  w_force: 51.03638580575309
+  w_force_rate_xy: 69.425894313253
+  w_force_rate_z: 77.93198429850342
+  w_linear_momentum_xy: 36.118918544887265
+  w_linear_momentum_z: 120.08300515540898
+  w_angular_momentum: 42.93808254134754
+  w_contact_position: 68.47782562699996
+  k_zmp: 0.9107026828806317
+  k_com: 3.8431761526900217
+  k_foot_linear: 3.278041480779607
+  k_foot_angular: 5.086744861302433
+  k_com_qp: 3.576268611526017
+  k_torso_height: 3.6033025953433624
+  k_torso_angular: 5.9792889909544735
