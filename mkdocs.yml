@@ -43,6 +43,7 @@ exclude_docs: |
   results/robust-by-default-final/*.md
   results/robust-by-default-final-seed1/*.md
   results/robust-by-default-final-seed2/*.md
+  results/robust-by-default-qp-limits/*.md
   results/verdict-shipped/*.md
 validation:
   nav:

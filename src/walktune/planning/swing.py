@@ -61,7 +61,12 @@ def toe_off_start(touch_down_s: float, lift_s: float) -> float:
     """When the trailing heel starts to rise in the double support from the other foot's touch-down to this
     foot's lift: the last ``TOE_OFF_RAMP_S`` before the lift, no sooner than ``TOE_OFF_LOAD_S`` after the
     touch-down unless that leaves less than ``TOE_OFF_MIN_RAMP_S``, and never before the touch-down."""
-    return max(touch_down_s, lift_s - TOE_OFF_RAMP_S, min(touch_down_s + TOE_OFF_LOAD_S, lift_s - TOE_OFF_MIN_RAMP_S))
+    double_support_s = lift_s - touch_down_s
+    if double_support_s <= TOE_OFF_MIN_RAMP_S + 1e-9:
+        return touch_down_s
+    if double_support_s >= TOE_OFF_LOAD_S + TOE_OFF_RAMP_S - 1e-9:
+        return lift_s - TOE_OFF_RAMP_S  # the same float as before the wait: such walks stay bit-identical
+    return min(touch_down_s + TOE_OFF_LOAD_S, lift_s - TOE_OFF_MIN_RAMP_S)
 
 
 def toe_off_pitch(pitch_rad: float, u: float, duration_s: float, lifting: bool) -> tuple[float, float]:

@@ -1,0 +1,15 @@
+gains:
+  w_force: 13.845043054376255
+  w_force_rate_xy: 129.2612489115864
+  w_force_rate_z: 21.40604068502483
+  w_linear_momentum_xy: 47.716974201160795
+  w_linear_momentum_z: 116.30812228379136
+  w_angular_momentum: 60.95889496092844
+  w_contact_position: 103.00026647046526
+  k_zmp: 0.9478146468874467
+  k_com: 3.7638866939477085
+  k_foot_linear: 3.643849901787889
+  k_foot_angular: 1.6826065604873892
+  k_com_qp: 1.874384170974459
+  k_torso_height: 2.0326090929126948
+  k_torso_angular: 5.0279423415753515

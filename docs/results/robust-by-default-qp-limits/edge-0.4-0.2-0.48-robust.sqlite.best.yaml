@@ -1,0 +1,15 @@
+gains:
+  w_force: 57.184013062504974
+  w_force_rate_xy: 40.714086073853636
+  w_force_rate_z: 10.376113316867311
+  w_linear_momentum_xy: 30.91733026285186
+  w_linear_momentum_z: 102.00194749754124
+  w_angular_momentum: 25.35452307378525
+  w_contact_position: 129.7647780247044
+  k_zmp: 0.885152915081271
+  k_com: 3.8314212007660977
+  k_foot_linear: 3.8964810381897133
+  k_foot_angular: 3.7431041962666924
+  k_com_qp: 2.209639609097589
+  k_torso_height: 3.466004050247339
+  k_torso_angular: 3.3723957847971806

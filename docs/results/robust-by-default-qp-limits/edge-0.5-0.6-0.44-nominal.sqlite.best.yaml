@@ -1,0 +1,15 @@
+gains:
+  w_force: 44.550955029307964
+  w_force_rate_xy: 70.55926650201376
+  w_force_rate_z: 15.465566198756225
+  w_linear_momentum_xy: 41.40822444242421
+  w_linear_momentum_z: 89.56560479140542
+  w_angular_momentum: 26.723441688619783
+  w_contact_position: 110.60009292349925
+  k_zmp: 0.9888170592140098
+  k_com: 3.5546105400424532
+  k_foot_linear: 3.217261215382378
+  k_foot_angular: 7.402701372759626
+  k_com_qp: 1.3222813801375348
+  k_torso_height: 3.37709231283241
+  k_torso_angular: 1.5917340994296922

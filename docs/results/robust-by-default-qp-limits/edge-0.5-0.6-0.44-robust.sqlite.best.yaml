@@ -1,0 +1,15 @@
+gains:
+  w_force: 36.30455189454214
+  w_force_rate_xy: 32.20768873975092
+  w_force_rate_z: 58.167664997934175
+  w_linear_momentum_xy: 27.402354307047183
+  w_linear_momentum_z: 98.28227674945421
+  w_angular_momentum: 44.42185695345188
+  w_contact_position: 110.6842017038858
+  k_zmp: 0.8225877295078139
+  k_com: 3.757129397690848
+  k_foot_linear: 3.4128897843948325
+  k_foot_angular: 5.669348951666984
+  k_com_qp: 1.210052228486004
+  k_torso_height: 2.4533470282898895
+  k_torso_angular: 2.4528051318015507

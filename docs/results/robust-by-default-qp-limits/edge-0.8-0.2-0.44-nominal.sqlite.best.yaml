@@ -1,0 +1,15 @@
+gains:
+  w_force: 32.03535289140805
+  w_force_rate_xy: 94.8938968523734
+  w_force_rate_z: 20.300599743057134
+  w_linear_momentum_xy: 19.160132724995
+  w_linear_momentum_z: 100.39877535133613
+  w_angular_momentum: 78.0093951057148
+  w_contact_position: 109.99454576662528
+  k_zmp: 0.9941954007401078
+  k_com: 3.6745148384660604
+  k_foot_linear: 4.226184401741574
+  k_foot_angular: 3.4897427802283287
+  k_com_qp: 1.288881514466397
+  k_torso_height: 4.302642963284626
+  k_torso_angular: 1.8771225484311396

@@ -1,0 +1,15 @@
+gains:
+  w_force: 134.54220860474572
+  w_force_rate_xy: 14.63151188015783
+  w_force_rate_z: 12.250776446849336
+  w_linear_momentum_xy: 33.81390432218318
+  w_linear_momentum_z: 115.22059410140824
+  w_angular_momentum: 34.20276435638771
+  w_contact_position: 83.43760773776067
+  k_zmp: 0.9924636652061077
+  k_com: 4.056715112088505
+  k_foot_linear: 3.032341396616012
+  k_foot_angular: 5.28576332079856
+  k_com_qp: 1.7046330559414578
+  k_torso_height: 4.057937307104643
+  k_torso_angular: 1.877228506837271
