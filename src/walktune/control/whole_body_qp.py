@@ -11,7 +11,8 @@ position offsets that hold the robot against gravity (design/walking-experiment.
 Feedback reaches this layer through v*_CoM, which the ZMP-CoM law computes from the measured
 CoM and ZMP. The position limits matter because the state is integrated open loop: without them the
 reference of a stance ankle behind a long stride ran up to 25 deg past its joint's limit, the real joint
-stopped there and the servo pressed the foot onto its toe edge at its torque limit (docs/robust.md). Solved by daqp (dense active set; 37 us for this size, see design/cost-floors.md); the
+stopped there and the servo pressed the foot onto its toe edge at its torque limit (docs/robust.md).
+Solved by daqp (dense active set; 37 us for this size, see design/cost-floors.md); the
 per-tick assembly of its Hessian, gradient and task rhs is one compiled call (``whole_body_qp_kernels``).
 """
 
@@ -113,7 +114,8 @@ class WholeBodyQP:
     """Holds the controller's kinematic state and one QP per control tick."""
 
     def __init__(self, robot: Robot, gains: QpGains, qpos: np.ndarray, position_limits: bool = True) -> None:
-        """``position_limits``: bound the joints' positions too (False: velocities only, as before issue 17)."""
+        """``position_limits``: bound the joints' positions too (False: velocities only, the controller before it
+        bounded positions)."""
         self.robot = robot
         self.model = robot.model
         self.data = mujoco.MjData(robot.model)
