@@ -44,6 +44,7 @@ exclude_docs: |
   results/robust-by-default-final-seed1/*.md
   results/robust-by-default-final-seed2/*.md
   results/robust-by-default-qp-limits/*.md
+  results/robust-by-default-qp-limits-seed1/*.md
   results/verdict-shipped/*.md
 validation:
   nav:

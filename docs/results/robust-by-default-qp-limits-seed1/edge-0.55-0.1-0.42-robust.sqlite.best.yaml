@@ -1,0 +1,15 @@
+gains:
+  w_force: 45.512920118480125
+  w_force_rate_xy: 59.05625285767015
+  w_force_rate_z: 15.88243652680606
+  w_linear_momentum_xy: 28.814186972160712
+  w_linear_momentum_z: 89.51806215446797
+  w_angular_momentum: 86.6128738030013
+  w_contact_position: 106.95740524393271
+  k_zmp: 0.9758230892223885
+  k_com: 3.754941260852046
+  k_foot_linear: 2.6563440477832154
+  k_foot_angular: 2.482358105896987
+  k_com_qp: 1.1147928315053695
+  k_torso_height: 3.9428042792064724
+  k_torso_angular: 3.7088784560826076

@@ -1,0 +1,15 @@
+gains:
+  w_force: 137.91228618933263
+  w_force_rate_xy: 71.38888758405956
+  w_force_rate_z: 45.157816353038264
+  w_linear_momentum_xy: 43.55381842072312
+  w_linear_momentum_z: 119.29190892673132
+  w_angular_momentum: 12.22247250990476
+  w_contact_position: 131.20683829818717
+  k_zmp: 0.835027488121931
+  k_com: 4.076218742197928
+  k_foot_linear: 2.5694590568589972
+  k_foot_angular: 7.145361277378945
+  k_com_qp: 1.0032181613205573
+  k_torso_height: 2.9906561005854435
+  k_torso_angular: 6.808252695152605

@@ -1,0 +1,15 @@
+gains:
+  w_force: 99.13348136614498
+  w_force_rate_xy: 70.2613673305626
+  w_force_rate_z: 13.874629085267713
+  w_linear_momentum_xy: 49.38271339694596
+  w_linear_momentum_z: 108.61325416676284
+  w_angular_momentum: 29.787018616226668
+  w_contact_position: 118.59387683385012
+  k_zmp: 0.9943459440949202
+  k_com: 3.5421978112855816
+  k_foot_linear: 3.4581884471816817
+  k_foot_angular: 2.0570503948881265
+  k_com_qp: 1.7017222934915612
+  k_torso_height: 3.0183246271797723
+  k_torso_angular: 2.609420123268154
