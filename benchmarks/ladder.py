@@ -25,8 +25,7 @@ LADDER = ("forward", "walk-0.1", "walk-0.2", "walk-0.25", "walk-0.3", "walk-0.35
           "benchmarks/walks/walk-0.55-long.yaml")
 
 
-def _cell(robot, name: str) -> str:
-    spec = load_trajectory(str(ROOT / name) if name.endswith(".yaml") else name)
+def _cell(robot, spec) -> str:
     result = simulate(robot, Gains.default(), spec)
     if not result.success:
         return f"falls at {result.walked_time_s:.1f} s"
@@ -51,7 +50,7 @@ def main() -> int:
         row = {"trajectory": Path(trajectory).stem if trajectory.endswith(".yaml") else trajectory,
                "swing_s": spec.swing_s, "double_support_s": spec.double_support_s, "stride_m": spec.stride_m}
         for name in args.robots.split(","):
-            row[name] = _cell(robots[name], trajectory) if name in robots else ""
+            row[name] = _cell(robots[name], spec) if name in robots else ""
         print(row, flush=True)
         rows.append(row)
     with args.out.open("w", newline="", encoding="utf-8") as stream:

@@ -39,7 +39,7 @@ POSTURE_WEIGHT = 1.0
 REGULARISATION = 1e-4
 # The joints' position limits in the QP: each joint stays JOINT_LIMIT_MARGIN_RAD inside its range and may cover
 # at most JOINT_LIMIT_RATE_PER_S x dt of what is left of it per tick (mink's ConfigurationLimit, as a rate so it
-# means the same at any control period). Chosen by measurement (docs/robust.md "The joint limits in the QP").
+# means the same at any control period). Chosen by measurement (docs/robust.md "Measured", the two structural fixes).
 JOINT_LIMIT_MARGIN_RAD = math.radians(0.5)
 JOINT_LIMIT_RATE_PER_S = 20.0
 

@@ -51,7 +51,7 @@ TOE_OFF_RELEASE = 0.6
 TOE_OFF_RAMP_S = 0.2  # the heel rises over at most the last this many seconds before the lift ...
 # ... and not within TOE_OFF_LOAD_S of the other foot's touch-down, which must take the load first, as long as that
 # leaves it TOE_OFF_MIN_RAMP_S to rise (so double supports of 0.1 s or less keep rising from the touch-down).
-# Measured (docs/robust.md "Toe-off waits for the landing foot"): rising from the touch-down of a 0.2 s double
+# Measured (docs/robust.md "Measured", the two structural fixes): rising from the touch-down of a 0.2 s double
 # support felled 0.5 s / 0.2 s / 0.40 m gaits on every held-out draw (0/20), waiting 0.1 s walks 18/20.
 TOE_OFF_LOAD_S = 0.1
 TOE_OFF_MIN_RAMP_S = 0.1

@@ -1,8 +1,8 @@
 # Shipped tuned gains 'icub-walk-0.25' (walktune evaluate icub-walk-0.25 --robot icub --trajectory walk-0.25).
 # Found by: walktune tune --robot icub --trajectory walk-0.25 --budget 150 --workers 1 --seed 0
-# (robust: 8 draws of the real robot's error model, starting at the default gains; retuned when the QP gained joint position limits: the earlier
-# nominal set walked 15 of 20 held-out draws with the QP's joint position limits). best: evaluation 132, score
-# 8.82084 (all 8 study draws walked); held-out verdict 20/20, the default gains 20/20.
+# (robust: 8 draws of the real robot's error model, starting at the default gains). Retuned when the QP gained
+# joint position limits, under which the earlier nominal set walked 15 of 20 held-out draws. best: evaluation 132,
+# score 8.82084 (all 8 study draws walked); held-out verdict 20/20, the default gains 20/20.
 gains:
   w_force: 18.045278106511624
   w_force_rate_xy: 69.16806655654652
