@@ -3,7 +3,8 @@
     python benchmarks/ladder.py [--robots icub,ergocub] [--out docs/envelope/ladder.csv]
 
 One 20 s walk per trajectory and robot, nominal model. Speed: the CoM's distance over the walking phase (first
-lift-off to last touch-down), for complete walks; a fall is given with its time. ergoCub's model comes from
+lift-off to last touch-down), for complete walks; a fall is given with its time. Both end with how far the CoM
+is from the plan's at the last tick. ergoCub's model comes from
 ``WALKTUNE_ERGOCUB_MODEL`` (its column is left empty without it). Feeds ``scripts/pages/envelope.py``.
 """
 
@@ -17,6 +18,8 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import numpy as np  # noqa: E402
+
 from walktune import Gains, WalktuneError, load_robot, load_trajectory, simulate  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -25,12 +28,21 @@ LADDER = ("forward", "walk-0.1", "walk-0.2", "walk-0.25", "walk-0.3", "walk-0.35
           "benchmarks/walks/walk-0.55-long.yaml")
 
 
+def _off_plan_m(result) -> float:
+    """The CoM's horizontal distance from the plan's CoM at the walk's last tick [m]: a walk can last 20 s and
+    still end beside its path (the feet slip in yaw on the fast swings, which the controller cannot see: it
+    measures from its feet)."""
+    signals = result.signals
+    return float(np.linalg.norm(signals["com_m"][-1, :2] - signals["com_ref_m"][-1, :2]))
+
+
 def _cell(robot, spec) -> str:
-    result = simulate(robot, Gains.default(), spec)
+    result = simulate(robot, Gains.default(), spec, log_signals=True)
+    off = f"{_off_plan_m(result):.2f} m off its plan"
     if not result.success:
-        return f"falls at {result.walked_time_s:.1f} s"
+        return f"falls at {result.walked_time_s:.1f} s, {off}"
     walking_s = spec.walking_end_s - spec.initial_double_support_s
-    return f"20 s, {result.distance_m / walking_s:.3f} m/s"
+    return f"20 s, {result.distance_m / walking_s:.3f} m/s, {off}"
 
 
 def main() -> int:
