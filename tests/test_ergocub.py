@@ -199,22 +199,25 @@ def test_the_undisturbed_fast_walk_never_arms_the_step_adapter(ergocub):
 def test_the_default_controller_does_not_step_on_ergocub(ergocub):
     """ergoCub's profile switches push stepping off: at the edge of its undisturbed envelope the adapter armed and
     walked 76 of 120 gaits instead of 83 (0.3 s swings, 0.1 s double support, 0.24 m strides: 20 s off, a fall at
-    13.1 s on). A walk without settings is the walk with the adapter off; explicit settings still turn it on."""
+    13.1 s on). A walk without settings is the walk with the adapter off; explicit settings still turn it on (a
+    300 N push arms it: since the swing moves over 90 % of its time, the undisturbed walk no longer does)."""
     from walktune.control.walking_controller import ControllerSettings
+    from walktune.simulation.perturbations import Perturbation
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     from envelope import Gait
 
     spec = Gait(0.3, 0.1, 0.24).trajectory(load_trajectory("forward"), 17.0)
+    push = Perturbation.draw("push=300", ergocub, spec, 14.0, 1)
 
     def walk(settings):  # noqa: ANN001, ANN202
-        result = simulate(ergocub, Gains.default(), spec, 14.0, settings=settings)
+        result = simulate(ergocub, Gains.default(), spec, 14.0, settings=settings, perturbation=push)
         return result.success, result.walked_time_s, result.mean_torque_norm_nm
 
     assert ControllerSettings.for_robot(ergocub).step_adapter is None
     default = walk(None)
-    assert default[0] and default == walk(ControllerSettings(step_adapter=None))
-    assert walk(ControllerSettings()) != default  # explicitly on: it arms and falls
+    assert default == walk(ControllerSettings(step_adapter=None))
+    assert walk(ControllerSettings()) != default  # explicitly on: it arms and steps
 
 
 def test_no_model_given_is_a_clear_error(monkeypatch):

@@ -4,6 +4,7 @@ import pytest
 from walktune.errors import TrajectoryError
 from walktune.planning import LEFT, RIGHT, WalkingPlan, builtin_trajectory_names, load_trajectory
 from walktune.planning.trajectory import TrajectorySpec
+from walktune.planning.swing import HORIZONTAL_WINDOW
 
 FEET = np.array([[0.0, 0.068], [0.0, -0.068]])
 Z0, G = 0.53, 9.81
@@ -46,7 +47,9 @@ def test_forward_walk_matches_the_paper_structure():
     step = plan.footsteps[2]
     landing = plan.foot(step.foot, step.land_s - 1e-6)
     np.testing.assert_allclose(landing.position_m[:2], step.target_xy_m, atol=1e-6)
-    assert abs(plan.foot(step.foot, step.land_s - 0.15).velocity_mps[0]) < 1e-9
+    last_vertical_s = (1.0 - HORIZONTAL_WINDOW[1]) * spec.swing_s  # the foot comes down without moving ahead
+    assert abs(plan.foot(step.foot, step.land_s - 0.9 * last_vertical_s).velocity_mps[0]) < 1e-9
+    assert abs(plan.foot(step.foot, step.land_s - 1.1 * last_vertical_s).velocity_mps[0]) > 0
 
 
 def test_curved_walk_turns():

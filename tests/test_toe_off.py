@@ -2,6 +2,7 @@
 ``ControllerSettings.toe_off_rad``), so a long stride does not bend the trailing ankle past its joint limit."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -105,12 +106,11 @@ def test_the_profile_sets_the_default_toe_off_and_refuses_nonsense(icub):
 
 
 @pytest.mark.slow
-def test_default_gains_walk_036_m_strides_at_045_mps_only_with_toe_off(icub):
+def test_default_gains_walk_036_m_strides_at_045_mps(icub):
     """The issue's must: a straight walk with 0.36 m strides at 0.45 m/s or more (0.3 s swing, 0.05 s double
-    support: 0.505 m/s measured), default gains, 20 s. With flat feet the same walk falls (at 8.8 s; in its first
-    steps before the QP bounded the joints' positions)."""
+    support: 0.505 m/s measured), default gains, 20 s. With flat feet it fell (at 8.8 s) until the swing foot moved
+    over 90 % of its swing; now flat feet walk it too (the next test has a gait that still needs the toe-off)."""
     from walktune import Gains, simulate
-    from walktune.control.walking_controller import ControllerSettings
 
     base = load_trajectory("forward")
     spec = dataclasses.replace(base, steps=45, swing_s=0.3, double_support_s=0.05, stride_m=0.36)
@@ -118,9 +118,21 @@ def test_default_gains_walk_036_m_strides_at_045_mps_only_with_toe_off(icub):
     result = simulate(icub, Gains.default(), spec)
     assert result.success, result.failure_detail
     assert result.distance_m / walking_s >= 0.45
+
+
+@pytest.mark.slow
+def test_the_longest_strides_walk_only_with_toe_off(icub):
+    """0.48 m strides, 0.6 s swings, 0.2 s double supports: with toe-off the defaults walk 20 s, with flat feet
+    they fall (15.3 s measured)."""
+    from walktune import Gains, simulate
+    from walktune.control.walking_controller import ControllerSettings
+
+    spec = load_trajectory(str(Path(__file__).resolve().parents[1] / "benchmarks" / "walks" / "edge-0.6-0.2-0.48.yaml"))
+    result = simulate(icub, Gains.default(), spec)
+    assert result.success, result.failure_detail
     flat = dataclasses.replace(ControllerSettings.for_robot(icub), toe_off_rad=0.0)
     fallen = simulate(icub, Gains.default(), spec, settings=flat)
-    assert not fallen.success and fallen.walked_time_s < 15.0
+    assert not fallen.success and fallen.walked_time_s < 17.0
 
 
 @pytest.mark.parametrize("double_support_s, waits_s", [(0.05, 0.0), (0.1, 0.0), (0.15, 0.05), (0.2, 0.1), (0.3, 0.1),

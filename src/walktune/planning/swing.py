@@ -1,11 +1,17 @@
-"""Swing-foot profile: lift and lower with minimum jerk; move horizontally only in mid-swing, so the
-foot leaves and lands vertically (a foot that lands while still moving forward pushes the robot back)."""
+"""Swing-foot profile: lift and lower with minimum jerk; move horizontally (minimum jerk too) over all of the
+swing but its first and last 5 %, so the foot leaves and lands vertically (a foot that lands while still moving
+forward pushes the robot back) and its horizontal speed is as low as the swing's time allows."""
 
 from __future__ import annotations
 
 
 LIFT_FRACTION = 0.45
-HORIZONTAL_WINDOW = (0.15, 0.80)
+# The horizontal motion's share of the swing. It was 0.15-0.80: a minimum-jerk move peaks at 15/8 of its mean
+# speed, so a 0.44 m stride in a 0.3 s swing ran at 4.2 m/s and the swing hip at its 5.1 rad/s velocity limit,
+# where the QP found no solution. Measured with the default gains (docs/robust.md "Measured", the swing's window):
+# the envelope grid walks 142 of 160 gaits with 0.15-0.80, 154 with 0.10-0.90 and 157 with 0.05-0.95, none lost;
+# 12 gaits beyond the old envelope x 20 draws of the real robot's error model: 57, 164 and 184 walks of 240.
+HORIZONTAL_WINDOW = (0.05, 0.95)
 
 
 def min_jerk(u: float) -> tuple[float, float]:
