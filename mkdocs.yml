@@ -45,6 +45,8 @@ exclude_docs: |
   results/robust-by-default-final-seed2/*.md
   results/robust-by-default-qp-limits/*.md
   results/robust-by-default-qp-limits-seed1/*.md
+  results/robust-by-default-swing/*.md
+  results/robust-by-default-swing-seed1/*.md
   results/verdict-shipped/*.md
 validation:
   nav:

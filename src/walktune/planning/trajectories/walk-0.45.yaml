@@ -1,7 +1,7 @@
 # Speed ladder, iCub: 0.45 m/s with long strides: 0.3 s swing, 0.1 s double support, 0.38 m strides
-# (planned (37 - 1) * 0.38 / 2 / 14.7 s = 0.47 m/s over the walking phase). With toe-off the default gains walk it
-# in the nominal simulator, and fall on about half the draws of the real robot's error model (`--perturb real`):
-# the robust tune's gait of the README's tour. 20 s: the walk ends before 17 s, then the robot stands.
+# (planned (37 - 1) * 0.38 / 2 / 14.7 s = 0.47 m/s over the walking phase). The default gains walk it (0.473 m/s
+# measured) and 20 of 20 draws of the real robot's error model (`--perturb real`) since the swing foot moves over
+# 90 % of its swing; before, its hips ran out of speed. 20 s: the walk ends before 17 s, then the robot stands.
 name: walk-0.45
 description: "straight walk at 0.45 m/s (0.3 s swing, 0.1 s double support, 0.38 m strides)"
 duration_s: 20.0

@@ -1,0 +1,15 @@
+gains:
+  w_force: 95.22113538634547
+  w_force_rate_xy: 82.55544248584376
+  w_force_rate_z: 65.49380352475036
+  w_linear_momentum_xy: 43.033367713813156
+  w_linear_momentum_z: 132.67609721499366
+  w_angular_momentum: 13.20238624017103
+  w_contact_position: 82.17938019097654
+  k_zmp: 0.9694797785261139
+  k_com: 3.840438840853576
+  k_foot_linear: 2.7384266513831528
+  k_foot_angular: 2.9351444714444828
+  k_com_qp: 3.5489603946723234
+  k_torso_height: 3.2314992061557186
+  k_torso_angular: 7.64985387857617

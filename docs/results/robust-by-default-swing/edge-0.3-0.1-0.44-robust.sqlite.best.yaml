@@ -1,0 +1,15 @@
+gains:
+  w_force: 22.227007975350404
+  w_force_rate_xy: 39.14892569483456
+  w_force_rate_z: 12.305265167890358
+  w_linear_momentum_xy: 48.74729330734816
+  w_linear_momentum_z: 91.46423391984268
+  w_angular_momentum: 91.63285299425353
+  w_contact_position: 109.08357675622052
+  k_zmp: 0.8487971567387171
+  k_com: 3.5624393272537884
+  k_foot_linear: 3.547307378280775
+  k_foot_angular: 4.653901441769485
+  k_com_qp: 3.869443547771761
+  k_torso_height: 2.754040418338312
+  k_torso_angular: 4.4885608454598716

@@ -1,0 +1,15 @@
+gains:
+  w_force: 58.14936694746849
+  w_force_rate_xy: 124.37209351073649
+  w_force_rate_z: 12.544198931584924
+  w_linear_momentum_xy: 36.17943388631301
+  w_linear_momentum_z: 92.78692245563796
+  w_angular_momentum: 20.14211071776809
+  w_contact_position: 75.52221308671855
+  k_zmp: 0.9907923945942965
+  k_com: 3.8747934415176797
+  k_foot_linear: 2.945756800039122
+  k_foot_angular: 1.611509672767502
+  k_com_qp: 2.333080902952868
+  k_torso_height: 4.232648087155971
+  k_torso_angular: 5.72579157958912

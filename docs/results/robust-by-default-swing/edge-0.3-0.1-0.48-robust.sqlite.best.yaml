@@ -1,0 +1,15 @@
+gains:
+  w_force: 58.4607779697677
+  w_force_rate_xy: 11.824833445401216
+  w_force_rate_z: 90.65457998641172
+  w_linear_momentum_xy: 30.11617018975283
+  w_linear_momentum_z: 88.51071585359307
+  w_angular_momentum: 34.8951211590432
+  w_contact_position: 59.985525292381006
+  k_zmp: 0.9403659770070107
+  k_com: 3.9706887722872874
+  k_foot_linear: 3.6274257530859746
+  k_foot_angular: 5.3755357475004795
+  k_com_qp: 3.1022713476230415
+  k_torso_height: 3.5134910654738714
+  k_torso_angular: 4.248234891473091

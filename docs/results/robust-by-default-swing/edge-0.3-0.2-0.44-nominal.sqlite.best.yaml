@@ -1,0 +1,15 @@
+gains:
+  w_force: 58.10576550975239
+  w_force_rate_xy: 42.58075761514698
+  w_force_rate_z: 36.727685267935925
+  w_linear_momentum_xy: 42.48134673169558
+  w_linear_momentum_z: 108.75655105321678
+  w_angular_momentum: 37.80874649866672
+  w_contact_position: 111.54334158492065
+  k_zmp: 0.7599324724400081
+  k_com: 3.9507019238476113
+  k_foot_linear: 3.3364453683670785
+  k_foot_angular: 5.988770416462369
+  k_com_qp: 2.185779427865034
+  k_torso_height: 3.963549240816743
+  k_torso_angular: 4.0717037595063585

@@ -1,0 +1,15 @@
+gains:
+  w_force: 33.724722535045586
+  w_force_rate_xy: 58.08496208981182
+  w_force_rate_z: 11.482511880079729
+  w_linear_momentum_xy: 29.315166319511455
+  w_linear_momentum_z: 98.81131458630982
+  w_angular_momentum: 85.65100342262397
+  w_contact_position: 103.49262457444054
+  k_zmp: 0.8925002854095447
+  k_com: 4.260902160963948
+  k_foot_linear: 3.190784712847048
+  k_foot_angular: 6.173184241183124
+  k_com_qp: 3.0811758003799627
+  k_torso_height: 2.71325640501606
+  k_torso_angular: 2.3454983926566335

@@ -1,0 +1,15 @@
+gains:
+  w_force: 51.116042864107314
+  w_force_rate_xy: 66.26258126288414
+  w_force_rate_z: 10.913777049799014
+  w_linear_momentum_xy: 34.64376069846063
+  w_linear_momentum_z: 115.01519125989002
+  w_angular_momentum: 61.966781194050014
+  w_contact_position: 73.81175244192323
+  k_zmp: 0.8618028048741573
+  k_com: 3.818125674256276
+  k_foot_linear: 3.1657150495938398
+  k_foot_angular: 6.665420350088276
+  k_com_qp: 3.148477653828606
+  k_torso_height: 2.7778148375281297
+  k_torso_angular: 1.795392994893514

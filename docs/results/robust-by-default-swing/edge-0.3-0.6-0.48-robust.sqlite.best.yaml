@@ -1,0 +1,15 @@
+gains:
+  w_force: 79.21799063783813
+  w_force_rate_xy: 48.62403317000134
+  w_force_rate_z: 12.12806748191818
+  w_linear_momentum_xy: 38.14307456850066
+  w_linear_momentum_z: 109.4618945062543
+  w_angular_momentum: 37.086290484850444
+  w_contact_position: 136.01098893053768
+  k_zmp: 0.9715353195356062
+  k_com: 3.5216156475826983
+  k_foot_linear: 3.497960612310229
+  k_foot_angular: 6.226134409112467
+  k_com_qp: 1.066624351507988
+  k_torso_height: 3.955454089145239
+  k_torso_angular: 4.372277736648092

@@ -1,0 +1,15 @@
+gains:
+  w_force: 33.287386937293945
+  w_force_rate_xy: 60.78116516157745
+  w_force_rate_z: 12.083150823798892
+  w_linear_momentum_xy: 38.2821882289901
+  w_linear_momentum_z: 112.57017571820492
+  w_angular_momentum: 61.74106795371466
+  w_contact_position: 142.22913337062005
+  k_zmp: 0.873321922525339
+  k_com: 4.127985549227143
+  k_foot_linear: 4.319431044938443
+  k_foot_angular: 4.1988515120422045
+  k_com_qp: 1.3202591067824023
+  k_torso_height: 2.368525601095312
+  k_torso_angular: 2.7043027664775128

@@ -1,0 +1,15 @@
+gains:
+  w_force: 40.37517844952588
+  w_force_rate_xy: 41.88834529493969
+  w_force_rate_z: 43.2276646163313
+  w_linear_momentum_xy: 45.11128631652016
+  w_linear_momentum_z: 115.8174709501337
+  w_angular_momentum: 39.868631213843486
+  w_contact_position: 104.78862551007619
+  k_zmp: 0.833179862769144
+  k_com: 3.7778410453092905
+  k_foot_linear: 4.017418053898021
+  k_foot_angular: 7.435407613343443
+  k_com_qp: 1.5073999700591327
+  k_torso_height: 2.7234368484917693
+  k_torso_angular: 2.021273581050556

@@ -1,0 +1,15 @@
+gains:
+  w_force: 17.61318756388713
+  w_force_rate_xy: 67.01751817117989
+  w_force_rate_z: 13.407976915798347
+  w_linear_momentum_xy: 41.97058291748479
+  w_linear_momentum_z: 113.73332525459453
+  w_angular_momentum: 91.17688535975871
+  w_contact_position: 108.20692348111817
+  k_zmp: 0.6427030678818448
+  k_com: 3.9168038606968945
+  k_foot_linear: 3.2690156063941864
+  k_foot_angular: 6.204361530952058
+  k_com_qp: 1.2585091374271042
+  k_torso_height: 3.546370784582702
+  k_torso_angular: 1.988966208850166

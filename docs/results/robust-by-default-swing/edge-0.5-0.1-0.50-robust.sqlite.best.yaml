@@ -1,0 +1,15 @@
+gains:
+  w_force: 14.901305804979053
+  w_force_rate_xy: 46.37398331699529
+  w_force_rate_z: 12.510699827318666
+  w_linear_momentum_xy: 30.780864724350124
+  w_linear_momentum_z: 81.51756608914543
+  w_angular_momentum: 46.25657206428257
+  w_contact_position: 112.52887545268729
+  k_zmp: 0.9934401187497467
+  k_com: 3.662247079221925
+  k_foot_linear: 3.0404057318550146
+  k_foot_angular: 4.34770642108893
+  k_com_qp: 2.028807458500258
+  k_torso_height: 2.5924440484847486
+  k_torso_angular: 1.726578038884777

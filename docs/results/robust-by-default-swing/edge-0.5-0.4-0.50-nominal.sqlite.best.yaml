@@ -1,0 +1,15 @@
+gains:
+  w_force: 32.72803421263663
+  w_force_rate_xy: 54.22517971043702
+  w_force_rate_z: 11.800502112006136
+  w_linear_momentum_xy: 26.487359990310658
+  w_linear_momentum_z: 106.92303572514157
+  w_angular_momentum: 71.7715755885777
+  w_contact_position: 75.1370690420212
+  k_zmp: 0.7990019693865908
+  k_com: 3.7176259288503686
+  k_foot_linear: 2.5770945974809756
+  k_foot_angular: 6.321865036960413
+  k_com_qp: 2.2367903018893207
+  k_torso_height: 2.694187917552947
+  k_torso_angular: 1.373553253500057

@@ -1,0 +1,15 @@
+gains:
+  w_force: 27.51053108134832
+  w_force_rate_xy: 75.28135674889934
+  w_force_rate_z: 14.875419303906828
+  w_linear_momentum_xy: 44.870397480375495
+  w_linear_momentum_z: 92.45437673997937
+  w_angular_momentum: 55.640177284799464
+  w_contact_position: 114.80429012358627
+  k_zmp: 0.9484687929558198
+  k_com: 3.8628982790817874
+  k_foot_linear: 3.1274589656810807
+  k_foot_angular: 4.0096925924527085
+  k_com_qp: 1.1625244897974238
+  k_torso_height: 4.141060853559184
+  k_torso_angular: 4.198268467092957

@@ -1,0 +1,15 @@
+gains:
+  w_force: 27.769558974282692
+  w_force_rate_xy: 62.733562011214175
+  w_force_rate_z: 19.489887906095532
+  w_linear_momentum_xy: 43.16868612071171
+  w_linear_momentum_z: 100.12642665217288
+  w_angular_momentum: 62.86125781674996
+  w_contact_position: 109.79750835197571
+  k_zmp: 0.9983287559685474
+  k_com: 3.563953491383074
+  k_foot_linear: 3.0270950870899025
+  k_foot_angular: 3.1884966580075087
+  k_com_qp: 1.186867103967256
+  k_torso_height: 3.261383337482625
+  k_torso_angular: 2.549872441307172

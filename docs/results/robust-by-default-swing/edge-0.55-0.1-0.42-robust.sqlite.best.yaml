@@ -1,0 +1,15 @@
+gains:
+  w_force: 15.177915308098198
+  w_force_rate_xy: 32.73247123144415
+  w_force_rate_z: 17.172160835743142
+  w_linear_momentum_xy: 49.205915671528516
+  w_linear_momentum_z: 111.31219007108285
+  w_angular_momentum: 63.544067134472016
+  w_contact_position: 118.3695528127648
+  k_zmp: 0.989063561018549
+  k_com: 3.680336315479828
+  k_foot_linear: 2.741376877557366
+  k_foot_angular: 5.213679813604993
+  k_com_qp: 1.3456561456505174
+  k_torso_height: 3.413985482926522
+  k_torso_angular: 5.610829023743585

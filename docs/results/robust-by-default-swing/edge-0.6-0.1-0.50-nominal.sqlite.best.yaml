@@ -1,0 +1,15 @@
+gains:
+  w_force: 28.620755886634672
+  w_force_rate_xy: 87.4289632625301
+  w_force_rate_z: 10.328624308038629
+  w_linear_momentum_xy: 49.03622314255125
+  w_linear_momentum_z: 113.15605237702214
+  w_angular_momentum: 96.30017475528261
+  w_contact_position: 82.83545256833457
+  k_zmp: 0.8568772330684403
+  k_com: 3.549429902145541
+  k_foot_linear: 4.228766283066387
+  k_foot_angular: 5.821927279738122
+  k_com_qp: 2.4834599932821213
+  k_torso_height: 3.3738800175780286
+  k_torso_angular: 1.9206090688800685

@@ -1,0 +1,15 @@
+gains:
+  w_force: 32.381946181858254
+  w_force_rate_xy: 48.44881656581417
+  w_force_rate_z: 14.632414557454883
+  w_linear_momentum_xy: 38.90691783169203
+  w_linear_momentum_z: 104.55131867859134
+  w_angular_momentum: 50.85806016313684
+  w_contact_position: 135.95849134106257
+  k_zmp: 0.9666914015165617
+  k_com: 3.5974756713743634
+  k_foot_linear: 4.5888295361517955
+  k_foot_angular: 6.277087214477419
+  k_com_qp: 1.1452644769066938
+  k_torso_height: 2.0002409391393
+  k_torso_angular: 5.890486115565181
