@@ -1,0 +1,15 @@
+gains:
+  w_force: 12.420618690942616
+  w_force_rate_xy: 47.08167442797152
+  w_force_rate_z: 13.071538339682547
+  w_linear_momentum_xy: 49.2015600057705
+  w_linear_momentum_z: 92.63148908242475
+  w_angular_momentum: 57.06055001678012
+  w_contact_position: 132.54534501766625
+  k_zmp: 0.9437373444426782
+  k_com: 3.998577787732748
+  k_foot_linear: 2.9676866108250626
+  k_foot_angular: 5.61683977442965
+  k_com_qp: 1.0924787638898263
+  k_torso_height: 3.239598926367611
+  k_torso_angular: 4.947662679789797

@@ -1,0 +1,15 @@
+gains:
+  w_force: 41.191467278406776
+  w_force_rate_xy: 104.27226382736656
+  w_force_rate_z: 23.34340357075527
+  w_linear_momentum_xy: 24.723126871616916
+  w_linear_momentum_z: 108.36890228421547
+  w_angular_momentum: 78.44810562356525
+  w_contact_position: 102.35890679069975
+  k_zmp: 0.9390882265402924
+  k_com: 3.550826644345227
+  k_foot_linear: 3.219276631181654
+  k_foot_angular: 4.908327942814768
+  k_com_qp: 1.2817497493907808
+  k_torso_height: 3.0148297691762562
+  k_torso_angular: 2.5557519062745104

@@ -1,0 +1,15 @@
+gains:
+  w_force: 44.90475696141514
+  w_force_rate_xy: 77.89057396568943
+  w_force_rate_z: 11.869722618961525
+  w_linear_momentum_xy: 46.93261793285633
+  w_linear_momentum_z: 98.99979670216288
+  w_angular_momentum: 12.93709479346832
+  w_contact_position: 129.65344696366546
+  k_zmp: 0.9807992846348944
+  k_com: 3.692630508712661
+  k_foot_linear: 2.5795460203310516
+  k_foot_angular: 9.172478765306062
+  k_com_qp: 1.1696652124915194
+  k_torso_height: 3.587407919947155
+  k_torso_angular: 1.6444367028819744

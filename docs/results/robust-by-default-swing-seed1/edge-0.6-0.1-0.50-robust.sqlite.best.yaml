@@ -1,0 +1,15 @@
+gains:
+  w_force: 29.418994742085033
+  w_force_rate_xy: 39.61553808020275
+  w_force_rate_z: 11.19038353519026
+  w_linear_momentum_xy: 49.762649570046534
+  w_linear_momentum_z: 107.35932676355111
+  w_angular_momentum: 19.68236991329406
+  w_contact_position: 121.34995224640274
+  k_zmp: 0.9739807924297242
+  k_com: 3.788683750544585
+  k_foot_linear: 3.721718960174769
+  k_foot_angular: 4.751779086147656
+  k_com_qp: 1.609828737887932
+  k_torso_height: 2.6576981268101445
+  k_torso_angular: 3.392875312202559
