@@ -154,3 +154,16 @@ def test_a_stored_verdict_is_checked(field, value):
     assert Verdict.from_dict(good).robust
     with pytest.raises(Exception, match="verdict"):
         Verdict.from_dict({**good, field: value})
+
+
+@pytest.mark.parametrize("best, default, says", [(19, 12, ()), (12, 3, ("not robust",)),
+                                                 (17, 19, ("default gains walk more",)),
+                                                 (9, 14, ("not robust", "default gains walk more"))])
+def test_the_verdict_warns_when_the_best_is_fragile_or_loses_to_the_defaults(best, default, says):
+    verdict = Verdict(20, str(PerturbationSpec.parse("real")), 0, ("walk-0.4",), best, default, 19.0, 18.0)
+    warning = verdict.warning()
+    if not says:
+        assert warning is None
+        return
+    assert all(text in warning for text in says) and warning.count("warning:") == len(says)
+    assert f"{best}/20" in warning

@@ -56,11 +56,17 @@ class Verdict:
                 f"({dlo:.0%}-{dhi:.0%})")
 
     def warning(self) -> str | None:
-        if self.robust:
-            return None
-        return (f"warning: the best gains walk {self.best_walked}/{self.trials} held-out draws of the error model: "
-                f"not robust; do not take them to a robot as they are (a robust tune, without --nominal, with a "
-                f"larger --budget, or a gentler gait)")
+        """A plain warning when the best gains are fragile, or walk fewer of the draws than the defaults (the best is
+        picked on a few study draws; where few vectors walk them all, that pick can lose to the start point)."""
+        lines = []
+        if not self.robust:
+            lines.append(f"warning: the best gains walk {self.best_walked}/{self.trials} held-out draws of the error "
+                         f"model: not robust; do not take them to a robot as they are (a robust tune, without "
+                         f"--nominal, with a larger --budget, or a gentler gait)")
+        if self.default_walked > self.best_walked:
+            lines.append(f"warning: the default gains walk more of the same draws ({self.default_walked}/{self.trials} "
+                         f"against {self.best_walked}/{self.trials}): the tune found nothing better than its start")
+        return "\n".join(lines) or None
 
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
