@@ -20,6 +20,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from envelope import walking_time_s  # noqa: E402 - beside this script: the grid's definition of the walking phase
 from walktune import Gains, WalktuneError, load_robot, load_trajectory, simulate  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -30,7 +31,7 @@ LADDER = ("forward", "walk-0.1", "walk-0.2", "walk-0.25", "walk-0.3", "walk-0.35
 
 def _off_plan_m(result) -> float:
     """The CoM's horizontal distance from the plan's CoM at the walk's last tick [m]: a walk can last 20 s and
-    still end beside its path (the feet slip in yaw on the fast swings, which the controller cannot see: it
+    still end beside its path (a foot that slips moves the rest of the walk, which the controller cannot see: it
     measures from its feet)."""
     signals = result.signals
     return float(np.linalg.norm(signals["com_m"][-1, :2] - signals["com_ref_m"][-1, :2]))
@@ -41,8 +42,7 @@ def _cell(robot, spec) -> str:
     off = f"{_off_plan_m(result):.2f} m off its plan"
     if not result.success:
         return f"falls at {result.walked_time_s:.1f} s, {off}"
-    walking_s = spec.walking_end_s - spec.initial_double_support_s
-    return f"20 s, {result.distance_m / walking_s:.3f} m/s, {off}"
+    return f"20 s, {result.distance_m / walking_time_s(spec):.3f} m/s, {off}"
 
 
 def main() -> int:

@@ -144,8 +144,9 @@ EDGE_GAIT = "benchmarks/walks/edge-0.5-0.2-0.40.yaml"  # 0.40 m strides; the def
 def test_a_small_robust_tune_beats_a_nominal_one_on_held_out_draws(tmp_path):
     """At the envelope's edge a nominal tune's best is a knife's edge: 40 gain vectors each, the same start (the
     default gains) and the same 10 held-out draws of the error model; the robust tune's best walks more of them.
-    Measured at budget 40 before the QP bounded joint positions (process executor, one worker): robust 5/10, nominal 1/10, defaults 3/10; at budget 150,
-    14/20, 3/20 and 7/20 (docs/robust.md, "Measured")."""
+    Measured at budget 40 before the QP bounded joint positions (process executor, one worker): robust 5/10,
+    nominal 1/10, defaults 3/10; at budget 150, 14/20, 3/20 and 7/20 (docs/robust.md, "Measured"). It still
+    holds with the controller's three structural fixes (run with the swing over 90 % of its time)."""
     from pathlib import Path
 
     gait = str(Path(__file__).resolve().parents[1] / EDGE_GAIT)
