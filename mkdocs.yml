@@ -48,6 +48,7 @@ exclude_docs: |
   results/robust-by-default-swing/*.md
   results/robust-by-default-swing-seed1/*.md
   results/verdict-shipped/*.md
+  results/heading-loop/*.md
 validation:
   nav:
     omitted_files: warn

@@ -13,6 +13,7 @@ measures how much that is on a gait, and whether the falls go with it.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 from multiprocessing import Pool
@@ -21,6 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from walktune.control.walking_controller import ControllerSettings
 from walktune.gains import Gains
 from walktune.planning.trajectory import load_trajectory
 from walktune.robot import load_robot
@@ -38,7 +40,10 @@ def _walk(draw: int) -> dict:
     perturbation = None if draw < 0 else Perturbation.draw(str(PerturbationSpec.parse(REAL_ROBOT)), robot, trajectory,
                                                            trajectory.duration_s, verdict_seeds(_ARGS["trials"], 0)[draw])
     gains = Gains.default() if _ARGS["gains"] is None else Gains.load(_ARGS["gains"], box="wide")
-    result = simulate(robot, gains, trajectory, log_signals=True, perturbation=perturbation)
+    settings = ControllerSettings.for_robot(robot)
+    if _ARGS["heading_loop"]:
+        settings = dataclasses.replace(settings, heading_loop=True)
+    result = simulate(robot, gains, trajectory, log_signals=True, perturbation=perturbation, settings=settings)
     log = result.signals
     model, data = robot.model, mujoco.MjData(robot.model)
     headings = []
@@ -62,6 +67,7 @@ def main() -> None:
     parser.add_argument("--robot", default="icub")
     parser.add_argument("--gains", type=Path, default=None, help="a gains file (default: the default gains)")
     parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--heading-loop", action="store_true", help="with the heading loop (control.heading_loop)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
@@ -72,7 +78,8 @@ def main() -> None:
         print(row, flush=True)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"trajectory": args.trajectory, "robot": args.robot,
-                                    "gains": None if args.gains is None else str(args.gains), "walks": rows}, indent=1))
+                                    "gains": None if args.gains is None else str(args.gains),
+                                    "heading_loop": args.heading_loop, "walks": rows}, indent=1))
 
 
 if __name__ == "__main__":

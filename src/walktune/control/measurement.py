@@ -19,6 +19,7 @@ class Measurement:
     torso_height_m: float | None = None
     pelvis_rotation: np.ndarray | None = None  # (3, 3)
     feet_xy_m: np.ndarray | None = None  # (2, 2) where the feet's contact centres are (the frame odometry anchors to)
+    feet_yaw_rad: np.ndarray | None = None  # (2,) the soles' headings (the IMU's orientation through the legs)
 
     @classmethod
     def of(cls, **fields: object) -> Measurement:

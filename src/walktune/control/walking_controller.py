@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from walktune.control.heading_loop import HeadingLoop
 from walktune.control.measurement import Measurement, anchor_shift, anchored
 from walktune.control.state_estimator import EstimatorSettings, LipmEstimator
 from walktune.control.step_adapter import StepAdapter, StepAdapterSettings
@@ -46,6 +47,10 @@ class ControllerSettings:
     # The LIPM Kalman filter between the sensors and every feedback layer: None feeds the raw readings.
     estimator: EstimatorSettings | None = EstimatorSettings()
     anchor_to_kinematic_feet: bool = True
+    # The heading loop (``control.heading_loop``): each swing takes back part of the turn its stance foot made on
+    # the floor, the measurement is anchored to the plan's footholds and the QP gets its inputs in its model's
+    # frame. False: the open heading (a foot that turns turns the rest of the walk with it).
+    heading_loop: bool = False
     # Push recovery by stepping (``control.step_adapter``): armed only by a push, so undisturbed walks are
     # bit-identical to None, which leaves every touch-down where the plan and the MPC put it.
     step_adapter: StepAdapterSettings | None = StepAdapterSettings()
@@ -55,15 +60,17 @@ class ControllerSettings:
 
     @classmethod
     def for_robot(cls, robot: Robot, rates: str = "default") -> ControllerSettings:
-        """The defaults for a robot: its profile may switch push stepping off (``controller.push_stepping``) and
-        set the toe-off pitch (``controller.toe_off_rad``). ``rates``: ``default`` (10 ms control, 100 ms MPC: the
-        paper's, every walk walktune scores) or ``robot`` (the real robot's, ``controller.robot_rates`` of its
-        profile). Every gain is per second (or a cost over time, ``MpcWeights.at_sampling_time``), so a gain means
+        """The defaults for a robot: its profile may switch push stepping off (``controller.push_stepping``), set
+        the toe-off pitch (``controller.toe_off_rad``) and switch the heading loop on (``controller.heading_loop``).
+        ``rates``: ``default`` (10 ms control, 100 ms MPC: the paper's, every walk walktune scores) or ``robot`` (the
+        real robot's, ``controller.robot_rates`` of its profile). Every gain is per second (or a cost over time, ``MpcWeights.at_sampling_time``), so a gain means
         the same at either."""
         if rates not in RATES:
             raise ConfigurationError(f"unknown rates {rates!r}; choose one of {', '.join(RATES)}")
         toe_off = robot.profile.toe_off_rad
-        settings = cls(toe_off_rad=toe_off) if robot.profile.push_stepping else cls(step_adapter=None, toe_off_rad=toe_off)
+        settings = cls(toe_off_rad=toe_off, heading_loop=robot.profile.heading_loop)
+        if not robot.profile.push_stepping:
+            settings = replace(settings, step_adapter=None)
         if rates == "robot":
             profile = robot.profile
             control, mpc = profile.robot_control_period_s, profile.robot_mpc_period_s
@@ -119,6 +126,7 @@ class WalkingController:
             self.step_adapter = StepAdapter(self.settings.step_adapter, plan, robot.foot_half_extent_m,
                                             self.settings.control_period_s)
         self._foot_sites = robot.foot_site_ids
+        self.heading = HeadingLoop(plan) if self.settings.heading_loop else None
         self._planned_zmp: np.ndarray | None = None
         self.references: ControllerReferences | None = None
         self.timings_s = {"mpc": 0.0, "qp": 0.0}
@@ -127,14 +135,25 @@ class WalkingController:
         """One control tick: joint position references (n_joints,) in rad."""
         t = measurement.time_s
         dt = self.settings.control_period_s
-        feet = self.qp.data.site_xpos[self._foot_sites, :2] if self.settings.anchor_to_kinematic_feet else None
+        heading = self.heading
+        feet = None
+        if self.settings.anchor_to_kinematic_feet:
+            # the loaded feet onto where the references assume them: the model's (the QP's frame), or with the
+            # heading loop the plan's footholds (the world)
+            feet = self.qp.data.site_xpos[self._foot_sites, :2]
+            if heading is not None:
+                feet = heading.planned_feet_xy(feet)
         sensed_velocity = measurement.com_velocity_mps  # the floating-base estimate (IMU and kinematics)
+        if heading is not None:
+            heading.observe(measurement, self.qp.data.site_xpos[self._foot_sites, :2],
+                            self.qp.data.site_xmat[self._foot_sites])
         if self.estimator is not None:
             shift = (0.0, 0.0) if feet is None else anchor_shift(measurement, feet)
             planned_zmp = self.plan.zmp(t)
             zmp_shift = planned_zmp - (self._planned_zmp if self._planned_zmp is not None else self.plan.zmp(t - dt))
             self._planned_zmp = planned_zmp
-            measurement = self.estimator.update(measurement, self.qp.com_m, zmp_shift, shift)
+            commanded = self.qp.com_m if heading is None else heading.to_world(self.qp.com_m)
+            measurement = self.estimator.update(measurement, commanded, zmp_shift, shift)
         elif feet is not None:
             measurement = anchored(measurement, feet)
         adapted = False
@@ -164,8 +183,16 @@ class WalkingController:
             positions, yaws, velocities, angular = self.plan.feet(t + dt)
             left_yaw, right_yaw = yaws.tolist()
             rotations = feet_rotations(left_yaw, right_yaw)
+        torso_heading = 0.5 * (left_yaw + right_yaw)  # the torso faces the mean of the feet yaws
+        qp_measurement = measurement if self.settings.qp_measured_feedback else None
+        if heading is not None:  # into the QP model's frame
+            positions, rotations, velocities, angular = heading.feet_targets(t + dt, positions, rotations, velocities,
+                                                                            angular)
+            command = heading.rotate(command)
+            torso_heading += heading.yaw_rad
+            if qp_measurement is not None:
+                qp_measurement = heading.measurement_in_model(qp_measurement)
         feet = FeetTargets(positions, rotations, velocities, angular)
-        heading = 0.5 * (left_yaw + right_yaw)  # the torso faces the mean of the feet yaws
         posture = self._posture
         if self._arm_pitch:
             swing = self.plan.arm_swing(t)
@@ -174,8 +201,7 @@ class WalkingController:
                 for index, offset in zip(self._arm_pitch, swing):
                     posture[index] += offset
         start = time.perf_counter()
-        joints = self.qp.step(dt, command, feet, heading, posture,
-                              measurement if self.settings.qp_measured_feedback else None)
+        joints = self.qp.step(dt, command, feet, torso_heading, posture, qp_measurement)
         self.timings_s["qp"] += time.perf_counter() - start
         self.references = ControllerReferences(com_ref, com_vel_ref, zmp_ref, command, ang_mom)
         self._tick += 1

@@ -71,6 +71,10 @@ class RobotProfile:
     # The trailing foot's heel-up pitch before its swing (``controller.toe_off_rad``, ``ControllerSettings.toe_off_rad``;
     # 0: flat feet): behind a long stride the ankle otherwise bends past its joint limit.
     toe_off_rad: float = 0.0
+    # The heading loop (``controller.heading_loop``, ``ControllerSettings.heading_loop``, ``control.heading_loop``):
+    # each swing takes back half of the turn its stance foot made on the floor. Off by default until every measured
+    # figure is remeasured with it.
+    heading_loop: bool = False
     # The real robot's control rates, from its stack's config files (``controller.robot_rates``): the whole-body
     # loop's period and the MPC's, in s. ``ControllerSettings.for_robot(robot, rates="robot")`` walks at them;
     # the default walks keep walktune's 10 ms / 100 ms (the paper's).
@@ -94,6 +98,9 @@ class RobotProfile:
             push_stepping = controller.get("push_stepping", True)
             if not isinstance(push_stepping, bool):
                 raise ValueError(f"controller.push_stepping must be true or false, got {preview(push_stepping)}")
+            heading_loop = controller.get("heading_loop", False)
+            if not isinstance(heading_loop, bool):
+                raise ValueError(f"controller.heading_loop must be true or false, got {preview(heading_loop)}")
             rates = controller.get("robot_rates", {})
             if not isinstance(rates, dict):
                 raise ValueError(f"controller.robot_rates must be a mapping, got {preview(rates)}")
@@ -134,6 +141,7 @@ class RobotProfile:
                 friction_cone=str(sim.get("friction_cone", "elliptic")),
                 push_stepping=push_stepping,
                 toe_off_rad=_number(controller.get("toe_off_rad", 0.0)),
+                heading_loop=heading_loop,
                 robot_control_period_s=_number(rates.get("whole_body_period_s", 0.01)),
                 robot_mpc_period_s=_number(rates.get("mpc_period_s", 0.1)),
                 robot_rates_source=str(rates.get("source", "")),

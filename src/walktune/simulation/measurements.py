@@ -58,5 +58,12 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
         torso_height_m=data.xpos[robot.torso_body_id, 2],
         pelvis_rotation=torso_and_pelvis[1],
         feet_xy_m=feet_xy,
+        feet_yaw_rad=feet_yaw(robot, data),
     )
+
+
+def feet_yaw(robot: Robot, data: mujoco.MjData) -> np.ndarray:
+    """Each sole's heading (2,): the yaw of its frame's x axis."""
+    mats = data.site_xmat[robot.foot_site_ids]
+    return np.arctan2(mats[:, 3], mats[:, 0])
 

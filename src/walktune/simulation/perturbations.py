@@ -605,6 +605,8 @@ class Perturbation:
         assert rng is not None and self.imu_bias_rad is not None
         error = _rotation_from_vector(self.imu_bias_rad + rng.normal(0.0, self.imu_std_rad, 3))
         values = {name: None if getattr(m, name) is None else error @ getattr(m, name) for name in _ROTATIONS}
+        if m.feet_yaw_rad is not None:  # the soles' headings come through the same base estimate
+            values["feet_yaw_rad"] = m.feet_yaw_rad + math.atan2(error[1, 0], error[0, 0])
         return m.replaced(**values)
 
     def command(self, joints: np.ndarray, t: float) -> np.ndarray:
