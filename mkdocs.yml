@@ -49,6 +49,7 @@ exclude_docs: |
   results/robust-by-default-swing-seed1/*.md
   results/verdict-shipped/*.md
   results/heading-loop/*.md
+  results/robust-by-default-heading-loop/*.md
 validation:
   nav:
     omitted_files: warn

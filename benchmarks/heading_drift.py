@@ -1,10 +1,10 @@
-"""How far the feet turn and the walk strays on a straight gait: the default gains (or ``--gains``) on the nominal model and on the
-verdict's held-out draws of the error model, each walk's largest foot heading, its final one and how far the left
-foot ends from its plan.
+"""How far the feet turn and the walk strays on a straight gait: the default gains (or ``--gains``) on the nominal
+model and on the verdict's held-out draws of the error model; per walk its largest foot heading, the heading a
+second before its end and how far the left foot ends from its plan.
 
-The controller has no heading loop: the whole-body QP's model keeps its feet on the plan, and a foot that turns on
-the floor turns every later step with it (the QP's torso and pelvis tasks read the IMU, the feet do not). This
-measures how much that is on a gait, and whether the falls go with it.
+Without the heading loop (``--heading-loop``, ``control.heading_loop``) the whole-body QP's model keeps its feet on
+the plan, and a foot that turns on the floor turns every later step with it (the QP's torso and pelvis tasks read
+the IMU, the feet do not). This measures how much that is on a gait, and whether the falls go with it.
 
     python benchmarks/heading_drift.py --trajectory benchmarks/walks/edge-0.3-0.1-0.44.yaml \\
         --out docs/results/heading-drift/edge-0.3-0.1-0.44.json
@@ -37,8 +37,11 @@ _ARGS: dict = {}
 def _walk(draw: int) -> dict:
     robot = load_robot(_ARGS["robot"])
     trajectory = load_trajectory(_ARGS["trajectory"])
-    perturbation = None if draw < 0 else Perturbation.draw(str(PerturbationSpec.parse(REAL_ROBOT)), robot, trajectory,
-                                                           trajectory.duration_s, verdict_seeds(_ARGS["trials"], 0)[draw])
+    perturbation = None
+    if draw >= 0:
+        seed = verdict_seeds(_ARGS["trials"], 0)[draw]
+        perturbation = Perturbation.draw(str(PerturbationSpec.parse(REAL_ROBOT)), robot, trajectory,
+                                         trajectory.duration_s, seed)
     gains = Gains.default() if _ARGS["gains"] is None else Gains.load(_ARGS["gains"], box="wide")
     settings = ControllerSettings.for_robot(robot)
     if _ARGS["heading_loop"]:

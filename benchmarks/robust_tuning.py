@@ -27,12 +27,12 @@ from walktune.storage import StudyStore
 from walktune.validation.summary import wilson_interval
 
 
-def _tune(gait: str, budget: int, study: Path, nominal: bool, workers: int, seed: int) -> dict:
+def _tune(gait: str, budget: int, study: Path, nominal: bool, workers: int, seed: int, robot: str = "icub") -> dict:
     for suffix in ("", ".best.yaml", ".lock", "-wal", "-shm"):
         Path(str(study) + suffix).unlink(missing_ok=True)
     command = [sys.executable, "-c", "from walktune.cli.main import app; app()", "tune", "--trajectory", gait,
                "--budget", str(budget), "--study", str(study), "--workers", str(workers), "--seed", str(seed),
-               "--verdict-trials", "0"]
+               "--verdict-trials", "0", "--robot", robot]
     if nominal:
         command.append("--nominal")
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -54,13 +54,14 @@ def _tune(gait: str, budget: int, study: Path, nominal: bool, workers: int, seed
             "stdout": done.stdout.strip().splitlines()[-4:]}
 
 
-def _verdict(gait: str, gains: dict[str, list[float]], trials: int, workers: int) -> dict[str, dict]:
+def _verdict(gait: str, gains: dict[str, list[float]], trials: int, workers: int,
+             robot: str = "icub") -> dict[str, dict]:
     """Every gain set and the defaults on the same held-out draws."""
     from walktune.execution.evaluation import EvaluationSpec
     from walktune.tasks.robust_default import error_model_text
     from walktune.validation.verdict import held_out_verdict
 
-    spec = EvaluationSpec(trajectory=gait, duration_s=20.0, trials=8, trials_perturb=error_model_text())
+    spec = EvaluationSpec(robot=robot, trajectory=gait, duration_s=20.0, trials=8, trials_perturb=error_model_text())
     out = {}
     cache: dict = {}
     for name, vector in gains.items():
@@ -69,6 +70,18 @@ def _verdict(gait: str, gains: dict[str, list[float]], trials: int, workers: int
         out["default"] = {"walked": v.default_walked, "trials": v.trials,
                           "walked_time_mean_s": v.default_walked_time_mean_s}
     return out
+
+
+def _heading_loop_profile(folder: Path) -> Path:
+    """iCub's built-in profile with ``controller.heading_loop: true`` (the one line changed), as a file."""
+    from importlib import resources
+
+    text = (resources.files("walktune.robot") / "profiles" / "icub.yaml").read_text()
+    if "  heading_loop: false\n" not in text:
+        raise SystemExit("iCub's profile has no 'heading_loop: false' line to switch")
+    path = folder / "icub-heading-loop.yaml"
+    path.write_text(text.replace("  heading_loop: false\n", "  heading_loop: true\n"))
+    return path.resolve()
 
 
 def _ci(walked: int, n: int) -> str:
@@ -86,11 +99,16 @@ def main() -> None:
     parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/robust-by-default"))
     parser.add_argument("--modes", default="robust,nominal", help="which tunes: robust, nominal or both (another "
                         "seed of the robust tune alone, say)")
+    parser.add_argument("--heading-loop", action="store_true", help="iCub with the heading loop on "
+                        "(control.heading_loop): a copy of its profile with controller.heading_loop: true in --out-dir")
     args = parser.parse_args()
     modes = tuple(m for m in ("robust", "nominal") if m in args.modes.split(","))
     if not modes or set(args.modes.split(",")) - set(modes):
         raise SystemExit(f"--modes takes robust, nominal or both, got {args.modes!r}")
     args.out.mkdir(parents=True, exist_ok=True)
+    robot = "icub"
+    if args.heading_loop:
+        robot = str(_heading_loop_profile(args.out))
     results_file = args.out / "results.json"
     results = json.loads(results_file.read_text()) if results_file.is_file() else {}
     for gait in args.gaits.split(","):
@@ -100,10 +118,10 @@ def main() -> None:
         row: dict = {"gait": gait, "budget": args.budget, "load_before": os.getloadavg()[0]}
         for mode in modes:
             row[mode] = _tune(gait, args.budget, args.out / f"{name}-{mode}.sqlite", mode == "nominal",
-                              args.workers, args.seed)
+                              args.workers, args.seed, robot)
             print(f"{name} {mode}: {row[mode]['cpu_s']} CPU-s, best {row[mode]['best_score']:.4g}", flush=True)
         row["verdict"] = _verdict(gait, {m: row[m]["best_gains"] for m in modes}, args.trials,
-                                  args.workers)
+                                  args.workers, robot)
         row["load_after"] = os.getloadavg()[0]
         print(f"{name} verdict: {row['verdict']}", flush=True)
         results[name] = row

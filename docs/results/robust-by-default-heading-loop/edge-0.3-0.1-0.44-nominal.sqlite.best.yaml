@@ -1,0 +1,15 @@
+gains:
+  w_force: 77.30206580778106
+  w_force_rate_xy: 57.272051474810496
+  w_force_rate_z: 68.69569253271197
+  w_linear_momentum_xy: 35.229113797943086
+  w_linear_momentum_z: 100.82942316111226
+  w_angular_momentum: 53.87360958667734
+  w_contact_position: 134.1022310354183
+  k_zmp: 0.9529217117284643
+  k_com: 3.599043218879752
+  k_foot_linear: 2.7056667656113023
+  k_foot_angular: 4.498586367936906
+  k_com_qp: 3.282191537434312
+  k_torso_height: 1.8586550442477223
+  k_torso_angular: 4.864276152944276

@@ -1,0 +1,15 @@
+gains:
+  w_force: 86.75288791461004
+  w_force_rate_xy: 51.44252607993438
+  w_force_rate_z: 29.05378215327885
+  w_linear_momentum_xy: 29.751362544258626
+  w_linear_momentum_z: 118.63694488712869
+  w_angular_momentum: 73.03971129884346
+  w_contact_position: 127.67241691672086
+  k_zmp: 0.9014326725589601
+  k_com: 4.084332300022998
+  k_foot_linear: 3.2839794716891175
+  k_foot_angular: 8.572143437746679
+  k_com_qp: 2.7794639395889345
+  k_torso_height: 4.683045072546999
+  k_torso_angular: 2.1676324931995765

@@ -1,0 +1,15 @@
+gains:
+  w_force: 21.401298341728033
+  w_force_rate_xy: 53.111807864834994
+  w_force_rate_z: 29.909848385089987
+  w_linear_momentum_xy: 29.681323616793357
+  w_linear_momentum_z: 101.87057418940222
+  w_angular_momentum: 38.53652648670667
+  w_contact_position: 78.81065448696692
+  k_zmp: 0.7966747159717507
+  k_com: 4.187465056490779
+  k_foot_linear: 3.85691749797369
+  k_foot_angular: 8.074804358720348
+  k_com_qp: 3.0900773118714375
+  k_torso_height: 1.8308373162251226
+  k_torso_angular: 4.193101494191004

@@ -1,0 +1,15 @@
+gains:
+  w_force: 41.80359246489065
+  w_force_rate_xy: 41.325767311079986
+  w_force_rate_z: 16.56026684342064
+  w_linear_momentum_xy: 29.829324457254312
+  w_linear_momentum_z: 119.47716877062163
+  w_angular_momentum: 64.8947615064144
+  w_contact_position: 109.64357126703361
+  k_zmp: 0.9479601166015508
+  k_com: 3.796117648406298
+  k_foot_linear: 2.7302805225598163
+  k_foot_angular: 6.796032455514865
+  k_com_qp: 2.534260013324939
+  k_torso_height: 1.8668549908064256
+  k_torso_angular: 6.117447011392788

@@ -1,0 +1,15 @@
+gains:
+  w_force: 96.66590120237748
+  w_force_rate_xy: 23.846314957698013
+  w_force_rate_z: 11.37322203098928
+  w_linear_momentum_xy: 48.99870349822273
+  w_linear_momentum_z: 91.05057056572677
+  w_angular_momentum: 65.37376843651121
+  w_contact_position: 71.98867188719402
+  k_zmp: 0.8878440145264512
+  k_com: 3.9756035044961835
+  k_foot_linear: 3.9597222848877607
+  k_foot_angular: 4.674528993936743
+  k_com_qp: 1.697713227119798
+  k_torso_height: 4.6023447754097795
+  k_torso_angular: 2.256943981429239

@@ -1,0 +1,15 @@
+gains:
+  w_force: 66.51165149844667
+  w_force_rate_xy: 28.987144025431576
+  w_force_rate_z: 13.869182342249452
+  w_linear_momentum_xy: 22.809702256347887
+  w_linear_momentum_z: 100.0673887302203
+  w_angular_momentum: 18.316270265292054
+  w_contact_position: 102.4585797285932
+  k_zmp: 0.8274014814613507
+  k_com: 3.7074957356072438
+  k_foot_linear: 3.3272792410625938
+  k_foot_angular: 5.097486628739571
+  k_com_qp: 1.4984258096643346
+  k_torso_height: 3.3709867638024216
+  k_torso_angular: 2.4187317904395647

@@ -1,0 +1,15 @@
+gains:
+  w_force: 32.75814703731274
+  w_force_rate_xy: 41.523738992067294
+  w_force_rate_z: 10.83433980265157
+  w_linear_momentum_xy: 34.234655014334834
+  w_linear_momentum_z: 108.79231463465591
+  w_angular_momentum: 68.51802997616232
+  w_contact_position: 137.01394976268148
+  k_zmp: 0.9184350544359056
+  k_com: 3.5340824577033882
+  k_foot_linear: 4.55371062826657
+  k_foot_angular: 3.705974681217456
+  k_com_qp: 1.8523349435602157
+  k_torso_height: 1.5731209561138346
+  k_torso_angular: 1.158399784021266

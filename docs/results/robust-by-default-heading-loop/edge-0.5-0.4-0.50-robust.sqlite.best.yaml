@@ -1,0 +1,15 @@
+gains:
+  w_force: 66.65442547139267
+  w_force_rate_xy: 45.58041351919656
+  w_force_rate_z: 21.66466262938379
+  w_linear_momentum_xy: 36.045358351706206
+  w_linear_momentum_z: 80.89881635526986
+  w_angular_momentum: 84.54169074622048
+  w_contact_position: 91.84335503338104
+  k_zmp: 0.9811279877604155
+  k_com: 4.310621954797925
+  k_foot_linear: 4.0059030447764865
+  k_foot_angular: 2.8775608048887023
+  k_com_qp: 1.5974542098456714
+  k_torso_height: 3.0588079940452233
+  k_torso_angular: 3.6606173963635147
