@@ -89,12 +89,21 @@ def test_a_swing_takes_back_its_share_of_the_stance_foot_turn_about_that_foot(tu
 
 def test_the_loop_keeps_a_fast_walk_on_its_plan():
     """0.3 s swings and 0.44 m strides: open loop the feet end turned 15 deg and 1.36 m off the plan
-    (benchmarks/heading_drift.py); with the loop the walk ends within 0.2 m and 8 deg."""
+    (benchmarks/heading_drift.py); with the loop the walk ends within 0.2 m. ``off_plan_m`` says so, and agrees
+    with the signal log's feet."""
     robot = load_robot("icub")
     trajectory = load_trajectory(Path(__file__).resolve().parents[1] / "benchmarks" / "walks" / "edge-0.3-0.1-0.44.yaml")
+    open_heading = simulate(robot, Gains.default(), trajectory)
+    assert open_heading.success and open_heading.off_plan_m > 1.0
     settings = dataclasses.replace(ControllerSettings.for_robot(robot), heading_loop=True)
     result = simulate(robot, Gains.default(), trajectory, log_signals=True, settings=settings)
-    assert result.success
+    assert result.success and result.off_plan_m < 0.2
     log = result.signals
-    assert np.linalg.norm(log["left_foot_m"][-1, :2] - log["left_foot_ref_m"][-1, :2]) < 0.2
-    assert np.linalg.norm(log["right_foot_m"][-1, :2] - log["right_foot_ref_m"][-1, :2]) < 0.2
+    feet_off = [np.linalg.norm(log[f"{side}_foot_m"][-1, :2] - log[f"{side}_foot_ref_m"][-1, :2])
+                for side in ("left", "right")]
+    assert result.off_plan_m == pytest.approx(max(feet_off), abs=0.02)  # the log's last tick is one tick earlier
+
+
+def test_the_papers_walk_ends_on_its_plan():
+    result = simulate(load_robot("icub"), Gains.default(), "forward")
+    assert result.success and result.off_plan_m < 0.02

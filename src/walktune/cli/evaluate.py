@@ -61,7 +61,8 @@ def evaluate(
     table = Table(title=f"walktune evaluate: {model.name}, {spec.name}, {result.duration_s:g} s")
     table.add_column("quantity")
     table.add_column("value", justify="right")
-    for key in ("success", "walked_time_s", "distance_m", "mean_torque_norm_Nm", "g1", "g2", "failure", "wall_time_s"):
+    for key in ("success", "walked_time_s", "distance_m", "off_plan_m", "mean_torque_norm_Nm", "g1", "g2", "failure",
+                "wall_time_s"):
         value = summary[key]
         table.add_row(key, f"{value:.4g}" if isinstance(value, float) else str(value))
     Console().print(table)

@@ -184,7 +184,12 @@ def simulate(
         if failure is not Failure.NONE:
             walked = round(t + dt_ctrl, 9)
             break
-    distance = float(np.linalg.norm(data.subtree_com[0][:2] - com_start)) if np.all(np.isfinite(data.qpos)) else 0.0
+    finite = bool(np.all(np.isfinite(data.qpos)))
+    distance = float(np.linalg.norm(data.subtree_com[0][:2] - com_start)) if finite else 0.0
+    off_plan = 0.0
+    if finite:  # the feet where the walk ended against the plan's at that time
+        planned_xy = plan.feet(min(ticks_done * dt_ctrl, duration_s))[0][:, :2]
+        off_plan = float(np.max(np.linalg.norm(data.site_xpos[foot_sites, :2] - planned_xy, axis=1)))
     return EpisodeResult(
         success=failure is Failure.NONE,
         walked_time_s=float(walked if failure is not Failure.NONE else duration_s),
@@ -194,6 +199,7 @@ def simulate(
         distance_m=distance,
         mean_torque_norm_nm=torque_norm_sum / max(ticks_done, 1),
         com_tracking_rms_m=_finite_or_zero(math.sqrt(com_error_sq_sum / max(ticks_done, 1))),
+        off_plan_m=off_plan,
         wall_time_s=time.perf_counter() - wall_start,
         signals=log.arrays() if log is not None else None,
         timings_s=controller.timings_s | {"physics": physics_s},

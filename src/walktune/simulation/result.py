@@ -42,6 +42,10 @@ class EpisodeResult:
     # CoM - mean of the true feet) - (reference CoM - mean of the planned feet), so that a heading drift
     # over a long walk does not count (0 for a state that diverged to NaN: such a walk is a failure)
     com_tracking_rms_m: float = 0.0
+    # How far the feet end from where the plan has them, in [m] (the larger of the two, horizontal): a walk counts
+    # as complete wherever it ends, this says where (a fast walk strays by up to 1.4 m in 20 s without the heading
+    # loop, ``control.heading_loop``). 0 for a state that diverged to NaN. Not stored in studies.
+    off_plan_m: float = 0.0
     # the walks this result summarises, one per trial of a task (``combine_results``);
     # empty for a single walk, which is its own only trial
     trials: tuple[EpisodeResult, ...] = field(default=(), repr=False, compare=False)
@@ -65,6 +69,7 @@ class EpisodeResult:
             "distance_m": self.distance_m,
             "mean_torque_norm_Nm": self.mean_torque_norm_nm,
             "com_tracking_rms_m": self.com_tracking_rms_m,
+            "off_plan_m": self.off_plan_m,
             "wall_time_s": self.wall_time_s,
         }
 
@@ -95,6 +100,7 @@ def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
         wall_time_s=float(sum(r.wall_time_s for r in results)),
         failure_detail=detail,
         com_tracking_rms_m=float(np.mean([r.com_tracking_rms_m for r in results])),
+        off_plan_m=float(np.mean([r.off_plan_m for r in results])),
         trials=tuple(replace(r, signals=None, trials=()) for r in results),
         timings_s=timings,
     )
