@@ -227,14 +227,15 @@ def main() -> None:
         print(f"error: {exc}", file=sys.stderr)
         raise SystemExit(2) from None
     args.out.mkdir(parents=True, exist_ok=True)
-    with open(args.out / f"envelope-{args.robot}.csv", "w", newline="") as stream:
+    name = Path(args.robot).stem if args.robot.endswith((".yaml", ".yml")) else args.robot  # a profile file's stem
+    with open(args.out / f"envelope-{name}.csv", "w", newline="") as stream:
         writer = csv.DictWriter(stream, fieldnames=list(asdict(cells[0])))
         writer.writeheader()
         writer.writerows(asdict(cell) for cell in cells)
     for label in gain_sets:
-        heat_map([cell for cell in cells if cell.gains == label], args.out / f"envelope-{args.robot}-{label}.png")
-    table = markdown(cells, args.robot)
-    (args.out / f"envelope-{args.robot}.md").write_text(table)
+        heat_map([cell for cell in cells if cell.gains == label], args.out / f"envelope-{name}-{label}.png")
+    table = markdown(cells, name)
+    (args.out / f"envelope-{name}.md").write_text(table)
     print(table)
 
 
