@@ -15,13 +15,13 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 from multiprocessing import Pool
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from walktune.control.measurement import sole_yaw_rad
 from walktune.control.walking_controller import ControllerSettings
 from walktune.gains import Gains
 from walktune.planning.trajectory import load_trajectory
@@ -53,8 +53,7 @@ def _walk(draw: int) -> dict:
     for qpos in log["qpos"][::10]:  # every 0.1 s
         data.qpos[:] = qpos
         mujoco.mj_kinematics(model, data)
-        mats = data.site_xmat[robot.foot_site_ids]
-        headings.append([math.degrees(math.atan2(m[3], m[0])) for m in mats])
+        headings.append(np.degrees(sole_yaw_rad(data.site_xmat[robot.foot_site_ids])))
     headings = np.array(headings)
     before = max(0, len(headings) - 11)  # a second before the end (the fall itself turns the robot)
     off = np.linalg.norm(log["left_foot_m"][-1, :2] - log["left_foot_ref_m"][-1, :2])

@@ -37,12 +37,21 @@ HEADING_GAIN = 0.5
 
 
 def _yaw_matrix(yaw_rad: float) -> np.ndarray:
+    """Rotation about z (not ``whole_body_qp.yaw_rotation``: its cache is for the few headings the QP repeats, and
+    these turns change every tick)."""
     c, s = math.cos(yaw_rad), math.sin(yaw_rad)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _wrap(angle_rad: float) -> float:
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _undo(yaw_rad: float, shift_xy_m: np.ndarray, point_xy_m: np.ndarray) -> tuple[float, float]:
+    """(x, y) of a planar motion's preimage: R(-yaw) (point - shift)."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    dx, dy = point_xy_m[0] - shift_xy_m[0], point_xy_m[1] - shift_xy_m[1]
+    return c * dx + s * dy, -s * dx + c * dy
 
 
 class HeadingLoop:
@@ -71,6 +80,8 @@ class HeadingLoop:
         if total <= 0.0:
             return
         # model heading - measured heading of each sole; less S_f's turn, the error against the plan
+        # math.atan2 row by row (not measurement.sole_yaw_rad's np.arctan2): the loop was measured so, and the two
+        # differ in the last bits
         turns = [_wrap(math.atan2(model_feet_mats[f][3], model_feet_mats[f][0]) - float(yaws[f])) for f in (0, 1)]
         for f in (0, 1):
             if self._frozen[f] and weights[f] > 0.0:  # a stance foot: its heading error against the plan, plan - real
@@ -84,20 +95,12 @@ class HeadingLoop:
     def planned_feet_xy(self, model_feet_xy_m: np.ndarray) -> np.ndarray:
         """Where the plan has the feet the QP model has at ``model_feet_xy_m`` (2, 2): each foot's S_f undone. The
         measurement is anchored to these: the world positions the references assume for the loaded feet."""
-        out = np.empty((2, 2))
-        for foot in (0, 1):
-            yaw, shift = self._feet[foot]
-            c, s = math.cos(yaw), math.sin(yaw)
-            dx, dy = model_feet_xy_m[foot][0] - shift[0], model_feet_xy_m[foot][1] - shift[1]
-            out[foot] = (c * dx + s * dy, -s * dx + c * dy)
-        return out
+        return np.array([_undo(*self._feet[foot], model_feet_xy_m[foot]) for foot in (0, 1)])
 
     def to_world(self, model_point_m: np.ndarray) -> np.ndarray:
         """A point of the QP model's frame (x, y, ...) in the plan's: U^-1 on x and y."""
-        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        dx, dy = model_point_m[0] - self.shift_xy_m[0], model_point_m[1] - self.shift_xy_m[1]
         out = np.array(model_point_m, dtype=float)
-        out[0], out[1] = c * dx + s * dy, -s * dx + c * dy
+        out[0], out[1] = _undo(self.yaw_rad, self.shift_xy_m, model_point_m)
         return out
 
     def to_model(self, world_point_m: np.ndarray) -> np.ndarray:
@@ -126,9 +129,7 @@ class HeadingLoop:
         total_error, total_load = self._error[stance]
         error = total_error / total_load if total_load > 0.0 else 0.0
         yaw_s, shift_s = self._feet[stance]
-        c, s = math.cos(yaw_s), math.sin(yaw_s)
-        dx, dy = self._model_feet_xy[stance] - shift_s
-        planned = np.array([c * dx + s * dy, -s * dx + c * dy])  # the stance foot in the plan (S_f undone)
+        planned = np.array(_undo(yaw_s, shift_s, self._model_feet_xy[stance]))  # the stance foot in the plan
         yaw = yaw_s + HEADING_GAIN * error
         return yaw, self._model_feet_xy[stance] - _yaw_matrix(yaw)[:2, :2] @ planned
 

@@ -37,6 +37,12 @@ class Measurement:
         return twin
 
 
+def sole_yaw_rad(site_xmat_rows: np.ndarray) -> np.ndarray:
+    """The heading of each sole frame (n,) from its rotation rows (n, 9): the yaw of its x axis."""
+    mats = np.asarray(site_xmat_rows)
+    return np.arctan2(mats[:, 3], mats[:, 0])
+
+
 def anchor_shift(measurement: Measurement, feet_xy_m: np.ndarray) -> tuple[float, float]:
     """How far to move the measured CoM and ZMP so that the loaded feet sit at ``feet_xy_m`` (2, 2), where
     the controller's kinematic model has them: the plan's world, in which every reference is expressed.

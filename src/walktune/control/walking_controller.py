@@ -63,8 +63,8 @@ class ControllerSettings:
         """The defaults for a robot: its profile may switch push stepping off (``controller.push_stepping``), set
         the toe-off pitch (``controller.toe_off_rad``) and switch the heading loop on (``controller.heading_loop``).
         ``rates``: ``default`` (10 ms control, 100 ms MPC: the paper's, every walk walktune scores) or ``robot`` (the
-        real robot's, ``controller.robot_rates`` of its profile). Every gain is per second (or a cost over time, ``MpcWeights.at_sampling_time``), so a gain means
-        the same at either."""
+        real robot's, ``controller.robot_rates`` of its profile). Every gain is per second (or a cost over time,
+        ``MpcWeights.at_sampling_time``), so a gain means the same at either."""
         if rates not in RATES:
             raise ConfigurationError(f"unknown rates {rates!r}; choose one of {', '.join(RATES)}")
         toe_off = robot.profile.toe_off_rad
@@ -131,22 +131,26 @@ class WalkingController:
         self.references: ControllerReferences | None = None
         self.timings_s = {"mpc": 0.0, "qp": 0.0}
 
+    def reference_feet_xy(self) -> np.ndarray:
+        """Where the references assume the feet are now (2, 2): the QP model's feet, which follow the plan; with the
+        heading loop the plan's footholds those feet stand for (``HeadingLoop.planned_feet_xy``)."""
+        return self._reference_feet(self.qp.data.site_xpos[self._foot_sites, :2])
+
+    def _reference_feet(self, model_feet_xy_m: np.ndarray) -> np.ndarray:
+        return model_feet_xy_m if self.heading is None else self.heading.planned_feet_xy(model_feet_xy_m)
+
     def update(self, measurement: Measurement) -> np.ndarray:
         """One control tick: joint position references (n_joints,) in rad."""
         t = measurement.time_s
         dt = self.settings.control_period_s
         heading = self.heading
-        feet = None
-        if self.settings.anchor_to_kinematic_feet:
-            # the loaded feet onto where the references assume them: the model's (the QP's frame), or with the
-            # heading loop the plan's footholds (the world)
-            feet = self.qp.data.site_xpos[self._foot_sites, :2]
-            if heading is not None:
-                feet = heading.planned_feet_xy(feet)
+        model_feet = self.qp.data.site_xpos[self._foot_sites, :2]
+        # the loaded feet are anchored onto where the references assume them: the model's (the QP's frame), or with
+        # the heading loop the plan's footholds (the world)
+        feet = self._reference_feet(model_feet) if self.settings.anchor_to_kinematic_feet else None
         sensed_velocity = measurement.com_velocity_mps  # the floating-base estimate (IMU and kinematics)
         if heading is not None:
-            heading.observe(measurement, self.qp.data.site_xpos[self._foot_sites, :2],
-                            self.qp.data.site_xmat[self._foot_sites])
+            heading.observe(measurement, model_feet, self.qp.data.site_xmat[self._foot_sites])
         if self.estimator is not None:
             shift = (0.0, 0.0) if feet is None else anchor_shift(measurement, feet)
             planned_zmp = self.plan.zmp(t)

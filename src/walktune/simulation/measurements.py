@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from walktune.control.measurement import Measurement
+from walktune.control.measurement import Measurement, sole_yaw_rad
 from walktune.control.zmp import MIN_NORMAL_FORCE_N
 from walktune.robot.model import Robot
 from walktune.simulation.sensing_kernels import foot_wrenches_world, leg_odometry, read_sensors
@@ -64,6 +64,5 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
 
 def feet_yaw(robot: Robot, data: mujoco.MjData) -> np.ndarray:
     """Each sole's heading (2,): the yaw of its frame's x axis."""
-    mats = data.site_xmat[robot.foot_site_ids]
-    return np.arctan2(mats[:, 3], mats[:, 0])
+    return sole_yaw_rad(data.site_xmat[robot.foot_site_ids])
 
