@@ -98,6 +98,9 @@ def test_the_loop_keeps_a_fast_walk_on_its_plan():
     settings = dataclasses.replace(ControllerSettings.for_robot(robot), heading_loop=True)
     result = simulate(robot, Gains.default(), trajectory, log_signals=True, settings=settings)
     assert result.success and result.off_plan_m < 0.2
+    # the CoM tracking is taken against the plan's footholds, not the model's turned feet (it read 1.6 m on
+    # perturbed walks before); open loop the same walk tracks to 2.8 cm
+    assert result.com_tracking_rms_m < 0.05
     log = result.signals
     feet_off = [np.linalg.norm(log[f"{side}_foot_m"][-1, :2] - log[f"{side}_foot_ref_m"][-1, :2])
                 for side in ("left", "right")]

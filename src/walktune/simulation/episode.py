@@ -171,9 +171,14 @@ def simulate(
         physics_start = time.perf_counter()
         mujoco.mj_step(model, data, nstep=n_sub)
         physics_s += time.perf_counter() - physics_start
-        # CoM relative to the feet, true against planned (the QP's kinematic feet follow the plan)
+        # CoM relative to the feet, true against planned (the QP's kinematic feet follow the plan; with the heading
+        # loop they stand for the plan's footholds, ``reference_feet_xy``, which the CoM reference is planned on)
+        planned_xpos = planned_feet.site_xpos
+        if controller.heading is not None:
+            planned_xpos = planned_xpos.copy()
+            planned_xpos[foot_sites, :2] = controller.reference_feet_xy()
         torque_norm, com_error_sq = tick_metrics(data.actuator_force, data.subtree_com, controller.references.com_m,
-                                                 data.site_xpos, planned_feet.site_xpos, foot_sites)
+                                                 data.site_xpos, planned_xpos, foot_sites)
         torque_norm_sum += torque_norm
         com_error_sq_sum += com_error_sq
         ticks_done += 1
