@@ -11,7 +11,7 @@ from walktune.control.step_adapter import (StepAdapter, StepAdapterSettings, dis
                                            foothold_shift)
 from walktune.errors import ConfigurationError
 from walktune.planning.plan import WalkingPlan
-from walktune.planning.reference_shift import ReferenceShift
+from walktune.planning.reference_shift import ReferenceShift, ReferenceShifts
 from walktune.planning.trajectory import load_trajectory
 
 G, Z = 9.81, 0.5
@@ -59,6 +59,24 @@ def test_the_reference_shift_obeys_the_lipm():
         (c0, c1, c2), (_, v1, _), (_, p1, _) = shift.offsets(np.array([t - h, t, t + h]))
         assert (c2 - c0) / (2 * h) == pytest.approx(v1, abs=1e-6)
         assert (c2 - 2 * c1 + c0) / h**2 == pytest.approx(OMEGA**2 * (c1 - p1), abs=1e-4)
+
+
+def test_the_shifts_summed_at_once_are_the_loop_over_them_bit_for_bit():
+    """``ReferenceShifts`` evaluates all shifts in one array expression; the sum must keep the loop's bits (walks
+    stay bit-identical), before, across and after the touch-downs, and after a later shift joins."""
+    rng = np.random.default_rng(3)
+    shifts = ReferenceShifts()
+    times = np.sort(rng.uniform(0.0, 20.0, 40))
+    for _ in range(25):
+        start = float(rng.uniform(0.0, 18.0))
+        shifts.append(ReferenceShift(start, start + float(rng.uniform(0.1, 1.0)), tuple(rng.normal(0.0, 0.03, 2)),
+                                     OMEGA, tuple(rng.normal(0.0, 0.01, 2))))
+        for query in (times, times[7:8], times[7:8]):  # the one-time query twice: its kept answer
+            loop = [np.zeros((query.size, 2)) for _ in range(3)]
+            for shift in shifts:
+                for total, part in zip(loop, shift.offsets(query)):
+                    total += part
+            assert all(np.array_equal(a, b) for a, b in zip(shifts.offsets(query), loop))
 
 
 def test_below_the_threshold_the_plan_is_untouched():

@@ -13,7 +13,7 @@ import numpy as np
 from walktune.planning.com_reference import lipm_com_reference
 from walktune.planning.footsteps import LEFT, Footstep, plan_footsteps
 from walktune.planning.plan_kernels import com_references_at, contacts_at
-from walktune.planning.reference_shift import ReferenceShift
+from walktune.planning.reference_shift import ReferenceShift, ReferenceShifts
 from walktune.planning.swing import swing_state, toe_off_pitch, toe_off_start
 from walktune.planning.trajectory import TrajectorySpec
 
@@ -71,7 +71,7 @@ class WalkingPlan:
         self._target_yaw = np.array([s.target_yaw_rad for s in self.footsteps])
         self.offsets_m = np.zeros((len(self.footsteps), 2))  # the MPC's, from the adapted footholds
         self.adapted_m = np.zeros((len(self.footsteps), 2))  # the step adapter's, from the nominal ones
-        self.reference_shifts: list[ReferenceShift] = []
+        self.reference_shifts = ReferenceShifts()
         self._swing_warps: dict[int, tuple[float, float]] = {}  # step index -> (time, phase) of a re-timing
         self.horizon_end_s = spec.duration_s + PLAN_MARGIN_S
         self.times_s = np.arange(0.0, self.horizon_end_s + 1e-9, PLAN_DT_S)
@@ -165,13 +165,7 @@ class WalkingPlan:
 
     def _shifted(self, times_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Sum of the reference shifts at ``times_s``: CoM, velocity, ZMP offsets (n, 2) each."""
-        com, velocity, zmp = (np.zeros((np.size(times_s), 2)) for _ in range(3))
-        for shift in self.reference_shifts:
-            dc, dv, dp = shift.offsets(times_s)
-            com += dc
-            velocity += dv
-            zmp += dp
-        return com, velocity, zmp
+        return self.reference_shifts.offsets(times_s)
 
     def target_xy(self, step: Footstep) -> np.ndarray:
         return np.array(self._target(step))
