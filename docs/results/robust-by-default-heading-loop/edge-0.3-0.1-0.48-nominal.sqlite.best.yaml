@@ -1,0 +1,15 @@
+gains:
+  w_force: 122.00484057567577
+  w_force_rate_xy: 17.114734241193094
+  w_force_rate_z: 82.25181416764589
+  w_linear_momentum_xy: 38.75590655093391
+  w_linear_momentum_z: 112.9960688072251
+  w_angular_momentum: 37.87512595482258
+  w_contact_position: 139.8552573206673
+  k_zmp: 0.9622211116249103
+  k_com: 4.225440870119678
+  k_foot_linear: 3.7933341908030855
+  k_foot_angular: 7.976502136996598
+  k_com_qp: 3.2307917961151302
+  k_torso_height: 2.9647269725732683
+  k_torso_angular: 3.4002822812152287

@@ -1,0 +1,15 @@
+gains:
+  w_force: 47.51211063107342
+  w_force_rate_xy: 19.02790551602301
+  w_force_rate_z: 56.33519472926332
+  w_linear_momentum_xy: 43.71766742082245
+  w_linear_momentum_z: 80.3067580772551
+  w_angular_momentum: 42.10774515169189
+  w_contact_position: 104.02784247707226
+  k_zmp: 0.9819077010618796
+  k_com: 3.8018904052474474
+  k_foot_linear: 3.5978131670103637
+  k_foot_angular: 2.8175885796737674
+  k_com_qp: 1.278321347993757
+  k_torso_height: 3.196179566613203
+  k_torso_angular: 1.5997947821365512

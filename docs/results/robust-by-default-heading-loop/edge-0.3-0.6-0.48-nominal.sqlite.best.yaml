@@ -1,0 +1,15 @@
+gains:
+  w_force: 10.365030981874511
+  w_force_rate_xy: 26.672737329858908
+  w_force_rate_z: 21.261168459586862
+  w_linear_momentum_xy: 49.40481098121653
+  w_linear_momentum_z: 90.86048520984049
+  w_angular_momentum: 35.56394934874717
+  w_contact_position: 102.2922063011165
+  k_zmp: 0.9422761904660787
+  k_com: 3.787589763288691
+  k_foot_linear: 3.3836660914577985
+  k_foot_angular: 5.302665695244161
+  k_com_qp: 2.112319820986712
+  k_torso_height: 3.2808900270669596
+  k_torso_angular: 1.641859504986067

@@ -1,0 +1,15 @@
+gains:
+  w_force: 72.05989719398848
+  w_force_rate_xy: 59.8694585739192
+  w_force_rate_z: 57.488993414057205
+  w_linear_momentum_xy: 30.503225666886824
+  w_linear_momentum_z: 104.19795115502399
+  w_angular_momentum: 34.44591658910521
+  w_contact_position: 123.03061812551971
+  k_zmp: 0.7424592064699841
+  k_com: 3.6231043068689806
+  k_foot_linear: 4.297040499834841
+  k_foot_angular: 4.658785213392054
+  k_com_qp: 1.59702574889594
+  k_torso_height: 2.3033914092144894
+  k_torso_angular: 3.1020529061526054

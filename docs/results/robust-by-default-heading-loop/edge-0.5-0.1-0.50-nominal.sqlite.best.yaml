@@ -1,0 +1,15 @@
+gains:
+  w_force: 14.93831433570998
+  w_force_rate_xy: 29.605359285301997
+  w_force_rate_z: 21.945119539279148
+  w_linear_momentum_xy: 35.944435965538716
+  w_linear_momentum_z: 93.26899251402165
+  w_angular_momentum: 65.96129543077082
+  w_contact_position: 83.46199392189662
+  k_zmp: 0.6975702638980441
+  k_com: 3.729529919939028
+  k_foot_linear: 4.0745667484936465
+  k_foot_angular: 6.66487413969043
+  k_com_qp: 2.1450586757934347
+  k_torso_height: 2.7242575476679978
+  k_torso_angular: 4.350064823958878

@@ -1,0 +1,15 @@
+gains:
+  w_force: 15.64974580638035
+  w_force_rate_xy: 58.83749440761279
+  w_force_rate_z: 25.302453226569632
+  w_linear_momentum_xy: 45.75975607886085
+  w_linear_momentum_z: 102.01054140072763
+  w_angular_momentum: 36.59633095959426
+  w_contact_position: 148.235370623839
+  k_zmp: 0.9464116219266789
+  k_com: 3.7676339040286804
+  k_foot_linear: 2.648656648484027
+  k_foot_angular: 4.6922495389366805
+  k_com_qp: 1.3758006347946705
+  k_torso_height: 2.7310564680319516
+  k_torso_angular: 5.496541107529686

@@ -1,0 +1,15 @@
+gains:
+  w_force: 17.644945332728042
+  w_force_rate_xy: 86.59458446425572
+  w_force_rate_z: 21.50821624694149
+  w_linear_momentum_xy: 46.35802275382854
+  w_linear_momentum_z: 94.1271662189117
+  w_angular_momentum: 53.05078546389975
+  w_contact_position: 110.3494427927639
+  k_zmp: 0.9829522258732324
+  k_com: 3.5623366417186757
+  k_foot_linear: 3.245925108377577
+  k_foot_angular: 2.0778010329119936
+  k_com_qp: 1.6968489257997312
+  k_torso_height: 4.297445097960933
+  k_torso_angular: 1.6832934352341002

@@ -1,0 +1,15 @@
+gains:
+  w_force: 24.039855755051345
+  w_force_rate_xy: 137.62179269521468
+  w_force_rate_z: 11.47036379619061
+  w_linear_momentum_xy: 37.748995850036906
+  w_linear_momentum_z: 103.40985923560814
+  w_angular_momentum: 65.00240344857573
+  w_contact_position: 80.25977810471484
+  k_zmp: 0.8752580551131206
+  k_com: 3.751250147185832
+  k_foot_linear: 2.9002683638690643
+  k_foot_angular: 2.0998328055489206
+  k_com_qp: 1.5600806594683334
+  k_torso_height: 4.726415239407158
+  k_torso_angular: 4.181162446035982

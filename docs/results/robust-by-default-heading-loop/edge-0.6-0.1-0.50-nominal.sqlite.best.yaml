@@ -1,0 +1,15 @@
+gains:
+  w_force: 30.386941174196256
+  w_force_rate_xy: 54.183428132597825
+  w_force_rate_z: 13.85212742331495
+  w_linear_momentum_xy: 42.38580955078699
+  w_linear_momentum_z: 94.52482496636799
+  w_angular_momentum: 13.978479043387223
+  w_contact_position: 109.07651636925394
+  k_zmp: 0.9553362041848139
+  k_com: 3.8935266865282956
+  k_foot_linear: 4.5298859342600295
+  k_foot_angular: 8.134627511886727
+  k_com_qp: 2.073979480175586
+  k_torso_height: 2.5698357157532703
+  k_torso_angular: 1.245675806475976

@@ -1,0 +1,15 @@
+gains:
+  w_force: 24.89629145201603
+  w_force_rate_xy: 89.39245925062077
+  w_force_rate_z: 20.29641839823591
+  w_linear_momentum_xy: 36.87466140022818
+  w_linear_momentum_z: 98.03499489220455
+  w_angular_momentum: 30.491075513775275
+  w_contact_position: 95.27514593421772
+  k_zmp: 0.8819535117986432
+  k_com: 3.5969659298308607
+  k_foot_linear: 3.0989197281830996
+  k_foot_angular: 8.961806338420455
+  k_com_qp: 1.747187336873521
+  k_torso_height: 3.1622139518691386
+  k_torso_angular: 5.356700458093199
