@@ -44,8 +44,8 @@ def _walk(draw: int) -> dict:
                                          trajectory.duration_s, seed)
     gains = Gains.default() if _ARGS["gains"] is None else Gains.load(_ARGS["gains"], box="wide")
     settings = ControllerSettings.for_robot(robot)
-    if _ARGS["heading_loop"]:
-        settings = dataclasses.replace(settings, heading_loop=True)
+    if _ARGS["heading_loop"] is not None:
+        settings = dataclasses.replace(settings, heading_loop=_ARGS["heading_loop"] == "on")
     result = simulate(robot, gains, trajectory, log_signals=True, perturbation=perturbation, settings=settings)
     log = result.signals
     model, data = robot.model, mujoco.MjData(robot.model)
@@ -69,7 +69,8 @@ def main() -> None:
     parser.add_argument("--robot", default="icub")
     parser.add_argument("--gains", type=Path, default=None, help="a gains file (default: the default gains)")
     parser.add_argument("--trials", type=int, default=20)
-    parser.add_argument("--heading-loop", action="store_true", help="with the heading loop (control.heading_loop)")
+    parser.add_argument("--heading-loop", choices=("on", "off"),
+                        help="the heading loop (control.heading_loop) on or off; default: as the robot's profile says")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
@@ -81,7 +82,7 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"trajectory": args.trajectory, "robot": args.robot,
                                     "gains": None if args.gains is None else str(args.gains),
-                                    "heading_loop": args.heading_loop, "walks": rows}, indent=1))
+                                    "heading_loop": args.heading_loop or "as the profile", "walks": rows}, indent=1))
 
 
 if __name__ == "__main__":

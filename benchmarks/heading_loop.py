@@ -47,7 +47,7 @@ def main() -> None:
             if not path.is_file():
                 command = [sys.executable, str(HERE / "heading_drift.py"), "--trajectory", gait, "--trials",
                            str(args.trials), "--workers", str(args.workers), "--out", str(path)]
-                subprocess.run(command + (["--heading-loop"] if mode == "loop" else []), check=True,
+                subprocess.run(command + ["--heading-loop", "on" if mode == "loop" else "off"], check=True,
                                capture_output=True)
             cells += _cells(json.loads(path.read_text())["walks"])
         rows.append(cells)

@@ -72,15 +72,16 @@ def _verdict(gait: str, gains: dict[str, list[float]], trials: int, workers: int
     return out
 
 
-def _heading_loop_profile(folder: Path) -> Path:
-    """iCub's built-in profile with ``controller.heading_loop: true`` (the one line changed), as a file."""
+def _heading_loop_profile(folder: Path, on: bool) -> Path:
+    """iCub's built-in profile with ``controller.heading_loop`` set to ``on`` (the one line changed), as a file."""
     from importlib import resources
 
     text = (resources.files("walktune.robot") / "profiles" / "icub.yaml").read_text()
-    if "  heading_loop: false\n" not in text:
-        raise SystemExit("iCub's profile has no 'heading_loop: false' line to switch")
-    path = folder / "icub-heading-loop.yaml"
-    path.write_text(text.replace("  heading_loop: false\n", "  heading_loop: true\n"))
+    lines = {flag: f"  heading_loop: {'true' if flag else 'false'}\n" for flag in (True, False)}
+    if lines[True] not in text and lines[False] not in text:
+        raise SystemExit("iCub's profile has no 'heading_loop: true/false' line to switch")
+    path = folder / f"icub-heading-loop-{'on' if on else 'off'}.yaml"
+    path.write_text(text.replace(lines[not on], lines[on]))
     return path.resolve()
 
 
@@ -99,8 +100,8 @@ def main() -> None:
     parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/robust-by-default"))
     parser.add_argument("--modes", default="robust,nominal", help="which tunes: robust, nominal or both (another "
                         "seed of the robust tune alone, say)")
-    parser.add_argument("--heading-loop", action="store_true", help="iCub with the heading loop on "
-                        "(control.heading_loop): a copy of its profile with controller.heading_loop: true in --out-dir")
+    parser.add_argument("--heading-loop", choices=("on", "off"), help="iCub with the heading loop on or off "
+                        "(control.heading_loop; default: as its profile says): a copy of its profile in --out-dir")
     args = parser.parse_args()
     modes = tuple(m for m in ("robust", "nominal") if m in args.modes.split(","))
     if not modes or set(args.modes.split(",")) - set(modes):
@@ -108,7 +109,7 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     robot = "icub"
     if args.heading_loop:
-        robot = str(_heading_loop_profile(args.out))
+        robot = str(_heading_loop_profile(args.out, args.heading_loop == "on"))
     results_file = args.out / "results.json"
     results = json.loads(results_file.read_text()) if results_file.is_file() else {}
     for gait in args.gaits.split(","):

@@ -93,9 +93,10 @@ def test_the_loop_keeps_a_fast_walk_on_its_plan():
     with the signal log's feet."""
     robot = load_robot("icub")
     trajectory = load_trajectory(Path(__file__).resolve().parents[1] / "benchmarks" / "walks" / "edge-0.3-0.1-0.44.yaml")
-    open_heading = simulate(robot, Gains.default(), trajectory)
+    settings = ControllerSettings.for_robot(robot)
+    open_heading = simulate(robot, Gains.default(), trajectory, settings=dataclasses.replace(settings, heading_loop=False))
     assert open_heading.success and open_heading.off_plan_m > 1.0
-    settings = dataclasses.replace(ControllerSettings.for_robot(robot), heading_loop=True)
+    assert settings.heading_loop  # iCub's profile switches it on
     result = simulate(robot, Gains.default(), trajectory, log_signals=True, settings=settings)
     assert result.success and result.off_plan_m < 0.2
     # the CoM tracking is taken against the plan's footholds, not the model's turned feet (it read 1.6 m on

@@ -103,8 +103,9 @@ controller:
   # The heading loop (walktune.control.heading_loop): each swing takes back half of the turn its stance foot made
   # on the floor, so a fast walk keeps its heading and its path. With it the default gains walk 168 of 240 held-out
   # draws on 12 gaits instead of 125, and end at most 0.4 m off their plan instead of up to 1.4 m
-  # (docs/results/heading-loop/); off until every figure measured without it is measured again.
-  heading_loop: false
+  # (docs/results/heading-loop/). false restores the open heading, which every figure measured before it was
+  # switched on used (docs/robust.md says which).
+  heading_loop: true
   # The real iCubGenova09's rates (`--rates robot`): walking-controllers runs its whole-body loop at 500 Hz
   # (robotology/walking-controllers 7e76f51, iCubGenova09/dcm_walking_with_joypad.ini [GENERAL] sampling_time
   # 0.002); the centroidal MPC of centroidal-mpc-walking runs at 10 Hz (paper_romualdi_2022_icra_centroidal-mpc-walking
