@@ -50,6 +50,7 @@ exclude_docs: |
   results/verdict-shipped/*.md
   results/heading-loop/*.md
   results/robust-by-default-heading-loop/*.md
+  results/robust-by-default-heading-loop-seed1/*.md
 validation:
   nav:
     omitted_files: warn

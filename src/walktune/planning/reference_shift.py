@@ -84,14 +84,8 @@ class ReferenceShifts:
     def __bool__(self) -> bool:
         return bool(self._shifts)
 
-    def __len__(self) -> int:
-        return len(self._shifts)
-
     def __iter__(self):  # noqa: ANN204
         return iter(self._shifts)
-
-    def __getitem__(self, index: int) -> ReferenceShift:
-        return self._shifts[index]
 
     def _parameters(self) -> tuple[np.ndarray, ...]:
         """omega, start, touch-down (k, 1, 1) and Delta, dc0 (k, 1, 2): the shifts as columns (cached)."""

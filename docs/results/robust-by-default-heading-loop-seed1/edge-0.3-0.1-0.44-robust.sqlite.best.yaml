@@ -1,0 +1,15 @@
+gains:
+  w_force: 45.09289181683243
+  w_force_rate_xy: 37.23375585510999
+  w_force_rate_z: 83.39161725225661
+  w_linear_momentum_xy: 44.65801387964567
+  w_linear_momentum_z: 100.0771354851462
+  w_angular_momentum: 18.51954793152446
+  w_contact_position: 93.5665055013157
+  k_zmp: 0.9006333067826748
+  k_com: 4.342882144077296
+  k_foot_linear: 3.9044486744630715
+  k_foot_angular: 6.791839903429365
+  k_com_qp: 1.8703084945114803
+  k_torso_height: 3.7513229577316722
+  k_torso_angular: 2.2793260200089156

@@ -1,0 +1,15 @@
+gains:
+  w_force: 71.11575153621902
+  w_force_rate_xy: 63.25360305213584
+  w_force_rate_z: 10.735244976601413
+  w_linear_momentum_xy: 40.37019533022795
+  w_linear_momentum_z: 96.46857803995819
+  w_angular_momentum: 38.43131040977039
+  w_contact_position: 74.7194479149029
+  k_zmp: 0.8152781150715835
+  k_com: 3.732947596845495
+  k_foot_linear: 3.669596974683284
+  k_foot_angular: 3.541381488499834
+  k_com_qp: 1.5955257337961424
+  k_torso_height: 1.7780793509200816
+  k_torso_angular: 4.870162162107519

@@ -1,0 +1,15 @@
+gains:
+  w_force: 58.664488117057054
+  w_force_rate_xy: 21.45594091798822
+  w_force_rate_z: 22.555351074479994
+  w_linear_momentum_xy: 29.052849597487423
+  w_linear_momentum_z: 106.8890999883962
+  w_angular_momentum: 33.28219678129175
+  w_contact_position: 97.26181688191302
+  k_zmp: 0.9915445303339002
+  k_com: 3.7601677920143826
+  k_foot_linear: 3.9001070812923495
+  k_foot_angular: 5.871164958627759
+  k_com_qp: 1.6726986386690181
+  k_torso_height: 2.135226073744777
+  k_torso_angular: 4.032637536368794
