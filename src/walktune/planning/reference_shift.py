@@ -66,9 +66,10 @@ class ReferenceShifts:
     Why one evaluation for all: a perturbed walk's step adapter acts every few steps and its shifts stay (a
     foothold moved once stays moved), so a late tick sums 10-30 of them at the tick and at every MPC knot. One
     ``ReferenceShift.offsets`` each was 36 % of the CPU time of the defaults' 8 error-model walks of
-    ``benchmarks/walks/edge-0.4-0.6-0.48.yaml`` (cProfile; 5 % now, the walks 1.5x as fast); here the same element-wise expressions run over a (shifts, times) array, and the sum runs shift by shift in the
-    order they were made, so the result has the same bits as the shift-by-shift loop. A tick asks for its CoM and
-    its ZMP at the same time: the last one-time answer is kept (callers do not write into it).
+    ``benchmarks/walks/edge-0.4-0.6-0.48.yaml`` (cProfile; 5 % now, the walks 1.5x as fast). Here the same
+    element-wise expressions run over a (shifts, times) array, and the sum runs shift by shift in the order they
+    were made, so the result has the same bits as the shift-by-shift loop. A tick asks for its CoM and its ZMP at
+    the same time: the last one-time answer is kept (callers do not write into it).
     """
 
     def __init__(self) -> None:
@@ -105,12 +106,10 @@ class ReferenceShifts:
         if one_time and self._last is not None and self._last[0] == t[0, 0]:
             return self._last[1]
         com, velocity, zmp = _offsets(t, *self._parameters())  # with a leading axis of shifts
-        total = [np.zeros((t.shape[0], 2)) for _ in range(3)]
+        out = tuple(np.zeros((t.shape[0], 2)) for _ in range(3))
         for k in range(len(self._shifts)):  # in order, from zero: the loop's additions
-            total[0] += com[k]
-            total[1] += velocity[k]
-            total[2] += zmp[k]
-        out = (total[0], total[1], total[2])
+            for total, part in zip(out, (com, velocity, zmp)):
+                total += part[k]
         if one_time:
             self._last = (float(t[0, 0]), out)
         return out

@@ -65,4 +65,3 @@ def measure(robot: Robot, data: mujoco.MjData, centroidal: bool = True) -> Measu
 def feet_yaw(robot: Robot, data: mujoco.MjData) -> np.ndarray:
     """Each sole's heading (2,): the yaw of its frame's x axis."""
     return sole_yaw_rad(data.site_xmat[robot.foot_site_ids])
-
