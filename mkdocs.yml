@@ -51,6 +51,8 @@ exclude_docs: |
   results/heading-loop/*.md
   results/robust-by-default-heading-loop/*.md
   results/robust-by-default-heading-loop-seed1/*.md
+  results/robust-by-default-two-stance/*.md
+  results/robust-by-default-two-stance-seed1/*.md
 validation:
   nav:
     omitted_files: warn

@@ -87,6 +87,20 @@ def test_a_swing_takes_back_its_share_of_the_stance_foot_turn_about_that_foot(tu
     np.testing.assert_allclose(out_p[RIGHT], positions[RIGHT], atol=1e-12)
 
 
+@pytest.mark.parametrize("left_deg, right_deg, taken_back_deg", [(3.0, -3.0, 0.0), (2.0, 4.0, 3.0), (-1.0, -1.0, -1.0)])
+def test_a_swing_takes_back_the_walks_heading_error_not_the_feet_alternation(left_deg, right_deg, taken_back_deg):
+    """Each swing's reaction turns its stance foot the other way from the last, so the feet's errors alternate; the
+    loop corrects by the mean of the two feet's last stances (the walk's heading), and an alternation moves nothing."""
+    loop = HeadingLoop(_plan())
+    loop._model_feet_xy = FEET.copy()
+    loop._error[RIGHT] = [math.radians(right_deg) * 300.0, 300.0]  # the stance foot's load-weighted error so far
+    loop._last_error[LEFT] = math.radians(left_deg)  # the lifting foot's last stance
+    yaw, shift = loop._swing_motion(RIGHT)
+    assert math.degrees(yaw) == pytest.approx(HEADING_GAIN * taken_back_deg, abs=1e-9)
+    # about the stance foot: it stays where it stands
+    np.testing.assert_allclose(_flat(yaw)[:2, :2] @ FEET[RIGHT] + shift, FEET[RIGHT], atol=1e-12)
+
+
 def test_the_loop_keeps_a_fast_walk_on_its_plan():
     """0.3 s swings and 0.44 m strides: open loop the feet end turned 15 deg and 1.36 m off the plan
     (benchmarks/heading_drift.py); with the loop the walk ends within 0.2 m. ``off_plan_m`` says so, and agrees

@@ -138,15 +138,15 @@ def test_a_robots_imported_gains_start_a_tune_in_the_wide_box(tmp_path):
     assert _cli("tune", *args[2:], "--budget", "2", "--study", str(tmp_path / "paper.sqlite")).exit_code == 2
 
 
-EDGE_GAIT = "benchmarks/walks/edge-0.3-0.1-0.44.yaml"  # 0.3 s swings, 0.44 m strides: the defaults walk 6 of these 10 draws
+EDGE_GAIT = "benchmarks/walks/edge-0.5-0.4-0.50.yaml"  # 0.50 m strides: the defaults walk 7 of these 10 draws
 
 
 def test_a_small_robust_tune_beats_a_nominal_one_on_held_out_draws(tmp_path):
     """At the envelope's edge a nominal tune's best can be a knife's edge: 40 gain vectors each, the same start (the
     default gains) and the same 10 held-out draws of the error model; the robust tune's best walks more of them.
-    Measured with the heading loop (iCub's profile; serial executor): robust 9/10, nominal 3/10, defaults 6/10; at
-    budget 150 on 20 draws, 17, 11 and 12 (docs/robust.md, "Measured"). Before the loop this test walked
-    edge-0.5-0.2-0.40, where the loop's defaults now walk all 10 draws and so does every tune."""
+    Measured with the two-stance heading loop (iCub's profile; serial executor): robust 8/10, nominal 4/10, defaults
+    7/10; at budget 150 on 20 draws, 17, 11 and 14 (docs/robust.md, "Measured"). With the one-stance loop this test
+    walked edge-0.3-0.1-0.44 (9, 3 and 6 of 10; now 8, 7 and 6, too close), and before the loop edge-0.5-0.2-0.40."""
     from pathlib import Path
 
     gait = str(Path(__file__).resolve().parents[1] / EDGE_GAIT)

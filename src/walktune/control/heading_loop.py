@@ -1,4 +1,4 @@
-"""The heading loop: each swing takes back part of the turn its stance foot made on the floor.
+"""The heading loop: each swing takes back part of the turn the feet made on the floor, the walk's heading error.
 
 The whole-body QP integrates its own model open loop and sends its joints to the servos, so the real robot repeats
 the model's motion relative to its real stance foot. Without a loop a stance foot that turns on the floor (the
@@ -9,9 +9,15 @@ With the loop every foot has a planar rigid motion ``S_f`` (yaw, then a translat
 into the QP model's frame. A stance foot's ``S_f`` is frozen: the model holds the foot where it landed. When a foot
 lifts, its ``S_f`` becomes the stance foot's, turned about that foot by ``HEADING_GAIN`` times the stance foot's
 heading error (plan minus measured: the IMU's orientation through the legs, so a real robot has it too), averaged
-over its stance weighted by its load (its heading rocks by several degrees within a step; the mean is what stays),
-blended in over the first ``LIFT_BLEND`` of the swing. So the real foot lands nearer the plan's heading, about where
-the stance foot stands.
+over its stance weighted by its load (its heading rocks by several degrees within a step; the mean is what stays)
+and then with the lifting foot's own last stance, blended in over the first ``LIFT_BLEND`` of the swing. So the
+real foot lands nearer the plan's heading, about where the stance foot stands.
+
+Why two stances: each swing's reaction turns its stance foot, the left stance one way and the right the other, so
+the feet's errors alternate step by step (+0.2 to +3.1 deg on the left, mostly -1.7 to -5.1 deg on the right, on
+the nominal ``edge-0.5-0.4-0.50``). One stance's error fed that alternation back into the next swing, it grew to
+4-5 deg, and the default gains' walk fell there at 12.9 s. The mean of the two feet's last stances is the walk's
+heading, which is what the loop is for; with it that walk completes (``docs/robust.md``, the heading loop).
 
 The references stay in the plan's frame. The measured CoM and ZMP are anchored to the feet's planned positions (the
 model's feet with their ``S_f`` undone) instead of the model's own, and the QP receives its inputs (the CoM
@@ -67,6 +73,7 @@ class HeadingLoop:
         self._target = [(0.0, np.zeros(2)), (0.0, np.zeros(2))]  # S_f's value for the swing under way
         self._error = [[0.0, 0.0], [0.0, 0.0]]  # per stance foot: load-weighted sum of its heading error, of the load
         self._model_feet_xy = np.zeros((2, 2))
+        self._last_error: list[float | None] = [None, None]  # per foot: the mean heading error of its last stance
 
     def observe(self, measurement: Measurement, model_feet_xy_m: np.ndarray, model_feet_mats: np.ndarray) -> None:
         """Read the stance feet's heading errors and update ``U`` (kept as it was when no foot carries load or the
@@ -123,11 +130,17 @@ class HeadingLoop:
                      for name in ("torso_rotation", "pelvis_rotation")}
         return measurement.replaced(com_m=self.to_model(measurement.com_m), **rotations)
 
+    def _stance_error(self, foot: int) -> float | None:
+        """The foot's load-weighted mean heading error over its stance so far (None: it carried no load)."""
+        total_error, total_load = self._error[foot]
+        return total_error / total_load if total_load > 0.0 else None
+
     def _swing_motion(self, stance: int) -> tuple[float, np.ndarray]:
-        """S for a swing that lifts now: the stance foot's S_f turned, about that foot, by its mean heading error
-        over its stance so far (its heading rocks by several degrees within a step; the mean is the turn that stays)."""
-        total_error, total_load = self._error[stance]
-        error = total_error / total_load if total_load > 0.0 else 0.0
+        """S for a swing that lifts now: the stance foot's S_f turned, about that foot, by the walk's heading error: the
+        mean of the stance foot's error over its stance so far and the lifting foot's over its last (see the module)."""
+        error = self._stance_error(stance) or 0.0
+        if (last := self._last_error[1 - stance]) is not None:
+            error = 0.5 * (error + last)
         yaw_s, shift_s = self._feet[stance]
         planned = np.array(_undo(yaw_s, shift_s, self._model_feet_xy[stance]))  # the stance foot in the plan
         yaw = yaw_s + HEADING_GAIN * error
@@ -141,6 +154,7 @@ class HeadingLoop:
             self._frozen[foot], self._lift[foot] = True, None
             return self._feet[foot][0], self._feet[foot][1]
         if self._frozen[foot]:  # lifted this tick
+            self._last_error[foot] = self._stance_error(foot)
             step = self.plan.next_step(foot, t)
             land = step.land_s if step is not None else t
             self._lift[foot] = (self._feet[foot][0], self._feet[foot][1].copy(), t, land)

@@ -47,8 +47,8 @@ class ControllerSettings:
     # The LIPM Kalman filter between the sensors and every feedback layer: None feeds the raw readings.
     estimator: EstimatorSettings | None = EstimatorSettings()
     anchor_to_kinematic_feet: bool = True
-    # The heading loop (``control.heading_loop``): each swing takes back part of the turn its stance foot made on
-    # the floor, the measurement is anchored to the plan's footholds and the QP gets its inputs in its model's
+    # The heading loop (``control.heading_loop``): each swing takes back part of the walk's heading error (the feet's
+    # turns on the floor), the measurement is anchored to the plan's footholds and the QP gets its inputs in its model's
     # frame. False: the open heading (a foot that turns turns the rest of the walk with it).
     heading_loop: bool = False
     # Push recovery by stepping (``control.step_adapter``): armed only by a push, so undisturbed walks are

@@ -72,7 +72,7 @@ class RobotProfile:
     # 0: flat feet): behind a long stride the ankle otherwise bends past its joint limit.
     toe_off_rad: float = 0.0
     # The heading loop (``controller.heading_loop``, ``ControllerSettings.heading_loop``, ``control.heading_loop``):
-    # each swing takes back half of the turn its stance foot made on the floor. Off unless the profile switches it
+    # each swing takes back half of the walk's heading error (the feet's turns on the floor). Off unless the profile switches it
     # on: iCub's does; ergoCub's walks have not been measured with it.
     heading_loop: bool = False
     # The real robot's control rates, from its stack's config files (``controller.robot_rates``): the whole-body

@@ -100,9 +100,10 @@ controller:
   # robot falls in the first steps (docs/envelope/stride-ceiling.md). 0.2: every rung still walks with the default
   # and the shipped gains; 0.3 lost icub-walk-0.25 on walk-0.25 (13.0 s). 0 restores the flat feet.
   toe_off_rad: 0.2
-  # The heading loop (walktune.control.heading_loop): each swing takes back half of the turn its stance foot made
-  # on the floor, so a fast walk keeps its heading and its path. With it the default gains walk 168 of 240 held-out
-  # draws on 12 gaits instead of 125, and end at most 0.4 m off their plan instead of up to 1.4 m
+  # The heading loop (walktune.control.heading_loop): each swing takes back half of the walk's heading error (the
+  # mean turn of the two feet's last stances on the floor), so a fast walk keeps its heading and its path. With it
+  # the default gains walk 174 of 240 held-out draws on 12 gaits instead of 125, and end at most 0.21 m off their
+  # plan instead of up to 1.4 m
   # (docs/results/heading-loop/). false restores the open heading, which every figure measured before it was
   # switched on used (docs/robust.md says which).
   heading_loop: true

@@ -1,0 +1,15 @@
+gains:
+  w_force: 47.42966211375112
+  w_force_rate_xy: 36.53724128317688
+  w_force_rate_z: 17.677433358866733
+  w_linear_momentum_xy: 40.77869951512446
+  w_linear_momentum_z: 83.76859666602499
+  w_angular_momentum: 105.8459808576744
+  w_contact_position: 97.08613151632198
+  k_zmp: 0.8166788537633202
+  k_com: 3.7134415694327045
+  k_foot_linear: 4.173755382807923
+  k_foot_angular: 8.658434341061792
+  k_com_qp: 2.7789352731563386
+  k_torso_height: 3.7003531415714668
+  k_torso_angular: 1.549539030189228

@@ -1,0 +1,15 @@
+gains:
+  w_force: 54.560484695090736
+  w_force_rate_xy: 77.88809657749016
+  w_force_rate_z: 16.459409868949976
+  w_linear_momentum_xy: 42.13217890145885
+  w_linear_momentum_z: 93.83572475468023
+  w_angular_momentum: 22.45248985218101
+  w_contact_position: 125.79267155702648
+  k_zmp: 0.9281268997833731
+  k_com: 3.6792384090230055
+  k_foot_linear: 3.708654833459059
+  k_foot_angular: 5.031167865163302
+  k_com_qp: 1.821037611463117
+  k_torso_height: 2.7618989062374846
+  k_torso_angular: 3.2101835516841724

@@ -1,0 +1,15 @@
+gains:
+  w_force: 50.196013002586675
+  w_force_rate_xy: 69.3063566197345
+  w_force_rate_z: 12.99223639600788
+  w_linear_momentum_xy: 34.539803209992705
+  w_linear_momentum_z: 104.08436544022332
+  w_angular_momentum: 36.11843007945117
+  w_contact_position: 90.18582846962016
+  k_zmp: 0.9793963549412216
+  k_com: 3.574064033105545
+  k_foot_linear: 3.33590933247347
+  k_foot_angular: 3.130892721079814
+  k_com_qp: 1.2763690811874695
+  k_torso_height: 1.8395349580996687
+  k_torso_angular: 2.928502989233687

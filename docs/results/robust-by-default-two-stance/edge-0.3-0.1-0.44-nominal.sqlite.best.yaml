@@ -1,0 +1,15 @@
+gains:
+  w_force: 33.933232237440386
+  w_force_rate_xy: 11.92893035513311
+  w_force_rate_z: 43.40641611790353
+  w_linear_momentum_xy: 33.03693933650183
+  w_linear_momentum_z: 100.5404917707049
+  w_angular_momentum: 12.418907202001513
+  w_contact_position: 109.82455921753946
+  k_zmp: 0.9862391809873319
+  k_com: 3.960386851324975
+  k_foot_linear: 3.678118103404042
+  k_foot_angular: 6.582270656669597
+  k_com_qp: 1.6970712012011178
+  k_torso_height: 2.4110074282671174
+  k_torso_angular: 5.816930586707848

@@ -1,0 +1,15 @@
+gains:
+  w_force: 42.43238135952335
+  w_force_rate_xy: 17.26887217843455
+  w_force_rate_z: 12.275864734932
+  w_linear_momentum_xy: 22.512876470254973
+  w_linear_momentum_z: 100.89698854676027
+  w_angular_momentum: 65.81260976596762
+  w_contact_position: 108.31183661506627
+  k_zmp: 0.8633798254586214
+  k_com: 4.251030034153115
+  k_foot_linear: 4.5330852109317235
+  k_foot_angular: 7.0411742490174785
+  k_com_qp: 4.565974856126011
+  k_torso_height: 4.496328116237541
+  k_torso_angular: 1.8164483016148507

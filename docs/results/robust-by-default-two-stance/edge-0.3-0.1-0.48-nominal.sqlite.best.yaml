@@ -1,0 +1,15 @@
+gains:
+  w_force: 34.31830124553605
+  w_force_rate_xy: 41.48892123029556
+  w_force_rate_z: 57.46409704689999
+  w_linear_momentum_xy: 31.468218569208812
+  w_linear_momentum_z: 112.09388147909957
+  w_angular_momentum: 37.371441359494284
+  w_contact_position: 102.19156517857982
+  k_zmp: 0.979837899374749
+  k_com: 3.7804864223359127
+  k_foot_linear: 3.362115055272863
+  k_foot_angular: 6.334438877990212
+  k_com_qp: 1.4355185206253602
+  k_torso_height: 3.2179998924027835
+  k_torso_angular: 3.444935578341212

@@ -1,0 +1,15 @@
+gains:
+  w_force: 23.776256507369663
+  w_force_rate_xy: 49.790665730478594
+  w_force_rate_z: 83.56159320713027
+  w_linear_momentum_xy: 36.67858159142071
+  w_linear_momentum_z: 96.79688099198442
+  w_angular_momentum: 57.70876788999634
+  w_contact_position: 101.7328394775522
+  k_zmp: 0.9586748463413517
+  k_com: 4.069964910431334
+  k_foot_linear: 3.1914677808029284
+  k_foot_angular: 7.353863166638349
+  k_com_qp: 2.4223133638407055
+  k_torso_height: 4.352331861878832
+  k_torso_angular: 2.149989645114146

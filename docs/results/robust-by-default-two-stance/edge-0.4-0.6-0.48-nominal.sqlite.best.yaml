@@ -1,0 +1,15 @@
+gains:
+  w_force: 75.39466112561315
+  w_force_rate_xy: 91.15506988193366
+  w_force_rate_z: 12.615076710088648
+  w_linear_momentum_xy: 36.561388334289624
+  w_linear_momentum_z: 88.02242199874405
+  w_angular_momentum: 13.366831740859814
+  w_contact_position: 102.85461741047264
+  k_zmp: 0.9270541058853494
+  k_com: 3.685166425140855
+  k_foot_linear: 3.0256887497490195
+  k_foot_angular: 4.288666158057325
+  k_com_qp: 2.2726692387468757
+  k_torso_height: 3.0410461203816084
+  k_torso_angular: 1.8230103743145842

@@ -1,0 +1,15 @@
+gains:
+  w_force: 48.90093434001068
+  w_force_rate_xy: 45.41268867360364
+  w_force_rate_z: 13.44789035030804
+  w_linear_momentum_xy: 41.598895679932724
+  w_linear_momentum_z: 96.60433304229046
+  w_angular_momentum: 11.29977618566254
+  w_contact_position: 85.11695782219256
+  k_zmp: 0.851599068551282
+  k_com: 3.818580048245176
+  k_foot_linear: 3.591683924035215
+  k_foot_angular: 5.137532156213122
+  k_com_qp: 1.0408064709781786
+  k_torso_height: 3.5768250066317666
+  k_torso_angular: 5.6206807701003765

@@ -1,0 +1,15 @@
+gains:
+  w_force: 30.520357533260203
+  w_force_rate_xy: 50.73423673806297
+  w_force_rate_z: 17.353614238548143
+  w_linear_momentum_xy: 33.744172593474694
+  w_linear_momentum_z: 108.63847612798321
+  w_angular_momentum: 45.39890454692247
+  w_contact_position: 117.35209294149776
+  k_zmp: 0.7865280510576954
+  k_com: 3.607266736885786
+  k_foot_linear: 2.79162144824742
+  k_foot_angular: 4.015887468912561
+  k_com_qp: 1.8517811294858515
+  k_torso_height: 3.3352815763877732
+  k_torso_angular: 1.7907884465486388

@@ -1,0 +1,15 @@
+gains:
+  w_force: 60.622452814008064
+  w_force_rate_xy: 113.07457302102237
+  w_force_rate_z: 20.453415943267906
+  w_linear_momentum_xy: 32.885610853347444
+  w_linear_momentum_z: 102.51174248828147
+  w_angular_momentum: 44.63070877389017
+  w_contact_position: 59.365673542266734
+  k_zmp: 0.8951172880564968
+  k_com: 3.580696634569227
+  k_foot_linear: 3.7631050899134957
+  k_foot_angular: 2.244851304948032
+  k_com_qp: 1.4585231837341
+  k_torso_height: 1.9017771819994993
+  k_torso_angular: 7.5182273041605505
