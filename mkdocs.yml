@@ -53,6 +53,8 @@ exclude_docs: |
   results/robust-by-default-heading-loop-seed1/*.md
   results/robust-by-default-two-stance/*.md
   results/robust-by-default-two-stance-seed1/*.md
+  results/robust-by-default-ergocub/*.md
+  results/robust-by-default-fast/*.md
 validation:
   nav:
     omitted_files: warn

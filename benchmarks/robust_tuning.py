@@ -100,6 +100,8 @@ def main() -> None:
     parser.add_argument("--out-dir", dest="out", type=Path, default=Path("docs/results/robust-by-default"))
     parser.add_argument("--modes", default="robust,nominal", help="which tunes: robust, nominal or both (another "
                         "seed of the robust tune alone, say)")
+    parser.add_argument("--robot", default="icub", help="the robot (a built-in name or a profile file), as for "
+                        "`walktune tune --robot`; ergoCub needs WALKTUNE_ERGOCUB_MODEL")
     parser.add_argument("--heading-loop", choices=("on", "off"), help="iCub with the heading loop on or off "
                         "(control.heading_loop; default: as its profile says): a copy of its profile in --out-dir")
     args = parser.parse_args()
@@ -107,8 +109,10 @@ def main() -> None:
     if not modes or set(args.modes.split(",")) - set(modes):
         raise SystemExit(f"--modes takes robust, nominal or both, got {args.modes!r}")
     args.out.mkdir(parents=True, exist_ok=True)
-    robot = "icub"
+    robot = args.robot
     if args.heading_loop:
+        if robot != "icub":
+            raise SystemExit("--heading-loop switches iCub's profile; give it without --robot")
         robot = str(_heading_loop_profile(args.out, args.heading_loop == "on"))
     results_file = args.out / "results.json"
     results = json.loads(results_file.read_text()) if results_file.is_file() else {}
@@ -137,8 +141,9 @@ def main() -> None:
         ratio = f"{row['robust']['cpu_s'] / row['nominal']['cpu_s']:.2f}" if "robust" in row and "nominal" in row else "-"
         lines.append(f"| {name} | {' | '.join(cells)} | {' / '.join(cpu)} | {ratio} |")
     (args.out / "README.md").write_text("# Robust by default, measured\n\n"
-                                        f"Budget {args.budget} gain vectors per tune, {args.trials} held-out draws of "
-                                        "the real robot's error model (`benchmarks/robust_tuning.py`).\n\n"
+                                        f"{Path(robot).stem}, budget {args.budget} gain vectors per tune, {args.trials} "
+                                        "held-out draws of the real robot's error model (`benchmarks/robust_tuning.py`)."
+                                        "\n\n"
                                         + "\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -1,0 +1,15 @@
+gains:
+  w_force: 98.739884148437
+  w_force_rate_xy: 69.91053204852295
+  w_force_rate_z: 75.87475777607132
+  w_linear_momentum_xy: 19.117970191298078
+  w_linear_momentum_z: 108.05888752040102
+  w_angular_momentum: 44.912421438856015
+  w_contact_position: 126.4133832949623
+  k_zmp: 0.9055919019614154
+  k_com: 3.8466523136575956
+  k_foot_linear: 4.229702477106617
+  k_foot_angular: 2.5473659749770134
+  k_com_qp: 2.742912331224212
+  k_torso_height: 3.4400945399691842
+  k_torso_angular: 1.8256272983837913

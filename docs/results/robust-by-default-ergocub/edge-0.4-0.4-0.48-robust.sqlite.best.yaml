@@ -1,0 +1,15 @@
+gains:
+  w_force: 48.17528487857399
+  w_force_rate_xy: 45.67161449337401
+  w_force_rate_z: 80.0103707003505
+  w_linear_momentum_xy: 27.643668297625453
+  w_linear_momentum_z: 94.60028132249934
+  w_angular_momentum: 34.33644613626808
+  w_contact_position: 82.94495789815568
+  k_zmp: 0.9146129585301797
+  k_com: 3.7935294524341265
+  k_foot_linear: 3.959010242212659
+  k_foot_angular: 6.268842510503519
+  k_com_qp: 2.6032107796683244
+  k_torso_height: 3.1352433506819875
+  k_torso_angular: 2.6735870771695573

@@ -1,0 +1,15 @@
+gains:
+  w_force: 54.52072996343066
+  w_force_rate_xy: 106.94531037020707
+  w_force_rate_z: 10.019497744240235
+  w_linear_momentum_xy: 40.320511099365355
+  w_linear_momentum_z: 105.22527415824676
+  w_angular_momentum: 24.212984960729266
+  w_contact_position: 69.38938366955159
+  k_zmp: 0.9500252904880393
+  k_com: 3.933677297954922
+  k_foot_linear: 2.5529342569117843
+  k_foot_angular: 6.384058130658089
+  k_com_qp: 2.3527608424737423
+  k_torso_height: 2.702883153974031
+  k_torso_angular: 2.2189129168118154

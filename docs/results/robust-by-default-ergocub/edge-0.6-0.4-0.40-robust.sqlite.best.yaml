@@ -1,0 +1,15 @@
+gains:
+  w_force: 128.35497577413088
+  w_force_rate_xy: 51.072639918777654
+  w_force_rate_z: 15.139490735193638
+  w_linear_momentum_xy: 38.5939203491792
+  w_linear_momentum_z: 95.50949586264935
+  w_angular_momentum: 16.868868161006354
+  w_contact_position: 114.47288066254319
+  k_zmp: 0.855077550643782
+  k_com: 3.526666392672965
+  k_foot_linear: 2.7924341319971417
+  k_foot_angular: 4.766710829991796
+  k_com_qp: 1.2532662266442478
+  k_torso_height: 2.8257436775496627
+  k_torso_angular: 2.0820719335195728

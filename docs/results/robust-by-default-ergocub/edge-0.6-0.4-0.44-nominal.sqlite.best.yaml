@@ -1,0 +1,15 @@
+gains:
+  w_force: 50.3966986953888
+  w_force_rate_xy: 92.1449609728621
+  w_force_rate_z: 32.72986139506396
+  w_linear_momentum_xy: 34.766715168942866
+  w_linear_momentum_z: 114.8347005918015
+  w_angular_momentum: 19.905038607842805
+  w_contact_position: 88.91368771605157
+  k_zmp: 0.9753397786689147
+  k_com: 3.774625991563133
+  k_foot_linear: 3.2401613690567874
+  k_foot_angular: 4.948800778994675
+  k_com_qp: 1.7320272277663398
+  k_torso_height: 3.0991061104353537
+  k_torso_angular: 1.596497247069465

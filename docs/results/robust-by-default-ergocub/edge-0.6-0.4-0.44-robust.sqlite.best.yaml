@@ -1,0 +1,15 @@
+gains:
+  w_force: 75.59397445585294
+  w_force_rate_xy: 101.58199996654966
+  w_force_rate_z: 11.784877815879328
+  w_linear_momentum_xy: 34.50602595331517
+  w_linear_momentum_z: 108.87188544671514
+  w_angular_momentum: 14.110356614351979
+  w_contact_position: 126.21216692296204
+  k_zmp: 0.8605862699668889
+  k_com: 3.714947868391366
+  k_foot_linear: 3.9920698376751824
+  k_foot_angular: 3.1322820696324203
+  k_com_qp: 1.6389454631333606
+  k_torso_height: 1.968648576919841
+  k_torso_angular: 6.391805455086046

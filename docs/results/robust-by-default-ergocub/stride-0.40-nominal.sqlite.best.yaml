@@ -1,0 +1,15 @@
+gains:
+  w_force: 81.97700487247461
+  w_force_rate_xy: 67.09379340698122
+  w_force_rate_z: 14.351858255410926
+  w_linear_momentum_xy: 38.42995571973283
+  w_linear_momentum_z: 106.54533789166399
+  w_angular_momentum: 41.66254315459382
+  w_contact_position: 79.66183515901022
+  k_zmp: 0.8857676275903279
+  k_com: 3.8382444520397674
+  k_foot_linear: 3.4060534308316797
+  k_foot_angular: 8.940983878769945
+  k_com_qp: 2.245124566899631
+  k_torso_height: 2.62907016571734
+  k_torso_angular: 3.0884930605090037

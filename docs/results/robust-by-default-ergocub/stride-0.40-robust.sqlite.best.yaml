@@ -1,0 +1,15 @@
+gains:
+  w_force: 113.72369547085532
+  w_force_rate_xy: 60.392348221676045
+  w_force_rate_z: 66.19920434372588
+  w_linear_momentum_xy: 16.48202255344564
+  w_linear_momentum_z: 106.4433365987154
+  w_angular_momentum: 104.86213830887385
+  w_contact_position: 95.78141006100493
+  k_zmp: 0.7565562927453979
+  k_com: 3.739216104448573
+  k_foot_linear: 2.882938780160649
+  k_foot_angular: 8.14307164000645
+  k_com_qp: 1.5291030766955371
+  k_torso_height: 3.9787460142140945
+  k_torso_angular: 1.8910362666136078

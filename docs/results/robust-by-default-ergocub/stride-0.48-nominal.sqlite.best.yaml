@@ -1,0 +1,15 @@
+gains:
+  w_force: 56.97383195405457
+  w_force_rate_xy: 40.84633602441873
+  w_force_rate_z: 59.37336198743938
+  w_linear_momentum_xy: 30.923871467712836
+  w_linear_momentum_z: 86.0836229117458
+  w_angular_momentum: 14.189476024846416
+  w_contact_position: 83.09353206780858
+  k_zmp: 0.8928532680436765
+  k_com: 4.050902513176063
+  k_foot_linear: 3.893952044586854
+  k_foot_angular: 5.034944245808067
+  k_com_qp: 2.5793294035985945
+  k_torso_height: 3.2785685539984937
+  k_torso_angular: 3.9444311086937884

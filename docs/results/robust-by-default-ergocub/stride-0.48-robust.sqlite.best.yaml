@@ -1,0 +1,15 @@
+gains:
+  w_force: 122.82701985503286
+  w_force_rate_xy: 115.0293724966102
+  w_force_rate_z: 46.29846376929021
+  w_linear_momentum_xy: 27.782517607120187
+  w_linear_momentum_z: 98.22929775015665
+  w_angular_momentum: 32.45498717207988
+  w_contact_position: 98.50180465524834
+  k_zmp: 0.8222203829345722
+  k_com: 3.5265338743816566
+  k_foot_linear: 3.1054150127636593
+  k_foot_angular: 5.091002815396701
+  k_com_qp: 2.093406483729799
+  k_torso_height: 2.8827081687761824
+  k_torso_angular: 2.4587262587284977

@@ -1,0 +1,15 @@
+gains:
+  w_force: 29.688928922625955
+  w_force_rate_xy: 43.17777465405401
+  w_force_rate_z: 10.294510868214262
+  w_linear_momentum_xy: 29.69652165764414
+  w_linear_momentum_z: 90.00332627742803
+  w_angular_momentum: 64.40534984276886
+  w_contact_position: 77.56238394271719
+  k_zmp: 0.9296267858771156
+  k_com: 3.903415144084284
+  k_foot_linear: 4.0346432867572135
+  k_foot_angular: 5.920572481168545
+  k_com_qp: 2.889706822559651
+  k_torso_height: 3.6571924321498153
+  k_torso_angular: 1.029194247763283

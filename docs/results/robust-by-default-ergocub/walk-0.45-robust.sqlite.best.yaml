@@ -1,0 +1,15 @@
+gains:
+  w_force: 62.35788122443201
+  w_force_rate_xy: 55.03303437614598
+  w_force_rate_z: 42.790033044415125
+  w_linear_momentum_xy: 43.58299294804147
+  w_linear_momentum_z: 85.66881168993817
+  w_angular_momentum: 27.02238001544375
+  w_contact_position: 49.39335051820537
+  k_zmp: 0.6909811645774433
+  k_com: 4.014999878436494
+  k_foot_linear: 3.9915958576842003
+  k_foot_angular: 3.6262700978973683
+  k_com_qp: 2.0657546100416475
+  k_torso_height: 3.529307485379046
+  k_torso_angular: 1.275353370898337

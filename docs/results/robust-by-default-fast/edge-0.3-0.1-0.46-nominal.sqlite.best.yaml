@@ -1,0 +1,15 @@
+gains:
+  w_force: 56.29568838784549
+  w_force_rate_xy: 52.100763899362114
+  w_force_rate_z: 85.17608721707421
+  w_linear_momentum_xy: 29.569783646797983
+  w_linear_momentum_z: 117.4059495124478
+  w_angular_momentum: 37.570336153150876
+  w_contact_position: 97.11898862280955
+  k_zmp: 0.9755193680296881
+  k_com: 3.9663334129045213
+  k_foot_linear: 3.5744835878314216
+  k_foot_angular: 3.123016790570418
+  k_com_qp: 3.7760500513753943
+  k_torso_height: 1.8879865581156667
+  k_torso_angular: 7.434075631314331

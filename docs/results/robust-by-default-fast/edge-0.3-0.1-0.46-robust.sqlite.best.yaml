@@ -1,0 +1,15 @@
+gains:
+  w_force: 54.75726007446679
+  w_force_rate_xy: 93.47106072950112
+  w_force_rate_z: 36.69680657073932
+  w_linear_momentum_xy: 28.45690652968343
+  w_linear_momentum_z: 116.13020901207568
+  w_angular_momentum: 17.960435208469157
+  w_contact_position: 87.1429943580332
+  k_zmp: 0.9412338558175362
+  k_com: 4.140594543838748
+  k_foot_linear: 4.108827525800475
+  k_foot_angular: 2.714500493183973
+  k_com_qp: 2.281516342107092
+  k_torso_height: 2.1482257873495145
+  k_torso_angular: 1.7126655136598234
