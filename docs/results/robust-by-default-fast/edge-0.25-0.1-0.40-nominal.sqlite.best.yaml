@@ -1,0 +1,15 @@
+gains:
+  w_force: 21.7558070143606
+  w_force_rate_xy: 34.416067299277216
+  w_force_rate_z: 66.37815741061581
+  w_linear_momentum_xy: 45.30599390973313
+  w_linear_momentum_z: 88.47466613586738
+  w_angular_momentum: 17.332232139755384
+  w_contact_position: 47.309688404332086
+  k_zmp: 0.9518045048875827
+  k_com: 4.100999584357277
+  k_foot_linear: 3.4716794111702054
+  k_foot_angular: 5.700212840751906
+  k_com_qp: 2.705899501143889
+  k_torso_height: 3.2367604741577436
+  k_torso_angular: 3.762324445173688

@@ -1,0 +1,15 @@
+gains:
+  w_force: 40.3619029880322
+  w_force_rate_xy: 92.58846587882609
+  w_force_rate_z: 55.37969782233705
+  w_linear_momentum_xy: 42.207191615277466
+  w_linear_momentum_z: 100.87149880908068
+  w_angular_momentum: 15.484087944986548
+  w_contact_position: 135.96189202693998
+  k_zmp: 0.952039976033104
+  k_com: 3.5298314248828166
+  k_foot_linear: 4.020551544811919
+  k_foot_angular: 5.72922556451246
+  k_com_qp: 1.5664856724176432
+  k_torso_height: 3.5916480453493844
+  k_torso_angular: 2.1492289021165396

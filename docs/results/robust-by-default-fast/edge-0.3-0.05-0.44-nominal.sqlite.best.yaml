@@ -1,0 +1,15 @@
+gains:
+  w_force: 19.968700746199012
+  w_force_rate_xy: 66.13141513315863
+  w_force_rate_z: 102.22573075915383
+  w_linear_momentum_xy: 43.114446449098715
+  w_linear_momentum_z: 94.07121584490598
+  w_angular_momentum: 10.711974159729767
+  w_contact_position: 130.89475306911635
+  k_zmp: 0.8153677137111448
+  k_com: 4.094441127849248
+  k_foot_linear: 3.299096031843624
+  k_foot_angular: 9.914749324329135
+  k_com_qp: 1.1518725885296879
+  k_torso_height: 2.6529525201571484
+  k_torso_angular: 4.453830170510516

@@ -1,0 +1,15 @@
+gains:
+  w_force: 58.64714544991553
+  w_force_rate_xy: 40.31237829287784
+  w_force_rate_z: 25.661836114790248
+  w_linear_momentum_xy: 24.20744482382986
+  w_linear_momentum_z: 115.25925095808704
+  w_angular_momentum: 32.245430839600566
+  w_contact_position: 83.71942385498896
+  k_zmp: 0.9415283686589876
+  k_com: 3.865275537425621
+  k_foot_linear: 4.160910912896063
+  k_foot_angular: 5.51776975037212
+  k_com_qp: 2.713154410251712
+  k_torso_height: 2.7404904298760457
+  k_torso_angular: 2.6916656581557987
