@@ -144,8 +144,10 @@ EDGE_GAIT = "benchmarks/walks/edge-0.5-0.4-0.50.yaml"  # 0.50 m strides: the def
 def test_a_small_robust_tune_beats_a_nominal_one_on_held_out_draws(tmp_path):
     """At the envelope's edge a nominal tune's best can be a knife's edge: 40 gain vectors each, the same start (the
     default gains) and the same 10 held-out draws of the error model; the robust tune's best walks more of them.
-    Measured with the two-stance heading loop (iCub's profile; serial executor): robust 8/10, nominal 4/10, defaults
-    7/10; at budget 150 on 20 draws, 17, 11 and 14 (docs/robust.md, "Measured"). With the one-stance loop this test
+    Measured with the two-stance heading loop (iCub's profile): robust 8/10, nominal 4/10, defaults 7/10, on the
+    serial executor and on two worker processes alike (cma-ipop is generational and the promotions come after the
+    last ask, so the study does not depend on which worker finishes first; two workers halve the test's 420 s);
+    at budget 150 on 20 draws, 17, 11 and 14 (docs/robust.md, "Measured"). With the one-stance loop this test
     walked edge-0.3-0.1-0.44 (9, 3 and 6 of 10; now 8, 7 and 6, too close), and before the loop edge-0.5-0.2-0.40."""
     from pathlib import Path
 
@@ -153,7 +155,7 @@ def test_a_small_robust_tune_beats_a_nominal_one_on_held_out_draws(tmp_path):
     verdicts = {}
     for mode in ("robust", "nominal"):
         study = tmp_path / f"{mode}.sqlite"
-        args = ["tune", "--trajectory", gait, "--budget", "40", "--executor", "serial", "--verdict-trials", "10",
+        args = ["tune", "--trajectory", gait, "--budget", "40", "--workers", "2", "--verdict-trials", "10",
                 "--study", str(study), *(["--nominal"] if mode == "nominal" else [])]
         result = _cli(*args)
         assert result.exit_code == 0, result.output
