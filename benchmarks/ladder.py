@@ -26,7 +26,7 @@ from walktune import Gains, WalktuneError, load_robot, load_trajectory, simulate
 ROOT = Path(__file__).resolve().parents[1]
 LADDER = ("forward", "walk-0.1", "walk-0.2", "walk-0.25", "walk-0.3", "walk-0.35", "walk-0.4", "walk-0.45",
           "turn-0.1", "stride-0.40", "stride-0.44", "benchmarks/walks/walk-0.5-long.yaml",
-          "benchmarks/walks/walk-0.55-long.yaml")
+          "benchmarks/walks/walk-0.55-long.yaml", "benchmarks/walks/walk-0.6-long.yaml")
 
 
 def _off_plan_m(result) -> float:
