@@ -104,6 +104,9 @@ def _python_start_up_s() -> float:
     return slowest
 
 
+PYTHON_FINDING_THE_SCRIPT = "Failed checking if argv[0] is an import path entry"  # CPython's Modules/main.c
+
+
 def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
     """The command's imports take a second or more; a Ctrl-C at any point of them is
     ``walktune: interrupted`` and exit 130, never a traceback (issue 21: a 27-35-line one). Before
@@ -124,5 +127,7 @@ def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
         if delay_s > window_s:
             assert ours, (f"SIGINT after {delay_s * 1000:.0f} ms (Python starts in {window_s * 500:.0f} ms)",
                           process.returncode, err)
-        else:  # ours, or killed before Python has a handler (nothing printed), or Python's own start-up
-            assert ours or process.returncode in (-signal.SIGINT, 1) and "cli/main.py" not in err, err
+        else:  # ours, or killed before Python has a handler (nothing printed), or Python's own start-up; finding
+            # the script, CPython prints its own message and may even exit 0 (seen once in a fast suite, under load)
+            python_own = process.returncode in (-signal.SIGINT, 1) or err.startswith(PYTHON_FINDING_THE_SCRIPT)
+            assert ours or python_own and "cli/main.py" not in err, (process.returncode, err)
