@@ -55,6 +55,7 @@ exclude_docs: |
   results/robust-by-default-two-stance-seed1/*.md
   results/robust-by-default-ergocub/*.md
   results/robust-by-default-fast/*.md
+  results/robust-by-default-short-ds/*.md
 validation:
   nav:
     omitted_files: warn

@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 MAX_LINES = 300
 # Commands cheap enough to run for real (one 20 s walk).
-RUN_FOR_REAL = {"walktune evaluate default --trajectory stride-0.48"}
+RUN_FOR_REAL = {"walktune evaluate default --trajectory short-ds-0.50"}
 
 
 def _blocks(language: str) -> list[str]:

@@ -185,3 +185,32 @@ def test_plain_progress_goes_on_through_the_promotions_without_repeating_itself(
     promoting = [line for line in lines if "promoting" in line]
     assert len(asking) == 20 and asking[-1].startswith("100/100 evaluations, best -")  # 19 asking, 1 at the end
     assert len(promoting) == 10 and "(50% of the walks)" in promoting[0] and "(95% of the walks)" in promoting[-1]
+
+
+def test_the_best_line_says_how_many_of_a_robust_scores_draws_walked():
+    """A robust score's best is K draws, not one walk: `tune` says how many walked to the end, not one mean time."""
+    from walktune.cli.tune import _best_walks
+    from walktune.gains import Gains
+    from walktune.objectives import success
+    from walktune.simulation.result import EpisodeResult, Failure, combine_results, fell_of_trials
+    from walktune.storage.records import EvaluationRecord
+
+    def walk(walked_s: float, failure: Failure = Failure.NONE, detail: str = "") -> EpisodeResult:
+        return EpisodeResult(success=failure is Failure.NONE, walked_time_s=walked_s, duration_s=20.0, failure=failure,
+                             distance_m=1.0, mean_torque_norm_nm=40.0, wall_time_s=1.0, failure_detail=detail)
+
+    combined = combine_results([walk(20.0), walk(8.0, Failure.TORSO_TILTED, "pelvis tilted 35 deg"), walk(20.0),
+                                walk(12.0, Failure.TORSO_TILTED, "pelvis tilted 40 deg")])
+    assert fell_of_trials(combined.failure_detail) == (2, 4)
+    assert fell_of_trials("pelvis tilted 35 deg") is None and fell_of_trials("") is None
+    gains = Gains.default()
+    stored = {"generation": 0, "worker": "local:1", "wall_time_s": 1.0, "started_at": 1.7e9, "finished_at": 1.7e9 + 1,
+              "unit_vector": tuple(gains.to_normalised()), "gains": tuple(gains.to_vector())}
+    record = EvaluationRecord.of_walk(combined, eval_id=3, tell_index=3, score=success(combined), **stored)
+    assert _best_walks(record) == "2/4 draws walked 20 s (2 fell, mostly torso_tilted; mean 15.00 s)"
+    one = combine_results([walk(20.0), walk(10.0, Failure.MPC_FAILED, "centroidal MPC QP not solved")])
+    record = EvaluationRecord.of_walk(one, eval_id=5, tell_index=5, score=success(one), **stored)
+    assert _best_walks(record) == "1/2 draws walked 20 s (1 fell: mpc_failed; mean 15.00 s)"
+    single = EvaluationRecord.of_walk(walk(8.0, Failure.TORSO_TILTED, "pelvis tilted 35 deg"), eval_id=4, tell_index=4,
+                                      score=0.2, **stored)
+    assert _best_walks(single) == "walked 8.00/20 s (torso_tilted)"

@@ -96,6 +96,19 @@ def _robust_by_default(task: Any, explicit: dict[str, Any], nominal: bool,
     return None, robust_settings(explicit)
 
 
+def _best_walks(record: Any) -> str:
+    """How the best walked: one walk's time and end, or of a robust score's K draws how many walked to the end."""
+    from walktune.simulation.result import fell_of_trials
+
+    counts = None if record.success else fell_of_trials(record.failure_detail)
+    if counts is None:
+        end = "complete walk" if record.success else record.failure
+        return f"walked {record.walked_time_s:.2f}/{record.duration_s:g} s ({end})"
+    fell, trials = counts
+    how = f"1 fell: {record.failure}" if fell == 1 else f"{fell} fell, mostly {record.failure}"
+    return f"{trials - fell}/{trials} draws walked {record.duration_s:g} s ({how}; mean {record.walked_time_s:.2f} s)"
+
+
 def _default_study_path(algorithm: str, objective: str, seed: int) -> Path:
     return Path("studies") / f"{algorithm}-{objective}-seed{seed}-{time.strftime('%Y%m%d-%H%M%S')}.sqlite"
 
@@ -221,10 +234,7 @@ def tune(
     typer.echo(f"study: {result.path} ({result.done}/{result.budget} evaluations, {result.status})")
     if result.best is not None:
         b = result.best
-        typer.echo(
-            f"best: evaluation {b.eval_id}, score {b.score:.6g}, walked {b.walked_time_s:.2f}/"
-            f"{b.duration_s:g} s ({'complete walk' if b.success else b.failure})"
-        )
+        typer.echo(f"best: evaluation {b.eval_id}, score {b.score:.6g}, {_best_walks(b)}")
     from walktune.tuning.fidelity_study import fidelity_summary
 
     summary = fidelity_summary(result.path)

@@ -74,6 +74,18 @@ class EpisodeResult:
         }
 
 
+_FELL_SUFFIX = " perturbed episodes fell; first: "
+
+
+def fell_of_trials(failure_detail: str) -> tuple[int, int] | None:
+    """(fell, trials) of a combined episode's ``failure_detail`` (``combine_results``); None for a single walk's."""
+    head, sep, _ = failure_detail.partition(_FELL_SUFFIX)
+    fell, slash, trials = head.partition("/")
+    if not sep or not slash or not fell.isdigit() or not trials.isdigit():
+        return None
+    return int(fell), int(trials)
+
+
 def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
     """The mean episode of several (see ``robust_episode``); ``trials`` keeps each one (no signals)."""
     if not results:
@@ -83,7 +95,7 @@ def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
     detail = ""
     if fell:
         failure = Counter(r.failure for r in fell).most_common(1)[0][0]
-        detail = f"{len(fell)}/{len(results)} perturbed episodes fell; first: {fell[0].failure_detail}"
+        detail = f"{len(fell)}/{len(results)}{_FELL_SUFFIX}{fell[0].failure_detail}"
     timings: dict[str, float] = {}
     for r in results:
         for key, value in r.timings_s.items():
@@ -106,4 +118,4 @@ def combine_results(results: Sequence[EpisodeResult]) -> EpisodeResult:
     )
 
 
-__all__ = ["EpisodeResult", "Failure", "combine_results"]
+__all__ = ["EpisodeResult", "Failure", "combine_results", "fell_of_trials"]

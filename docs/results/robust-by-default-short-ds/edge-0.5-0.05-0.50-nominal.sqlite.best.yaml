@@ -1,0 +1,15 @@
+gains:
+  w_force: 16.635971697363733
+  w_force_rate_xy: 20.739836205201172
+  w_force_rate_z: 13.767507842375448
+  w_linear_momentum_xy: 45.12022793022345
+  w_linear_momentum_z: 101.14255946065614
+  w_angular_momentum: 29.790939159469076
+  w_contact_position: 136.5929295701006
+  k_zmp: 0.8674516388981207
+  k_com: 4.215789716974228
+  k_foot_linear: 4.409689573281077
+  k_foot_angular: 6.862579700062276
+  k_com_qp: 1.277911281656792
+  k_torso_height: 3.883155034572016
+  k_torso_angular: 2.380715931683401

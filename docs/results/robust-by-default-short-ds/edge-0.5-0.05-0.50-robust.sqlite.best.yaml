@@ -1,0 +1,15 @@
+gains:
+  w_force: 70.92980551735303
+  w_force_rate_xy: 52.637509445264854
+  w_force_rate_z: 21.74917858842229
+  w_linear_momentum_xy: 46.727143171416216
+  w_linear_momentum_z: 101.49434007332279
+  w_angular_momentum: 15.521671694117018
+  w_contact_position: 102.87558590204333
+  k_zmp: 0.9613045277219532
+  k_com: 3.915218188445619
+  k_foot_linear: 2.812639803163789
+  k_foot_angular: 4.917650261553424
+  k_com_qp: 1.1267916753475427
+  k_torso_height: 2.6573161178810967
+  k_torso_angular: 3.7256698872355436

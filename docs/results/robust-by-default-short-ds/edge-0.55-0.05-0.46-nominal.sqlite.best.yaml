@@ -1,0 +1,15 @@
+gains:
+  w_force: 53.49554517677483
+  w_force_rate_xy: 62.66961642532543
+  w_force_rate_z: 12.22903920160358
+  w_linear_momentum_xy: 47.92157227449859
+  w_linear_momentum_z: 94.99624162780975
+  w_angular_momentum: 24.37342560066992
+  w_contact_position: 103.30278687356237
+  k_zmp: 0.9495118422060472
+  k_com: 3.7172125345189033
+  k_foot_linear: 3.399336118466091
+  k_foot_angular: 6.04763805483049
+  k_com_qp: 1.7657742560405532
+  k_torso_height: 3.661202839065354
+  k_torso_angular: 7.2285986892097895

@@ -1,0 +1,15 @@
+gains:
+  w_force: 20.062098234492325
+  w_force_rate_xy: 30.344450790092267
+  w_force_rate_z: 15.484899741828949
+  w_linear_momentum_xy: 46.886378897988465
+  w_linear_momentum_z: 101.09194258219156
+  w_angular_momentum: 27.179866582168025
+  w_contact_position: 100.935290805486
+  k_zmp: 0.953523274359042
+  k_com: 4.001699835271346
+  k_foot_linear: 3.0251329257009223
+  k_foot_angular: 4.659665608878367
+  k_com_qp: 1.594145449030513
+  k_torso_height: 4.142928165124461
+  k_torso_angular: 6.306262507189039

@@ -1,0 +1,15 @@
+gains:
+  w_force: 17.859289667290543
+  w_force_rate_xy: 26.17204526129825
+  w_force_rate_z: 10.05318731467761
+  w_linear_momentum_xy: 47.9577142134402
+  w_linear_momentum_z: 85.02383767735832
+  w_angular_momentum: 36.554317169836935
+  w_contact_position: 124.994963136606
+  k_zmp: 0.9479677486407517
+  k_com: 3.677636428941931
+  k_foot_linear: 3.1458585916413555
+  k_foot_angular: 5.969213980463293
+  k_com_qp: 1.2738781220144162
+  k_torso_height: 2.545321151576199
+  k_torso_angular: 2.0492794074119436

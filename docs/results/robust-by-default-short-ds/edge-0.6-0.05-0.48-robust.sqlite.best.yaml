@@ -1,0 +1,15 @@
+gains:
+  w_force: 14.667879532756189
+  w_force_rate_xy: 79.67007875459556
+  w_force_rate_z: 12.914356043182305
+  w_linear_momentum_xy: 39.12069348978809
+  w_linear_momentum_z: 91.20490067661578
+  w_angular_momentum: 26.280989572927172
+  w_contact_position: 109.91933339308446
+  k_zmp: 0.8825121494633105
+  k_com: 3.7407195335636474
+  k_foot_linear: 2.630290502723783
+  k_foot_angular: 4.184095215525796
+  k_com_qp: 1.4433817954865464
+  k_torso_height: 3.3864911062094416
+  k_torso_angular: 2.1827487375833674
