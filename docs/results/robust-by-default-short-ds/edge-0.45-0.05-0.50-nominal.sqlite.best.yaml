@@ -1,0 +1,15 @@
+gains:
+  w_force: 16.430878401389304
+  w_force_rate_xy: 92.07300161173809
+  w_force_rate_z: 10.745179784071603
+  w_linear_momentum_xy: 45.55904967818795
+  w_linear_momentum_z: 95.80023165961676
+  w_angular_momentum: 61.86394112499073
+  w_contact_position: 77.17815993939826
+  k_zmp: 0.7712014182173608
+  k_com: 3.8732059478951912
+  k_foot_linear: 2.778382848871841
+  k_foot_angular: 4.3250317461708185
+  k_com_qp: 1.4021958984755611
+  k_torso_height: 3.469035724056635
+  k_torso_angular: 2.8081843097992887

@@ -1,0 +1,15 @@
+gains:
+  w_force: 18.169992055908246
+  w_force_rate_xy: 31.839932798755623
+  w_force_rate_z: 15.513034549960075
+  w_linear_momentum_xy: 39.681410947733255
+  w_linear_momentum_z: 100.75482294718618
+  w_angular_momentum: 15.029663542097373
+  w_contact_position: 99.52965384716381
+  k_zmp: 0.9086379010540719
+  k_com: 3.718566751761486
+  k_foot_linear: 2.817303099454118
+  k_foot_angular: 6.4503514929185135
+  k_com_qp: 1.2070471883020275
+  k_torso_height: 4.1886151970969205
+  k_torso_angular: 3.925658533574781

@@ -1,0 +1,15 @@
+gains:
+  w_force: 17.326188374947908
+  w_force_rate_xy: 54.67275431683669
+  w_force_rate_z: 10.274189913039839
+  w_linear_momentum_xy: 43.702184715112615
+  w_linear_momentum_z: 88.78606244396026
+  w_angular_momentum: 13.283022794612664
+  w_contact_position: 90.09334302398119
+  k_zmp: 0.9473445071640074
+  k_com: 3.505375082717792
+  k_foot_linear: 3.5390250576657296
+  k_foot_angular: 5.070433500137381
+  k_com_qp: 1.5727384400666602
+  k_torso_height: 4.624095795233462
+  k_torso_angular: 2.556063465354526

@@ -1,0 +1,15 @@
+gains:
+  w_force: 22.97049066152759
+  w_force_rate_xy: 59.512305501988195
+  w_force_rate_z: 11.470126754638477
+  w_linear_momentum_xy: 34.923298280369906
+  w_linear_momentum_z: 99.3210162131811
+  w_angular_momentum: 16.202163200390395
+  w_contact_position: 91.8636374137679
+  k_zmp: 0.9158779302752288
+  k_com: 3.7793849608382732
+  k_foot_linear: 2.8917757026034168
+  k_foot_angular: 5.1222060606945
+  k_com_qp: 1.865300706108484
+  k_torso_height: 2.6724887024544124
+  k_torso_angular: 2.674241782804292
