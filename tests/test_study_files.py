@@ -185,7 +185,8 @@ def test_old_schema_1_studies_stay_readable_and_resume_after_migration(tmp_path:
         assert store.count() == store.study_row().budget
     copy = tmp_path / "old.sqlite"
     shutil.copy(original, copy)
-    result = cli("tune", "--resume", str(copy), "--out", str(tmp_path / "best.yaml"))
+    # the migration is what is tested; the held-out verdict's 40 walks of 20 s (most of this test's time) are not
+    result = cli("tune", "--resume", str(copy), "--out", str(tmp_path / "best.yaml"), "--verdict-trials", "0")
     assert result.exit_code == 0, result.stderr
     db = sqlite3.connect(copy)
     tables = {name for (name,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
