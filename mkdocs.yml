@@ -56,6 +56,7 @@ exclude_docs: |
   results/robust-by-default-ergocub/*.md
   results/robust-by-default-fast/*.md
   results/robust-by-default-short-ds/*.md
+  results/robust-by-default-short-ds-seed1/*.md
 validation:
   nav:
     omitted_files: warn

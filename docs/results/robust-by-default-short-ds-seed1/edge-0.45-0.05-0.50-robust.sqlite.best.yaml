@@ -1,0 +1,15 @@
+gains:
+  w_force: 41.21783124897111
+  w_force_rate_xy: 70.12189252118844
+  w_force_rate_z: 14.61315176118007
+  w_linear_momentum_xy: 38.73221312075669
+  w_linear_momentum_z: 100.20460496113748
+  w_angular_momentum: 46.23352264380505
+  w_contact_position: 126.0646035772693
+  k_zmp: 0.9729045671081604
+  k_com: 3.6473920768181656
+  k_foot_linear: 4.709542853148317
+  k_foot_angular: 6.363263965257814
+  k_com_qp: 2.70428600849844
+  k_torso_height: 2.5668676928332674
+  k_torso_angular: 2.798002191807499

@@ -1,0 +1,15 @@
+gains:
+  w_force: 21.84951657941797
+  w_force_rate_xy: 10.881606888297336
+  w_force_rate_z: 11.66367533112252
+  w_linear_momentum_xy: 41.49166160007463
+  w_linear_momentum_z: 101.90424134800378
+  w_angular_momentum: 25.88186900359763
+  w_contact_position: 113.8924950685838
+  k_zmp: 0.9966061813415048
+  k_com: 4.209297504148108
+  k_foot_linear: 3.699876873703402
+  k_foot_angular: 7.981766953387176
+  k_com_qp: 1.9541476743807646
+  k_torso_height: 3.005555726051654
+  k_torso_angular: 8.297424452589361
