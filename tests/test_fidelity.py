@@ -16,7 +16,7 @@ from walktune.gains import LOWER_BOUNDS, UPPER_BOUNDS, Gains
 from walktune.simulation.result import combine_results
 from walktune.storage import StudyStore
 from walktune.tuning.fidelity import FidelitySpec
-from walktune.tuning.fidelity_study import FidelityStudy, fidelity_summary
+from walktune.tuning.fidelity_study import FidelityStudy, best_walk_count, fidelity_summary
 from walktune.tuning.run import run_study
 from walktune.tuning.settings import StudySettings
 from walktune.tuning.studies import create_study, resume_study, study_class
@@ -91,6 +91,12 @@ def test_multi_fidelity_promotes_the_best_of_a_synthetic_problem(tmp_path: Path)
     assert [n >= 32 // 2**r for r, n in enumerate(summary.vectors_per_rung)] == [True] * 4  # at least halving's
     assert summary.episodes < summary.full_fidelity_episodes / 2
     assert fidelity_summary(tmp_path / "full.sqlite") is None
+    # the best's score is the mean of its top-rung trials (all K), in both studies
+    assert best_walk_count(tmp_path / "asha.sqlite", multi.best) == best_walk_count(tmp_path / "full.sqlite", full.best) == 8
+    with StudyStore.open(tmp_path / "asha.sqlite", readonly=True) as store:
+        first_rung_only = [i for i, trials in store.trials().items() if len(trials) == 1]  # halving left them
+        record = next(r for r in store.records() if r.eval_id == first_rung_only[0])
+    assert best_walk_count(tmp_path / "asha.sqlite", record) == 1
 
 
 def _terminal_asha(path: Path, eta: int) -> None:

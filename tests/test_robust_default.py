@@ -214,3 +214,7 @@ def test_the_best_line_says_how_many_of_a_robust_scores_draws_walked():
     single = EvaluationRecord.of_walk(walk(8.0, Failure.TORSO_TILTED, "pelvis tilted 35 deg"), eval_id=4, tell_index=4,
                                       score=0.2, **stored)
     assert _best_walks(single) == "walked 8.00/20 s (torso_tilted)"
+    every = combine_results([walk(20.0)] * 4)  # the mean walk of K complete draws: the count comes from the study
+    record = EvaluationRecord.of_walk(every, eval_id=6, tell_index=6, score=success(every), **stored)
+    assert _best_walks(record, 4) == "4/4 draws walked 20 s (every one)"
+    assert _best_walks(record) == "walked 20.00/20 s (complete walk)"  # a nominal study's one walk

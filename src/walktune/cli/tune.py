@@ -96,11 +96,14 @@ def _robust_by_default(task: Any, explicit: dict[str, Any], nominal: bool,
     return None, robust_settings(explicit)
 
 
-def _best_walks(record: Any) -> str:
-    """How the best walked: one walk's time and end, or of a robust score's K draws how many walked to the end."""
+def _best_walks(record: Any, walks: int = 1) -> str:
+    """How the best walked: one walk's time and end, or of a robust score's ``walks`` draws how many walked to the
+    end (a record keeps the mean walk, so the count of a score whose every draw walked comes from the study)."""
     from walktune.simulation.result import fell_of_trials
 
     counts = None if record.success else fell_of_trials(record.failure_detail)
+    if counts is None and record.success and walks > 1:
+        return f"{walks}/{walks} draws walked {record.duration_s:g} s (every one)"
     if counts is None:
         end = "complete walk" if record.success else record.failure
         return f"walked {record.walked_time_s:.2f}/{record.duration_s:g} s ({end})"
@@ -232,10 +235,11 @@ def tune(
         flag.restore()
 
     typer.echo(f"study: {result.path} ({result.done}/{result.budget} evaluations, {result.status})")
+    from walktune.tuning.fidelity_study import best_walk_count, fidelity_summary
+
     if result.best is not None:
         b = result.best
-        typer.echo(f"best: evaluation {b.eval_id}, score {b.score:.6g}, {_best_walks(b)}")
-    from walktune.tuning.fidelity_study import fidelity_summary
+        typer.echo(f"best: evaluation {b.eval_id}, score {b.score:.6g}, {_best_walks(b, best_walk_count(result.path, b))}")
 
     summary = fidelity_summary(result.path)
     if summary is not None:

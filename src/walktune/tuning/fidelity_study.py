@@ -297,4 +297,19 @@ def fidelity_summary(path: str | Path) -> FidelitySummary | None:
     return FidelitySummary(rungs, counts, sum(map(len, walked.values())), n_asked * rungs[-1])
 
 
-__all__ = ["EpisodeTicket", "FidelityStudy", "FidelitySummary", "fidelity_summary", "k_trial_lower_bound"]
+def best_walk_count(path: str | Path, record: EvaluationRecord) -> int:
+    """How many walks the stored ``record``'s score is the mean of: all of a vector's draws in a full-fidelity
+    study, the highest rung the vector completed in a multi-fidelity one (a rung is a prefix of its order)."""
+    from walktune.tuning.study import stored_settings
+
+    with StudyStore.open(path, readonly=True) as store:
+        settings = stored_settings(store)
+        spec = FidelitySpec.parse(settings.fidelity)
+        if spec.is_full:
+            return settings.walks_per_vector
+        walked = len(store.trials().get(record.eval_id, ()))
+    return max((k for k in spec.rungs(settings.walks_per_vector) if k <= walked), default=1)
+
+
+__all__ = ["EpisodeTicket", "FidelityStudy", "FidelitySummary", "best_walk_count", "fidelity_summary",
+           "k_trial_lower_bound"]
