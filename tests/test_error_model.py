@@ -148,10 +148,13 @@ def test_the_verdict_draws_are_none_a_tune_uses():
 
 
 @pytest.mark.parametrize("field, value", [("trials", 0), ("best_walked", 21), ("perturb", "gravity=1"),
-                                          ("trajectories", []), ("default_walked", True)])
+                                          ("trajectories", []), ("default_walked", True), ("best_gains", [1.0, "x"]),
+                                          ("best_gains", [float("nan")]), ("reused", True)])
 def test_a_stored_verdict_is_checked(field, value):
-    good = Verdict(20, str(PerturbationSpec.parse("real")), 0, ("walk-0.4",), 17, 0, 19.1, 3.4).to_dict()
-    assert Verdict.from_dict(good).robust
+    good = Verdict(20, str(PerturbationSpec.parse("real")), 0, ("walk-0.4",), 17, 0, 19.1, 3.4, (1.0, 2.5)).to_dict()
+    assert Verdict.from_dict(good).robust and Verdict.from_dict(good).best_gains == (1.0, 2.5)
+    older = {k: v for k, v in good.items() if k != "best_gains"}  # stored before the judged gains were kept
+    assert Verdict.from_dict(older).best_gains == ()
     with pytest.raises(Exception, match="verdict"):
         Verdict.from_dict({**good, field: value})
 

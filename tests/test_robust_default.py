@@ -56,10 +56,19 @@ def test_tune_scores_the_error_model_and_ends_with_a_stored_verdict(tmp_path):
     with StudyStore.open(study, readonly=True) as store:  # the verdict judges the gains the tune wrote
         judged = _study_best(store, stored_settings(store))
     assert judged == tuple(Gains.load(str(study) + ".best.yaml").to_vector())
+    assert verdict.best_gains == judged  # what it judged is stored with it
+    # a finished study resumed: the same gains on the same draws reuse the stored verdict, walking nothing again
+    again = _cli("tune", "--resume", str(study), "--executor", "serial", "--verdict-trials", "2")
+    assert again.exit_code == 0, again.output
+    assert f"{verdict.line()} (stored" in again.output and "fresh draws each ..." not in again.stderr
+    more = _cli("tune", "--resume", str(study), "--executor", "serial", "--verdict-trials", "3")  # other draws: walked
+    assert more.exit_code == 0 and "fresh draws each ..." in more.stderr and "(stored" not in more.output
+    with StudyStore.open(study, readonly=True) as store:
+        assert stored_verdict(store).trials == 3
     report = _cli("report", str(tmp_path), "--out-dir", str(tmp_path / "report"))
     assert report.exit_code == 0, report.output
     text = (tmp_path / "report" / "report.md").read_text()
-    assert "## Held-out verdict" in text and f"{verdict.best_walked}/2" in text
+    assert "## Held-out verdict" in text and "/3" in text
 
 
 def test_nominal_is_asked_for_and_judged_on_the_error_model(tmp_path):

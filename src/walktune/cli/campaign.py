@@ -128,13 +128,14 @@ def campaign(
                    err=True)
         raise typer.Exit(code=130 if flag.signal in (None, signal.SIGINT) else 128 + int(flag.signal))
     if verdict_trials and problem == "walk":
-        _verdicts(result, verdict_trials, executor, workers)
+        _verdicts(result, verdict_trials, executor, workers, reuse=resume)
     typer.echo(f"report: walktune report {out_dir}")
 
 
-def _verdicts(result: Any, trials: int, executor: str, workers: Optional[int]) -> None:
-    """Each finished run's held-out verdict (``validation.verdict``), stored in its study; the defaults walk once."""
-    from walktune.validation.verdict import judge_study
+def _verdicts(result: Any, trials: int, executor: str, workers: Optional[int], reuse: bool = False) -> None:
+    """Each finished run's held-out verdict (``validation.verdict``), stored in its study; the defaults walk once.
+    ``reuse`` (a resume): a run's stored verdict of the same best gains on the same draws is not walked again."""
+    from walktune.validation.verdict import judge_study, reusable_verdict
 
     cache: dict = {}
     fragile = 0
@@ -143,14 +144,15 @@ def _verdicts(result: Any, trials: int, executor: str, workers: Optional[int]) -
     for study in result.studies:
         if study.best_score is None:
             continue
-        verdict = judge_study(result.directory / study.entry.path, trials=trials,
-                              executor="serial" if executor == "serial" else "process", workers=workers,
-                              defaults_cache=cache)
+        path = result.directory / study.entry.path
+        verdict = (reusable_verdict(path, trials) if reuse else None) or judge_study(
+            path, trials=trials, executor="serial" if executor == "serial" else "process", workers=workers,
+            defaults_cache=cache)
         if verdict is None:
             continue
         judged += 1
         fragile += not verdict.robust
-        typer.echo(f"{study.entry.path}: {verdict.line()}")
+        typer.echo(f"{study.entry.path}: {verdict.line()}" + (" (stored)" if verdict.reused else ""))
     if fragile:
         typer.echo(f"warning: {fragile} of {judged} runs' best gains are not robust (under 80 % of the held-out "
                    "draws walked): do not take them to a robot as they are", err=True)

@@ -258,7 +258,7 @@ def tune(
         result.best_gains.save(gains_path)
         typer.echo(f"best gains written to {gains_path}")
         if verdict_trials and problem == "walk":
-            _verdict(result.path, verdict_trials, executor, workers)
+            _verdict(result.path, verdict_trials, executor, workers, reuse=resume)
     if export:
         from walktune.storage import export_study
 
@@ -266,17 +266,20 @@ def tune(
             typer.echo(f"exported {written}")
 
 
-def _verdict(path: Path, trials: int, executor: str, workers: int | None) -> None:
+def _verdict(path: Path, trials: int, executor: str, workers: int | None, reuse: bool = False) -> None:
     """The held-out verdict (``validation.verdict``): printed, stored in the study, a warning when fragile. Its
-    2 x trials walks run on this machine's processes (or serially), not on a Ray cluster."""
-    from walktune.validation.verdict import judge_study
+    2 x trials walks run on this machine's processes (or serially), not on a Ray cluster. ``reuse`` (a resume):
+    the stored verdict, when it judged the same best gains on the same draws."""
+    from walktune.validation.verdict import judge_study, reusable_verdict
 
-    typer.echo(f"held-out verdict: the best and the default gains walk {trials} fresh draws each ...", err=True)
-    verdict = judge_study(path, trials=trials, executor="serial" if executor == "serial" else "process",
-                          workers=workers)
+    verdict = reusable_verdict(path, trials) if reuse else None
+    if verdict is None:
+        typer.echo(f"held-out verdict: the best and the default gains walk {trials} fresh draws each ...", err=True)
+        verdict = judge_study(path, trials=trials, executor="serial" if executor == "serial" else "process",
+                              workers=workers)
     if verdict is None:
         return
-    typer.echo(verdict.line())
+    typer.echo(verdict.line() + (" (stored: these gains were judged on these draws before)" if verdict.reused else ""))
     warning = verdict.warning()
     if warning:
         typer.echo(warning, err=True)

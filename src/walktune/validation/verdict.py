@@ -42,6 +42,9 @@ class Verdict:
     default_walked: int
     best_walked_time_mean_s: float
     default_walked_time_mean_s: float
+    # the gains judged, so that a resumed finished study reuses its verdict (empty: stored before they were kept)
+    best_gains: tuple[float, ...] = ()
+    reused: bool = dataclasses.field(default=False, compare=False)  # read back from the study, not walked now
 
     @property
     def robust(self) -> bool:
@@ -71,12 +74,15 @@ class Verdict:
     def to_dict(self) -> dict[str, Any]:
         data = asdict(self)
         data["trajectories"] = list(self.trajectories)
+        data["best_gains"] = list(self.best_gains)
+        del data["reused"]
         return data
 
     @classmethod
     def from_dict(cls, data: Any) -> Verdict:
         """A stored verdict, every field of its type (ConfigurationError otherwise: a study file is data)."""
-        if not isinstance(data, dict) or set(data) != {f for f in cls.__dataclass_fields__}:
+        fields = set(cls.__dataclass_fields__) - {"reused"}
+        if not isinstance(data, dict) or set(data) not in (fields, fields - {"best_gains"}):
             raise ConfigurationError("the study's verdict is not a walktune verdict record")
         ints = ("trials", "seed", "best_walked", "default_walked")
         if any(isinstance(data[k], bool) or not isinstance(data[k], int) or data[k] < 0 for k in ints):
@@ -96,7 +102,11 @@ class Verdict:
         if not isinstance(trajectories, list) or not trajectories or not all(
                 isinstance(t, str) and 0 < len(t) <= 300 for t in trajectories):
             raise ConfigurationError("the study's verdict names no trajectories")
-        return cls(**{**data, "trajectories": tuple(trajectories),
+        gains = data.get("best_gains", [])
+        if not isinstance(gains, list) or len(gains) > 100 or not all(
+                isinstance(g, (int, float)) and not isinstance(g, bool) and math.isfinite(g) for g in gains):
+            raise ConfigurationError("the study's verdict has judged gains that are not finite numbers")
+        return cls(**{**data, "trajectories": tuple(trajectories), "best_gains": tuple(map(float, gains)),
                       "best_walked_time_mean_s": float(data["best_walked_time_mean_s"]),
                       "default_walked_time_mean_s": float(data["default_walked_time_mean_s"])})
 
@@ -156,7 +166,8 @@ def held_out_verdict(spec: EvaluationSpec, best: Gains, *, trials: int = DEFAULT
     return Verdict(trials=trials, perturb=perturb, seed=int(seed), trajectories=tuple(trajectories),
                    best_walked=int(counts["best"][0]), default_walked=int(counts["default"][0]),
                    best_walked_time_mean_s=counts["best"][1] / trials,
-                   default_walked_time_mean_s=counts["default"][1] / trials)
+                   default_walked_time_mean_s=counts["default"][1] / trials,
+                   best_gains=tuple(map(float, best.to_vector())))
 
 
 def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: Any = "process",
@@ -177,6 +188,30 @@ def judge_study(path: Any, *, trials: int = DEFAULT_VERDICT_TRIALS, executor: An
     with StudyStore.open(path) as store:
         store.record_verdict(verdict.to_dict())
     return verdict
+
+
+def reusable_verdict(path: Any, trials: int) -> Verdict | None:
+    """The study's stored verdict when it judged the study's best gains on the draws a verdict of ``trials`` walks
+    now (``Verdict.reused`` set; a resumed finished study need not walk them again); None otherwise."""
+    from walktune.tuning.study import stored_settings
+    from walktune.storage import StudyStore
+
+    with StudyStore.open(path, readonly=True) as store:
+        settings = stored_settings(store)
+        best = _study_best(store, settings)
+        stored = stored_verdict(store)
+    if best is None or stored is None or settings.problem != "walk":
+        return None
+    same = _judged_the_same(stored, best, trials, settings.trials_seed, settings.evaluation_spec())
+    return dataclasses.replace(stored, reused=True) if same else None
+
+
+def _judged_the_same(verdict: Verdict, best: Sequence[float], trials: int, seed: int, spec: EvaluationSpec) -> bool:
+    """Whether ``verdict`` walked ``best`` on the draws a new verdict of ``trials`` would walk now."""
+    wide = tuple(map(float, Gains.from_vector(best, "wide").to_vector()))
+    return (verdict.best_gains == wide and verdict.trials == trials and verdict.seed == int(seed)
+            and verdict.trajectories == tuple(spec.trajectories)
+            and verdict.perturb == verdict_perturbation(spec.trials, spec.trials_perturb))
 
 
 def _study_best(store: Any, settings: Any) -> tuple[float, ...] | None:
@@ -225,4 +260,5 @@ def verdict_table(rows: Sequence[tuple[str, Verdict]]) -> list[str]:
 
 
 __all__ = ["DEFAULT_VERDICT_TRIALS", "ROBUST_SHARE", "VERDICT_STREAM", "Verdict", "held_out_verdict", "judge_study",
+           "reusable_verdict",
            "stored_verdict", "verdict_perturbation", "verdict_seeds", "verdict_table"]
