@@ -57,6 +57,8 @@ exclude_docs: |
   results/robust-by-default-fast/*.md
   results/robust-by-default-short-ds/*.md
   results/robust-by-default-short-ds-seed1/*.md
+  results/robust-by-default-unseen/*.md
+  results/robust-by-default-unseen-seed1/*.md
 validation:
   nav:
     omitted_files: warn

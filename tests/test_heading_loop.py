@@ -101,20 +101,6 @@ def test_a_swing_takes_back_the_walks_heading_error_not_the_feet_alternation(lef
     np.testing.assert_allclose(_flat(yaw)[:2, :2] @ FEET[RIGHT] + shift, FEET[RIGHT], atol=1e-12)
 
 
-@pytest.mark.parametrize("stance_deg, last_deg, taken_back_deg", [(None, 4.0, 4.0), (2.0, None, 2.0), (None, None, 0.0)])
-def test_a_stance_that_carried_no_load_is_left_out_of_the_mean_not_counted_as_no_error(stance_deg, last_deg,
-                                                                                       taken_back_deg):
-    """A foot measured with no load had no heading error read: the swing takes back the other stance's error whole
-    (counted as 0 it would take back half of it)."""
-    loop = HeadingLoop(_plan())
-    loop._model_feet_xy = FEET.copy()
-    if stance_deg is not None:
-        loop._error[RIGHT] = [math.radians(stance_deg) * 300.0, 300.0]
-    loop._last_error[LEFT] = None if last_deg is None else math.radians(last_deg)
-    yaw, _ = loop._swing_motion(RIGHT)
-    assert math.degrees(yaw) == pytest.approx(HEADING_GAIN * taken_back_deg, abs=1e-9)
-
-
 def test_the_loop_keeps_a_fast_walk_on_its_plan():
     """0.3 s swings and 0.44 m strides: open loop the feet end turned 15 deg and 1.36 m off the plan
     (benchmarks/heading_drift.py); with the loop the walk ends within 0.2 m. ``off_plan_m`` says so, and agrees

@@ -138,10 +138,12 @@ class HeadingLoop:
     def _swing_motion(self, stance: int) -> tuple[float, np.ndarray]:
         """S for a swing that lifts now: the stance foot's S_f turned, about that foot, by the walk's heading error: the
         mean of the stance foot's error over its stance so far and the lifting foot's over its last (see the module)."""
-        # the mean of the two stances' errors that were measured (a stance that carried no load has none: it is left
-        # out, not counted as no error)
-        known = [e for e in (self._stance_error(stance), self._last_error[1 - stance]) if e is not None]
-        error = sum(known) / len(known) if known else 0.0
+        # a stance that carried no load has no error read and counts as 0 here, which halves the other's; leaving it out
+        # of the mean instead changed 11 of the 297 perturbed walks of one robust study (2 outcomes, one each way), so it
+        # waits for a measurement on held-out draws
+        error = self._stance_error(stance) or 0.0
+        if (last := self._last_error[1 - stance]) is not None:
+            error = 0.5 * (error + last)
         yaw_s, shift_s = self._feet[stance]
         planned = np.array(_undo(yaw_s, shift_s, self._model_feet_xy[stance]))  # the stance foot in the plan
         yaw = yaw_s + HEADING_GAIN * error
