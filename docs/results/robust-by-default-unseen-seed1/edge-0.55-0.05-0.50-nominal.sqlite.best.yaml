@@ -1,0 +1,15 @@
+gains:
+  w_force: 46.91520128806845
+  w_force_rate_xy: 87.199480393599
+  w_force_rate_z: 11.342948272393325
+  w_linear_momentum_xy: 49.05656107558028
+  w_linear_momentum_z: 123.29433905350518
+  w_angular_momentum: 21.119360261439006
+  w_contact_position: 92.08486052858798
+  k_zmp: 0.8949579240617036
+  k_com: 3.921276078377589
+  k_foot_linear: 3.767985353213372
+  k_foot_angular: 5.117605800069214
+  k_com_qp: 1.898294898017292
+  k_torso_height: 3.5265968818057924
+  k_torso_angular: 2.137473682270736

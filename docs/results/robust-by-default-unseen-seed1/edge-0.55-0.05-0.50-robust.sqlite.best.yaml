@@ -1,0 +1,15 @@
+gains:
+  w_force: 38.528059350918696
+  w_force_rate_xy: 39.28193481191287
+  w_force_rate_z: 10.52298295609886
+  w_linear_momentum_xy: 42.62281929622641
+  w_linear_momentum_z: 101.87077632748881
+  w_angular_momentum: 18.625837849145974
+  w_contact_position: 120.70976574803994
+  k_zmp: 0.8943312410461894
+  k_com: 3.7935312461099944
+  k_foot_linear: 3.0995654692932555
+  k_foot_angular: 5.52826263654971
+  k_com_qp: 1.3812002013975466
+  k_torso_height: 3.5786381574370623
+  k_torso_angular: 2.8805802980556585

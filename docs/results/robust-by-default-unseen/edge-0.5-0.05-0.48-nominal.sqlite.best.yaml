@@ -1,0 +1,15 @@
+gains:
+  w_force: 22.388666492081555
+  w_force_rate_xy: 32.22329964507174
+  w_force_rate_z: 11.075699675565575
+  w_linear_momentum_xy: 41.58484597077636
+  w_linear_momentum_z: 105.33267308591957
+  w_angular_momentum: 117.4406404748251
+  w_contact_position: 94.5066904785297
+  k_zmp: 0.9933484998135633
+  k_com: 3.646636491336721
+  k_foot_linear: 3.290985402037831
+  k_foot_angular: 2.5528686086002095
+  k_com_qp: 2.3382623023735674
+  k_torso_height: 3.190909078185471
+  k_torso_angular: 2.798812681637142

@@ -1,0 +1,15 @@
+gains:
+  w_force: 21.48754111123051
+  w_force_rate_xy: 78.15129820649166
+  w_force_rate_z: 12.558826264126864
+  w_linear_momentum_xy: 44.59957203207584
+  w_linear_momentum_z: 96.36570104997469
+  w_angular_momentum: 34.89508825119513
+  w_contact_position: 103.9586808548514
+  k_zmp: 0.9990323458766288
+  k_com: 3.7256309343565683
+  k_foot_linear: 3.8429989065619754
+  k_foot_angular: 2.985880144466509
+  k_com_qp: 1.5828296237072754
+  k_torso_height: 2.8576999530515597
+  k_torso_angular: 1.5678347536342265

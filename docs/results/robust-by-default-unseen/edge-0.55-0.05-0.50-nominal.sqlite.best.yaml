@@ -1,0 +1,15 @@
+gains:
+  w_force: 31.932834738940397
+  w_force_rate_xy: 49.42531572402998
+  w_force_rate_z: 16.603055668319897
+  w_linear_momentum_xy: 46.12201525353379
+  w_linear_momentum_z: 92.32794572748475
+  w_angular_momentum: 18.606963858770165
+  w_contact_position: 112.83136937585772
+  k_zmp: 0.8972835916096735
+  k_com: 3.643552041698413
+  k_foot_linear: 3.085439725465681
+  k_foot_angular: 2.242746856252581
+  k_com_qp: 1.526277981837958
+  k_torso_height: 2.4285626878426
+  k_torso_angular: 2.4956724697408097

@@ -1,0 +1,15 @@
+gains:
+  w_force: 44.91773104148058
+  w_force_rate_xy: 49.507326659508436
+  w_force_rate_z: 21.782567182314857
+  w_linear_momentum_xy: 49.46834332102438
+  w_linear_momentum_z: 82.94096574346887
+  w_angular_momentum: 86.02834836368123
+  w_contact_position: 112.11294224118184
+  k_zmp: 0.9566740087251414
+  k_com: 3.5035437986472036
+  k_foot_linear: 4.08531894314244
+  k_foot_angular: 5.866979961999442
+  k_com_qp: 1.821386270114023
+  k_torso_height: 2.900254580523148
+  k_torso_angular: 7.670202399703091

@@ -1,0 +1,15 @@
+gains:
+  w_force: 17.327984899395105
+  w_force_rate_xy: 44.73752165520008
+  w_force_rate_z: 11.313408847447796
+  w_linear_momentum_xy: 43.24545365232983
+  w_linear_momentum_z: 103.75607341061733
+  w_angular_momentum: 17.946929822452905
+  w_contact_position: 112.25355321315477
+  k_zmp: 0.9808990189154589
+  k_com: 3.8754794599615363
+  k_foot_linear: 3.047303851731745
+  k_foot_angular: 3.301353741455909
+  k_com_qp: 1.7864368421903456
+  k_torso_height: 3.444420531542034
+  k_torso_angular: 1.3621115695993329

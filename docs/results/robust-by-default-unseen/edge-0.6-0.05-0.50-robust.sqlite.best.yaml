@@ -1,0 +1,15 @@
+gains:
+  w_force: 17.921528424204062
+  w_force_rate_xy: 33.135588389817634
+  w_force_rate_z: 16.080926882972634
+  w_linear_momentum_xy: 49.858044039708666
+  w_linear_momentum_z: 90.63468199942284
+  w_angular_momentum: 36.62401996740799
+  w_contact_position: 127.04802465013847
+  k_zmp: 0.9768699134593002
+  k_com: 4.040514053574657
+  k_foot_linear: 3.1081380718557514
+  k_foot_angular: 2.376038012880714
+  k_com_qp: 2.0100863464445187
+  k_torso_height: 3.953750093500418
+  k_torso_angular: 1.7412740990459987
