@@ -128,6 +128,10 @@ def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
             assert ours, (f"SIGINT after {delay_s * 1000:.0f} ms (Python starts in {window_s * 500:.0f} ms)",
                           process.returncode, err)
         else:  # ours, or killed before Python has a handler (nothing printed), or Python's own start-up; finding
-            # the script, CPython prints its own message and may even exit 0 (seen once in a fast suite, under load)
-            python_own = process.returncode in (-signal.SIGINT, 1) or err.startswith(PYTHON_FINDING_THE_SCRIPT)
+            # the script, CPython prints its own message and may even exit 0 (seen once in a fast suite, under load);
+            # or CPython's start-up clears the KeyboardInterrupt unseen and the command runs to its end, exit 0 and
+            # nothing printed (seen once in a fresh clone's CI): walktune's handlers, installed before anything else
+            # it runs, end every SIGINT they see with our line and 130
+            python_own = (process.returncode in (-signal.SIGINT, 1) or err.startswith(PYTHON_FINDING_THE_SCRIPT)
+                          or (process.returncode == 0 and err == ""))
             assert ours or python_own and "cli/main.py" not in err, (process.returncode, err)
