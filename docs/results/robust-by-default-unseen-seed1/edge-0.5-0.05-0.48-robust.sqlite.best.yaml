@@ -1,0 +1,15 @@
+gains:
+  w_force: 22.319062131645584
+  w_force_rate_xy: 90.94944856779811
+  w_force_rate_z: 15.071603997476915
+  w_linear_momentum_xy: 48.21061690997176
+  w_linear_momentum_z: 98.40033618634077
+  w_angular_momentum: 35.633009771373054
+  w_contact_position: 130.08657050431944
+  k_zmp: 0.9882171011087317
+  k_com: 3.6664791816336213
+  k_foot_linear: 3.9253675023996712
+  k_foot_angular: 3.9885336262004527
+  k_com_qp: 2.7109233379560744
+  k_torso_height: 2.941545856807553
+  k_torso_angular: 4.617480376579812

@@ -1,0 +1,15 @@
+gains:
+  w_force: 20.121880705909863
+  w_force_rate_xy: 44.258470914459615
+  w_force_rate_z: 11.409503672380247
+  w_linear_momentum_xy: 42.33122009516343
+  w_linear_momentum_z: 97.90439468629154
+  w_angular_momentum: 17.89465132306764
+  w_contact_position: 76.20323323710439
+  k_zmp: 0.9650781037354543
+  k_com: 3.802405594996403
+  k_foot_linear: 3.332705825137732
+  k_foot_angular: 5.334107673230509
+  k_com_qp: 1.7247497978318014
+  k_torso_height: 3.443230484966443
+  k_torso_angular: 5.841730648913261
