@@ -104,6 +104,10 @@ def _python_start_up_s() -> float:
     return slowest
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 PYTHON_FINDING_THE_SCRIPT = "Failed checking if argv[0] is an import path entry"  # CPython's Modules/main.c
 
 
@@ -118,8 +122,12 @@ def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
     command = [str(script)] if script.exists() else [sys.executable, "-m", "walktune"]
     window_s = 2 * _python_start_up_s()
     for delay_s in (0.0, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5):
+        # started as a terminal starts it, with SIGINT at its default: a child inherits an ignored SIGINT, and a
+        # library in this test process may ignore it below Python's view (twice in a fresh clone's CI the command
+        # then ran to its end, exit 0, nothing printed: walktune keeps an ignored SIGINT, as nohup asks)
         process = subprocess.Popen([*command, "evaluate", "default", "--duration", "2"], env=env(),
-                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                                   preexec_fn=_default_sigint)
         time.sleep(delay_s)
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=60)
@@ -128,10 +136,6 @@ def test_sigint_in_the_first_instants_is_one_line_and_exit_130() -> None:
             assert ours, (f"SIGINT after {delay_s * 1000:.0f} ms (Python starts in {window_s * 500:.0f} ms)",
                           process.returncode, err)
         else:  # ours, or killed before Python has a handler (nothing printed), or Python's own start-up; finding
-            # the script, CPython prints its own message and may even exit 0 (seen once in a fast suite, under load);
-            # or CPython's start-up clears the KeyboardInterrupt unseen and the command runs to its end, exit 0 and
-            # nothing printed (seen once in a fresh clone's CI): walktune's handlers, installed before anything else
-            # it runs, end every SIGINT they see with our line and 130
-            python_own = (process.returncode in (-signal.SIGINT, 1) or err.startswith(PYTHON_FINDING_THE_SCRIPT)
-                          or (process.returncode == 0 and err == ""))
+            # the script, CPython prints its own message and may even exit 0 (seen once in a fast suite, under load)
+            python_own = process.returncode in (-signal.SIGINT, 1) or err.startswith(PYTHON_FINDING_THE_SCRIPT)
             assert ours or python_own and "cli/main.py" not in err, (process.returncode, err)
